@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(grainwave VERSION 0.1.0 LANGUAGES C CXX)
+
+option(GRAINWAVE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(GRAINWAVE_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(GRAINWAVE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(ARPACK REQUIRED IMPORTED_TARGET arpack)
+set(BLA_VENDOR OpenBLAS)
+find_package(BLAS REQUIRED)
+find_package(LAPACK REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
+
+# Warnings live on an interface target, not in global flags.
+add_library(grainwave_warnings INTERFACE)
+target_compile_options(grainwave_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-deprecated-copy)
+
+add_library(grainwave_options INTERFACE)
+target_compile_features(grainwave_options INTERFACE cxx_std_20)
+if(GRAINWAVE_NATIVE)
+  target_compile_options(grainwave_options INTERFACE -march=native)
+endif()
+
+configure_file(include/grainwave/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/grainwave/version.hpp @ONLY)
+
+file(GLOB GRAINWAVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(grainwave_core STATIC ${GRAINWAVE_SOURCES})
+target_include_directories(grainwave_core PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated
+  ${CHOLMOD_INCLUDE_DIR} ${SPECTRA_INCLUDE_DIR} ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(grainwave_core
+  PUBLIC grainwave_options Eigen3::Eigen nlohmann_json::nlohmann_json
+         ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} PkgConfig::ARPACK PkgConfig::FFTW3
+         ${HDF5_C_LIBRARIES} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES} OpenMP::OpenMP_CXX
+  PRIVATE grainwave_warnings tomlplusplus::tomlplusplus)
+target_compile_definitions(grainwave_core PUBLIC ${HDF5_C_DEFINITIONS})
+
+add_executable(grainwave src/cli/main.cpp)
+target_link_libraries(grainwave PRIVATE grainwave_core grainwave_warnings CLI11::CLI11)
+
+if(GRAINWAVE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRAINWAVE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
