@@ -3,6 +3,7 @@
 #include <Eigen/CholmodSupport>
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -74,23 +75,37 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
   Eigen::CholmodSupernodalLLT<SparseMatrix> llt;
   llt.cholmod().print = 0;  // failures are handled here (larger shift), not printed
   double shift = 1e-9;      // relative Levenberg-Marquardt shift, adapted below
+  std::unique_ptr<StiffnessAssembler> assembler;
+  std::size_t built_for = 0;  // contact-list build the assembler and analysis belong to
+  std::vector<int> diag_pos;
   std::vector<Vec3> u_old;
   const int max_iter = 200;
   for (int it = 0; it < max_iter && !is_converged(p, res, o.force_tolerance); ++it) {
     ++rep.steps;
-    SparseMatrix K = assemble_stiffness(p, law, cl, dofs, true);
-    // Levenberg-Marquardt shift: keeps K + lambda I positive definite for
+    const bool new_pattern = !assembler || built_for != cl.builds();
+    if (new_pattern) {
+      assembler = std::make_unique<StiffnessAssembler>(p, cl, dofs);
+      built_for = cl.builds();
+    }
+    SparseMatrix& K = const_cast<SparseMatrix&>(assembler->assemble(p, law, cl, true));
+    if (new_pattern) {
+      llt.analyzePattern(K);
+      diag_pos.resize(n);
+      for (Eigen::Index r = 0; r < n; ++r) diag_pos[r] = int(&K.coeffRef(r, r) - K.valuePtr());
+    }
+    // Levenberg-Marquardt shift: keeps K + shift I positive definite for
     // particles that lose their contacts (rattlers) or meet negative
     // prestress stiffness; tiny against the contact stiffness.
     const double diag = K.diagonal().mean();
     Eigen::VectorXd rhs(n);
     for (Eigen::Index r = 0; r < n; ++r) rhs[r] = f.force[dofs.particle[r]][dofs.component[r]];
     Eigen::VectorXd step;
+    double applied = 0.0;
     for (int attempt = 0; attempt < 12; ++attempt) {
-      SparseMatrix A = K;
-      for (Eigen::Index r = 0; r < n; ++r) A.coeffRef(r, r) += shift * diag;
-      if (attempt == 0) llt.analyzePattern(A);  // the pattern follows the contacts
-      llt.factorize(A);
+      const double add = shift * diag - applied;
+      for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += add;
+      applied += add;
+      llt.factorize(K);
       if (llt.info() == Eigen::Success) {
         step = llt.solve(rhs);
         break;

@@ -43,6 +43,27 @@ DofMap make_dof_map(const Packing& p, bool rotations, const std::vector<std::uin
 SparseMatrix assemble_stiffness(const Packing& p, const ContactLaw& law, const ContactList& contacts,
                                 const DofMap& dofs, bool prestress = true);
 
+/// Assembles K repeatedly on a fixed sparsity pattern: every candidate pair
+/// of the contact list gets its blocks in the pattern (zero while it does not
+/// touch), so a sparse factorisation can reuse its symbolic analysis until the
+/// contact list is rebuilt.  assemble() only refills the values.
+class StiffnessAssembler {
+ public:
+  StiffnessAssembler(const Packing& p, const ContactList& contacts, const DofMap& dofs);
+  /// K at the packing's current positions; the contact list must be the one
+  /// (same pairs) the assembler was built with.
+  const SparseMatrix& assemble(const Packing& p, const ContactLaw& law, const ContactList& contacts,
+                               bool prestress = true);
+  const SparseMatrix& matrix() const { return K_; }
+  std::size_t pairs() const { return pairs_; }
+
+ private:
+  const DofMap* dofs_;
+  SparseMatrix K_;
+  std::size_t pairs_ = 0;
+  std::vector<int> index_;  ///< per pair: (2q)^2 positions in K_'s value array, -1 for removed DOFs
+};
+
 /// Diagonal mass matrix (m, m, m, I, I, I per particle) [kg, kg m^2], shape (ndof).
 Eigen::VectorXd mass_diagonal(const Packing& p, const DofMap& dofs);
 

@@ -1,0 +1,58 @@
+#pragma once
+// The case file (TOML): everything a run needs, parsed and validated once
+// into a typed struct.  The rest of grainwave never sees TOML.
+//
+// Errors name the file, line, key, the value found and what is allowed, and
+// are raised before any work starts (CaseError).  Unknown sections and keys
+// are refused, so a misspelt key never silently falls back to a default.
+// See docs/case-file.md for every key, unit, default and range.
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "grainwave/contact.hpp"
+#include "grainwave/packing.hpp"
+#include "grainwave/relax.hpp"
+
+namespace grainwave {
+
+class CaseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PackingConfig {
+  FccSpec fcc;                       ///< lattice, radius, density, overlap
+  double radius_spread = 0.0;        ///< Da [m] (given as radius_spread_overlaps x overlap or radius_spread_m)
+  std::vector<std::uint64_t> seeds{1};  ///< one packing per seed (an ensemble when several)
+  std::string lammps_data;           ///< if set: read the packing from this LAMMPS data file instead
+};
+
+struct Case {
+  std::string path;     ///< the case file
+  std::string name;     ///< file stem, or [case] name
+  std::string description;
+  PackingConfig packing;
+  ContactLaw contact;
+  RelaxOptions relax;
+  double skin = 0.0;    ///< Verlet skin [m]; default 0.05 a0
+};
+
+/// Parse and validate; throws CaseError with file, line, key, value, allowed.
+Case load_case(const std::string& path);
+/// Same, from a string (path is used in messages only).
+Case parse_case(const std::string& text, const std::string& path);
+
+/// Build the packing of one seed (generate, randomise; or read LAMMPS data).
+Packing make_packing(const Case& c, std::uint64_t seed);
+
+}  // namespace grainwave
+
+namespace grainwave {
+/// Canonical text of every key that determines the relaxed packing (lattice,
+/// radii, seed, contact law, relaxation); two runs with the same text make
+/// the same packing, so a saved packing can be reused.
+std::string packing_parameters(const Case& c, std::uint64_t seed);
+}  // namespace grainwave

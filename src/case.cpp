@@ -1,0 +1,246 @@
+#include "grainwave/case.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "grainwave/lammps.hpp"
+
+namespace grainwave {
+
+namespace {
+
+std::string where(const std::string& file, const toml::node* node) {
+  std::ostringstream s;
+  s << file;
+  if (node && node->source().begin.line > 0) s << ":" << node->source().begin.line;
+  return s.str();
+}
+
+std::string show(const toml::node& node) {
+  std::ostringstream s;
+  if (node.is_string()) s << '"' << node.value<std::string>().value_or("") << '"';
+  else if (node.is_table()) s << "a table";
+  else if (node.is_array()) s << "an array";
+  else if (node.is_integer()) s << node.value<std::int64_t>().value();
+  else if (node.is_floating_point()) s << node.value<double>().value();
+  else if (node.is_boolean()) s << (node.value<bool>().value() ? "true" : "false");
+  else s << "a date/time";
+  return s.str();
+}
+
+/// One [section] of the case: typed getters that remember which keys were
+/// read, so that anything left over is reported as unknown.
+class Section {
+ public:
+  Section(const toml::table* t, std::string name, std::string file)
+      : table_(t), name_(std::move(name)), file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    const toml::node* node = table_ ? table_->get(key) : nullptr;
+    std::string value = node ? " = " + show(*node) : "";
+    throw CaseError(where(file_, node) + ": [" + name_ + "] " + key + value + ": " + what);
+  }
+
+  const toml::node* node(const std::string& key) {
+    known_.insert(key);
+    return table_ ? table_->get(key) : nullptr;
+  }
+  bool has(const std::string& key) const { return table_ && table_->contains(key); }
+
+  double number(const std::string& key, double fallback, double lo, double hi, const std::string& range) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_number()) fail(key, "must be a number (" + range + ")");
+    const double v = n->value<double>().value();
+    if (!(v >= lo && v <= hi) || !std::isfinite(v)) fail(key, "out of range; allowed: " + range);
+    return v;
+  }
+  double positive(const std::string& key, double fallback, const std::string& unit) {
+    const double v = number(key, fallback, 0.0, std::numeric_limits<double>::max(), "> 0 " + unit);
+    if (!(v > 0)) fail(key, "must be > 0 " + unit);
+    return v;
+  }
+  long integer(const std::string& key, long fallback, long lo, long hi) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_integer()) fail(key, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    const long v = long(n->value<std::int64_t>().value());
+    if (v < lo || v > hi) fail(key, "out of range; allowed: integers in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  }
+  bool boolean(const std::string& key, bool fallback) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_boolean()) fail(key, "must be true or false");
+    return n->value<bool>().value();
+  }
+  std::string string(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed = {}) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_string()) fail(key, "must be a string");
+    std::string v = n->value<std::string>().value();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      std::string list;
+      for (auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(key, "allowed: " + list);
+    }
+    return v;
+  }
+  std::vector<std::uint64_t> seeds(const std::string& key) {
+    const toml::node* n = node(key);
+    std::vector<std::uint64_t> out;
+    if (!n) return out;
+    if (!n->is_array()) fail(key, "must be an array of non-negative integers");
+    for (auto& e : *n->as_array()) {
+      if (!e.is_integer() || e.value<std::int64_t>().value() < 0) fail(key, "must be an array of non-negative integers");
+      out.push_back(std::uint64_t(e.value<std::int64_t>().value()));
+    }
+    if (out.empty()) fail(key, "must list at least one seed");
+    return out;
+  }
+  /// Refuse keys that no getter asked for.
+  void finish() const {
+    if (!table_) return;
+    for (auto&& [k, v] : *table_) {
+      const std::string key(k.str());
+      if (!known_.count(key)) {
+        std::string list;
+        for (auto& a : known_) list += (list.empty() ? "" : ", ") + a;
+        throw CaseError(where(file_, &v) + ": [" + name_ + "] unknown key '" + key + "' (allowed: " + list + ")");
+      }
+    }
+  }
+
+ private:
+  const toml::table* table_;
+  std::string name_, file_;
+  std::set<std::string> known_;
+};
+
+const toml::table* section_table(const toml::table& root, const std::string& name, const std::string& file) {
+  const toml::node* n = root.get(name);
+  if (!n) return nullptr;
+  if (!n->is_table()) throw CaseError(where(file, n) + ": '" + name + "' must be a [" + name + "] section");
+  return n->as_table();
+}
+
+}  // namespace
+
+Case parse_case(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
+    throw CaseError(s.str());
+  }
+  static const std::set<std::string> sections{"case", "packing", "contact", "relax"};
+  for (auto&& [k, v] : root) {
+    if (!sections.count(std::string(k.str())))
+      throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
+                      "] (allowed: case, packing, contact, relax)");
+  }
+
+  Case c;
+  c.path = path;
+  c.name = std::filesystem::path(path).stem().string();
+
+  Section meta(section_table(root, "case", path), "case", path);
+  c.name = meta.string("name", c.name);
+  c.description = meta.string("description", "");
+  meta.finish();
+
+  Section pk(section_table(root, "packing", path), "packing", path);
+  FccSpec& f = c.packing.fcc;
+  f.nx = int(pk.integer("nx", f.nx, 3, 100000));
+  f.ny = int(pk.integer("ny", f.ny, 3, 100000));
+  f.nz = int(pk.integer("nz", f.nz, 1, 10000000));
+  f.radius = pk.positive("radius_m", f.radius, "m");
+  f.density = pk.positive("density_kg_m3", f.density, "kg/m^3");
+  f.overlap = pk.number("overlap_m", f.overlap, 0.0, 1e300, ">= 0 m and < radius_m");
+  if (f.overlap >= f.radius) pk.fail("overlap_m", "must be smaller than radius_m = " + std::to_string(f.radius) + " m");
+  if (pk.has("radius_spread_overlaps") && pk.has("radius_spread_m"))
+    pk.fail("radius_spread_m", "give either radius_spread_overlaps or radius_spread_m, not both");
+  const double da_over = pk.number("radius_spread_overlaps", 0.0, 0.0, 1e300, ">= 0 (Da in units of overlap_m)");
+  c.packing.radius_spread = pk.number("radius_spread_m", da_over * f.overlap, 0.0, 1e300, ">= 0 m");
+  if (c.packing.radius_spread >= f.radius)
+    pk.fail(pk.has("radius_spread_m") ? "radius_spread_m" : "radius_spread_overlaps",
+            "the radius spread Da = " + std::to_string(c.packing.radius_spread) +
+                " m must be smaller than radius_m (radii must stay positive)");
+  if (pk.has("seed") && pk.has("seeds")) pk.fail("seeds", "give either seed or seeds, not both");
+  if (pk.has("seeds")) c.packing.seeds = pk.seeds("seeds");
+  else c.packing.seeds = {std::uint64_t(pk.integer("seed", 1, 0, std::numeric_limits<long>::max()))};
+  c.packing.lammps_data = pk.string("lammps_data", "");
+  if (!c.packing.lammps_data.empty()) {
+    namespace fs = std::filesystem;
+    fs::path lp(c.packing.lammps_data);
+    if (lp.is_relative()) lp = fs::path(path).parent_path() / lp;
+    if (!fs::exists(lp)) pk.fail("lammps_data", "file not found: " + lp.string());
+    c.packing.lammps_data = lp.string();
+  }
+  pk.finish();
+
+  Section ct(section_table(root, "contact", path), "contact", path);
+  ContactLaw& law = c.contact;
+  const std::string model = ct.string("model", "linear", {"linear", "hertz"});
+  law.normal = normal_model_from_string(model);
+  law.k = ct.positive("k_N_m", law.k, "N/m");
+  law.k_hertz = ct.positive("k_hertz_N_m1_5", law.k_hertz, "N/m^1.5");
+  law.tangential = ct.boolean("tangential", false);
+  if (ct.has("kt_N_m") && ct.has("kt_over_k")) ct.fail("kt_over_k", "give either kt_N_m or kt_over_k, not both");
+  const double ratio = ct.positive("kt_over_k", 0.2, "(ratio)");
+  law.k_t = ct.positive("kt_N_m", ratio * law.k, "N/m");
+  law.mu = ct.number("mu", law.mu, 0.0, 1e300, ">= 0");
+  ct.finish();
+
+  Section rx(section_table(root, "relax", path), "relax", path);
+  const std::string method = rx.string("method", "auto", {"auto", "newton", "fire"});
+  c.relax.method = relax_method_from_string(method);
+  if (c.relax.method == RelaxMethod::newton && law.tangential)
+    rx.fail("method", "Newton needs an energy; with tangential = true use \"fire\" or \"auto\"");
+  c.relax.force_tolerance = rx.number("force_tolerance", 1e-10, 1e-15, 1.0, "in [1e-15, 1] (relative to the mean contact force)");
+  c.relax.max_steps = rx.integer("max_steps", c.relax.max_steps, 1, 1000000000);
+  c.skin = rx.number("skin_m", 0.05 * f.radius, 0.0, f.radius, "in [0, radius_m] m");
+  rx.finish();
+  return c;
+}
+
+Case load_case(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CaseError(path + ": cannot open case file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return parse_case(buf.str(), path);
+}
+
+Packing make_packing(const Case& c, std::uint64_t seed) {
+  if (!c.packing.lammps_data.empty()) return read_lammps_data(c.packing.lammps_data, c.packing.fcc);
+  Packing p = make_fcc(c.packing.fcc);
+  if (c.packing.radius_spread > 0) randomise_radii(p, c.packing.radius_spread, seed);
+  return p;
+}
+
+}  // namespace grainwave
+
+namespace grainwave {
+std::string packing_parameters(const Case& c, std::uint64_t seed) {
+  std::ostringstream s;
+  s.precision(17);
+  const FccSpec& f = c.packing.fcc;
+  s << "fcc nx=" << f.nx << " ny=" << f.ny << " nz=" << f.nz << " radius_m=" << f.radius
+    << " density_kg_m3=" << f.density << " overlap_m=" << f.overlap << "; radius_spread_m=" << c.packing.radius_spread
+    << " seed=" << seed << " generator=" << Random::name << "; lammps_data=" << c.packing.lammps_data
+    << "; contact model=" << to_string(c.contact.normal) << " k_N_m=" << c.contact.k
+    << " k_hertz=" << c.contact.k_hertz << " tangential=" << c.contact.tangential << " kt_N_m=" << c.contact.k_t
+    << " mu=" << c.contact.mu << "; relax method=" << to_string(c.relax.method)
+    << " force_tolerance=" << c.relax.force_tolerance;
+  return s.str();
+}
+}  // namespace grainwave
