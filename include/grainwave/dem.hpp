@@ -1,0 +1,207 @@
+#pragma once
+// Time-domain route: discrete element integration of a packing with a wave
+// source and a recorder (PHYSICS.md sections 2 and 5).
+//
+// Integrator.  Velocity Verlet for translations and rotations of spheres
+// (I omega' = torque), no damping.  One step of length tau from time t:
+//   v   += F/m tau/2,  w += T/I tau/2        (half kick, forces at t)
+//   u   += v tau                              (drift; driven wall set to u_wall(t + tau))
+//   F, T = forces at t + tau; the tangential springs advance by the half-step
+//          relative velocity, xi += P v_rel(t + tau/2) tau, which is exactly
+//          the central difference of the contact-point displacement
+//   v   += F/m tau/2,  w += T/I tau/2        (half kick, forces at t + tau)
+// Contact forces come from ContactLaw (normal_response, tangential_response,
+// rotate_spring), evaluated over the pairs of a Verlet list with skin
+// (ContactList::build when a particle moved more than skin/2), so contacts
+// may open and close (clapping).  The force loop is a specialised copy of
+// compute_forces: structure of arrays, the constant minimum-image reference
+// separation of each pair precomputed, the contact model a template
+// parameter, the same inline ContactLaw kernels; `dem_forces` exposes it so a
+// test can compare it with compute_forces.
+//
+// Sampling at exact times.  Samples are taken at t_s = s * record_interval
+// (s = 0, 1, ...) whatever dt is: a step of the regular grid t_n = n dt that
+// contains a sample time is split there into two Verlet steps (t_n -> t_s ->
+// t_n+1).  Every sample is then a true integrator state (positions, velocities,
+// forces, springs, energy all consistent at t_s) rather than an interpolation,
+// so stress, energy and clapping counts at a sample obey the same invariants
+// as at any step, and the grid of regular steps is not shifted by the
+// recording.  Cost: one extra force evaluation per sample that does not fall
+// on a grid time (none when dt divides the interval).
+//
+// Units SI throughout.  Layer arrays have n_layers = nz + 2 entries (layer 0 =
+// bottom wall, the source side; 1..nz mobile; nz+1 top wall).
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "grainwave/contacts.hpp"
+
+namespace grainwave {
+
+/// Direction of the source motion: P = along z (compressional), S = along x (shear).
+enum class Polarisation { p, s };
+std::string to_string(Polarisation p);
+Polarisation polarisation_from_string(const std::string& s);  ///< "p" or "s"; throws std::invalid_argument
+
+enum class SourceKind {
+  velocity_pulse,  ///< the paper's source: every particle of `layer` gets velocity v at t = 0
+  tone_burst,      ///< the fixed bottom layer (layer 0) moves as A w(t) sin(2 pi f t), w = Hann window over `cycles` periods
+};
+std::string to_string(SourceKind k);
+SourceKind source_kind_from_string(const std::string& s);  ///< "pulse" or "tone"; throws std::invalid_argument
+
+struct SourceOptions {
+  SourceKind kind = SourceKind::velocity_pulse;
+  Polarisation polarisation = Polarisation::p;
+  double velocity = 0.01;    ///< pulse velocity [m/s] (paper: 0.01)
+  int layer = 1;             ///< pulse: the layer that gets the velocity (paper: 1, next to the bottom wall)
+  double frequency = 10e3;   ///< tone burst frequency f [Hz], > 0
+  double amplitude = 1e-8;   ///< tone burst displacement amplitude A [m] (keep << delta_bar)
+  double cycles = 5.0;       ///< tone burst length in periods (Hann window length cycles / f), > 0
+};
+
+struct PulseOptions {
+  SourceOptions source;
+  double dt = 0.0;              ///< time step [s]; 0 -> tc / dt_divisor (tc = pi sqrt(m/(2 k_n)), mean mobile mass and mean overlap)
+  double dt_divisor = 50.0;     ///< default dt = tc / dt_divisor (paper: 50)
+  double duration = 1.5e-3;     ///< simulated time T [s] (paper: 1.5e-3)
+  double record_interval = 1e-6;  ///< sampling interval [s] (paper: 1e-6); samples at s * interval, s = 0..floor(T/interval)
+  bool record = true;           ///< false: no samples (benchmarks); blow-up still checked every check_steps steps
+  long check_steps = 1000;      ///< without recording: energy/NaN check every this many steps
+  double skin = 0.05e-3;        ///< Verlet-list skin [m] (rebuild when a particle moved more than skin/2)
+  double stability_margin = 0.9;  ///< refuse dt >= margin * 2 / w_max_estimate; in (0, 1]
+  bool check_stability = true;  ///< false: skip the refusal (only for tests that provoke a blow-up)
+  double energy_tolerance = 0.2;  ///< stop when |E - E0 - W_source| > tolerance x (injected energy)
+  bool reference_forces = false;  ///< use compute_forces instead of the specialised loop (tests; slower)
+};
+
+/// Recorded signals.  Row-major arrays: [n_samples][n_layers] means
+/// value(s, l) = array[s * n_layers + l].
+struct PulseResult {
+  std::size_t n_samples = 0;
+  int n_layers = 0;                  ///< nz + 2
+  double record_interval = 0.0;      ///< [s]
+  double layer_spacing = 0.0;        ///< h [m]
+  std::vector<double> time;          ///< sample times s * interval [s], [n_samples]
+  std::vector<double> sigma_zz;      ///< layer stress [Pa], compression > 0, [n_samples][n_layers]
+  std::vector<double> sigma_xz;      ///< [Pa], [n_samples][n_layers]
+  std::vector<double> u_z, u_x;      ///< mean displacement of the layer [m], [n_samples][n_layers]
+  std::vector<double> v_z, v_x;      ///< mean velocity of the layer [m/s], [n_samples][n_layers]
+  std::vector<double> sigma_zz_static, sigma_xz_static;  ///< stress before the source acts [Pa], [n_layers]
+  std::vector<double> kinetic;       ///< translational + rotational kinetic energy of mobile particles [J], [n_samples]
+  std::vector<double> potential;     ///< elastic energy of all contacts [J], [n_samples]
+  std::vector<double> source_work;   ///< work done by the driven wall since t = 0 [J], [n_samples]
+  std::vector<std::int64_t> opened;  ///< contacts that opened since the previous sample, [n_samples]
+  std::vector<std::int64_t> closed;  ///< contacts that closed since the previous sample, [n_samples]
+  std::int64_t clapping_contacts = 0;  ///< distinct pairs that opened or closed at least once
+  std::int64_t contacts_initial = 0;   ///< touching pairs at t = 0
+
+  double dt = 0.0;              ///< regular time step [s]
+  double tc = 0.0;              ///< contact duration used for the default dt [s]
+  double dt_limit = 0.0;        ///< largest accepted dt, margin * 2 / w_max_estimate [s]
+  double omega_max_estimate = 0.0;  ///< Gershgorin upper bound of the highest angular frequency [rad/s]
+  double injected_energy = 0.0; ///< kinetic energy given by the pulse, or the largest |source work| [J]
+  double max_energy_error = 0.0;  ///< max over samples of |E - E0 - W| / injected energy
+  long steps = 0;               ///< regular steps of length dt
+  long force_evaluations = 0;   ///< including split steps at sample times
+  long rebuilds = 0;            ///< Verlet-list rebuilds during the run
+  std::size_t particles = 0;
+  bool completed = false;       ///< false: stopped early (blow-up); `message` says why, arrays hold what was recorded
+  std::string message;
+  double seconds = 0.0;         ///< wall time of the integration
+
+  double at(const std::vector<double>& a, std::size_t s, int l) const { return a[s * n_layers + l]; }
+};
+
+/// Run the source on a copy of the packing (the packing should be in static
+/// equilibrium) and record.  `contacts`, if given, supplies the tangential
+/// springs of the relaxed state (frictional packings); otherwise springs start
+/// at zero.  Throws std::invalid_argument for bad options, including a dt
+/// beyond the stability limit (the message states the limit).  Does not throw
+/// on a blow-up: result.completed is false and result.message says why.
+PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const PulseOptions& options,
+                      const ContactList* contacts = nullptr);
+
+/// Write every array of `result` (datasets named as the members, with units)
+/// plus string `metadata` as root attributes to an HDF5 file (atomic).
+void write_pulse_h5(const std::string& path, const PulseResult& result,
+                    const std::map<std::string, std::string>& metadata = {});
+
+/// Upper bound of the highest angular frequency of the linearised packing
+/// [rad/s]: Gershgorin bound max_r sum_c |K_rc| / sqrt(M_r M_c) of the
+/// mass-normalised dynamical matrix of the touching contacts (translations,
+/// and rotations when law.tangential; prestress term included by modulus;
+/// fixed particles removed).  Verlet is stable for dt < 2 / w_max.
+double omega_max_estimate(const Packing& p, const ContactLaw& law, const ContactList& contacts);
+
+/// Contact duration tc = pi sqrt(m/(2 k_n)) of the mean mobile particle at the
+/// mean overlap of the touching contacts [s].
+double contact_duration(const Packing& p, const ContactLaw& law, const ContactList& contacts);
+
+/// Same result as compute_forces(p, law, contacts, out, rates) (forces,
+/// torques, energy, contacts, sliding, normal_force_sum; springs and touching
+/// flags updated), computed by the DEM's specialised force loop.
+void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, ForceField& out,
+                const SpringRates* rates = nullptr);
+
+/// The integrator on its own (run_pulse uses it).  Holds a copy of the
+/// packing; positions, velocities and springs live in arrays inside.
+class Dem {
+ public:
+  /// dt [s] > 0.  Builds the contact list (skin [m]) and the initial forces
+  /// (springs as stored in `contacts`, if given, else zero).
+  Dem(const Packing& packing, const ContactLaw& law, double dt, double skin,
+      bool reference_forces = false, const ContactList* contacts = nullptr);
+  ~Dem();
+  Dem(const Dem&) = delete;
+  Dem& operator=(const Dem&) = delete;
+
+  double dt() const { return dt_; }
+  double time() const { return t_; }
+  std::size_t size() const;
+
+  void set_velocity(std::size_t i, const Vec3& v);
+  void set_angular_velocity(std::size_t i, const Vec3& w);
+  /// Prescribed displacement u(t) [m] of the given fixed particles (the
+  /// others stay put); the function is called once per step.
+  void drive(std::vector<std::uint32_t> particles, std::function<Vec3(double)> displacement);
+
+  /// One Verlet step of length tau (0 < tau <= dt).  With record, the force
+  /// evaluation at the end also accumulates energy and layer stress.
+  void advance(double tau, bool record = false);
+  /// Advance to time t_end with regular steps of dt (the last one shortened).
+  void run_to(double t_end);
+
+  Vec3 displacement(std::size_t i) const;
+  Vec3 velocity(std::size_t i) const;
+  Vec3 angular_velocity(std::size_t i) const;
+  Vec3 force(std::size_t i) const;
+  Vec3 torque(std::size_t i) const;
+  /// Evaluated at the end of the last advance(..., record = true) (or at construction).
+  double potential_energy() const;
+  double kinetic_energy() const;   ///< mobile particles, translation + rotation [J]
+  double source_work() const;      ///< work done by the driven particles since t = 0 [J]
+  /// Layer stress of the last recorded evaluation [Pa], [n_layers] (analyse_structure convention).
+  const std::vector<double>& sigma_zz() const;
+  const std::vector<double>& sigma_xz() const;
+  std::int64_t opened() const;     ///< contact openings since construction
+  std::int64_t closed() const;     ///< contact closings since construction
+  std::int64_t clapping_contacts() const;
+  std::int64_t touching() const;   ///< touching pairs at the last evaluation
+  long force_evaluations() const;
+  long rebuilds() const;
+  /// Copy of the packing with the current displacements (springs in `contacts` if given).
+  Packing packing(ContactList* contacts = nullptr) const;
+
+ private:
+  friend PulseResult run_pulse(const Packing&, const ContactLaw&, const PulseOptions&, const ContactList*);
+  friend void dem_forces(const Packing&, const ContactLaw&, ContactList&, ForceField&, const SpringRates*);
+  struct Impl;
+  Impl* impl_;
+  double dt_, t_ = 0.0;
+};
+
+}  // namespace grainwave

@@ -1,0 +1,777 @@
+#include "grainwave/dem.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "grainwave/h5.hpp"
+
+namespace grainwave {
+
+std::string to_string(Polarisation p) { return p == Polarisation::p ? "p" : "s"; }
+Polarisation polarisation_from_string(const std::string& s) {
+  if (s == "p" || s == "P") return Polarisation::p;
+  if (s == "s" || s == "S") return Polarisation::s;
+  throw std::invalid_argument("unknown polarisation '" + s + "' (allowed: p, s)");
+}
+std::string to_string(SourceKind k) { return k == SourceKind::velocity_pulse ? "pulse" : "tone"; }
+SourceKind source_kind_from_string(const std::string& s) {
+  if (s == "pulse") return SourceKind::velocity_pulse;
+  if (s == "tone") return SourceKind::tone_burst;
+  throw std::invalid_argument("unknown source '" + s + "' (allowed: pulse, tone)");
+}
+
+namespace {
+
+std::uint64_t pair_key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t(i) << 32) | j; }
+
+std::string num(double x) {
+  std::ostringstream o;
+  o.precision(6);
+  o << x;
+  return o.str();
+}
+
+}  // namespace
+
+double omega_max_estimate(const Packing& p, const ContactLaw& law, const ContactList& cl) {
+  const std::size_t n = p.size();
+  const bool rot = law.tangential;
+  const int per = rot ? 6 : 3;
+  std::vector<double> rowsum(n * per, 0.0);
+  // DOF order per contact: u_i (0-2), th_i (3-5), u_j (6-8), th_j (9-11).
+  using Mat312 = Eigen::Matrix<double, 3, 12>;
+  using Mat12 = Eigen::Matrix<double, 12, 12>;
+  for (const Pair& pr : cl.pairs) {
+    const std::uint32_t i = pr.i, j = pr.j;
+    const Vec3 d = p.separation(i, j);
+    const double r = d.norm();
+    const double delta = p.radius[i] + p.radius[j] - r;
+    if (delta <= 0.0) continue;
+    const Vec3 nv = d / r;
+    const NormalResponse nr = law.normal_response(delta);
+    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - nv * nv.transpose();
+    Eigen::Matrix3d S = nr.stiffness * nv * nv.transpose();
+    if (rot) S += law.k_t * P;
+    const Eigen::Matrix3d G = -(nr.force / r) * P;
+    Eigen::Matrix3d N;  // [n]x: D = u_j - u_i + [n]x (a_i th_i + a_j th_j)
+    N << 0, -nv.z(), nv.y(), nv.z(), 0, -nv.x(), -nv.y(), nv.x(), 0;
+    Mat312 B = Mat312::Zero();
+    B.block<3, 3>(0, 0) = -Eigen::Matrix3d::Identity();
+    B.block<3, 3>(0, 6) = Eigen::Matrix3d::Identity();
+    const Mat312 Bt = B;
+    if (rot) {
+      B.block<3, 3>(0, 3) = p.radius[i] * N;
+      B.block<3, 3>(0, 9) = p.radius[j] * N;
+    }
+    const Mat12 K = B.transpose() * S * B + Bt.transpose() * G * Bt;
+    const std::uint32_t who[2] = {i, j};
+    auto used = [&](int a) { return !p.fixed[who[a / 6]] && (rot || (a % 6) < 3); };
+    auto mass_of = [&](int a) { return (a % 6) < 3 ? p.mass[who[a / 6]] : p.inertia[who[a / 6]]; };
+    for (int a = 0; a < 12; ++a) {
+      if (!used(a)) continue;
+      double s = 0.0;
+      for (int b = 0; b < 12; ++b)
+        if (used(b)) s += std::abs(K(a, b)) / std::sqrt(mass_of(a) * mass_of(b));
+      rowsum[std::size_t(who[a / 6]) * per + (a % 6)] += s;
+    }
+  }
+  double m = 0.0;
+  for (double s : rowsum) m = std::max(m, s);
+  return std::sqrt(m);
+}
+
+double contact_duration(const Packing& p, const ContactLaw& law, const ContactList& cl) {
+  double msum = 0.0;
+  std::size_t nm = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.fixed[i]) {
+      msum += p.mass[i];
+      ++nm;
+    }
+  double dsum = 0.0;
+  std::size_t nc = 0;
+  for (const Pair& pr : cl.pairs) {
+    const double delta = p.radius[pr.i] + p.radius[pr.j] - p.separation(pr.i, pr.j).norm();
+    if (delta > 0.0) {
+      dsum += delta;
+      ++nc;
+    }
+  }
+  if (nm == 0 || nc == 0) throw std::invalid_argument("contact duration: the packing has no mobile particle or no contact");
+  return law.contact_duration(msum / nm, dsum / nc);
+}
+
+// ---------------------------------------------------------------------------
+// The integrator state, structure of arrays.
+
+struct Dem::Impl {
+  Impl(const Packing& packing, const ContactLaw& contact_law, ContactList list)
+      : p(packing), law(contact_law), cl(std::move(list)) {}
+  Packing p;
+  ContactLaw law;
+  ContactList cl;
+  bool reference = false;
+  std::size_t n = 0;
+  int n_layers = 0;
+  double inv_volume = 0.0;
+
+  // particles
+  std::vector<double> ux, uy, uz, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+  std::vector<double> inv_m, inv_I, move;  // move = 1 mobile, 0 fixed
+  std::vector<double> ubx, uby, ubz;       // displacement at the last list build
+  // pairs
+  std::vector<std::uint32_t> pi, pj;
+  std::vector<double> d0x, d0y, d0z, rsum, ai, aj;
+  std::vector<int> li, lj;
+  std::vector<std::uint8_t> touch, ever;
+  std::vector<double> xix, xiy, xiz;
+  // results of the last evaluation
+  double energy = 0.0, normal_force_sum = 0.0;
+  std::int64_t contacts = 0, sliding = 0;
+  std::vector<double> szz, sxz;
+  std::int64_t opened = 0, closed = 0;
+  long evaluations = 0, rebuilds = 0;
+  // driven particles
+  std::vector<std::uint32_t> driven;
+  std::function<Vec3(double)> drive_u;
+  double work = 0.0;
+
+  void load_pairs();
+  void rebuild();
+  void sync_packing();
+  void evaluate(double tau, bool record);
+  template <NormalModel M, bool Tang, bool Rec>
+  void kernel(double tau);
+  void reference_kernel(double tau, bool record);
+  double kinetic() const;
+};
+
+void Dem::Impl::load_pairs() {
+  const std::size_t m = cl.pairs.size();
+  pi.resize(m); pj.resize(m);
+  d0x.resize(m); d0y.resize(m); d0z.resize(m);
+  rsum.resize(m); ai.resize(m); aj.resize(m);
+  li.resize(m); lj.resize(m);
+  xix.resize(m); xiy.resize(m); xiz.resize(m);
+  for (std::size_t c = 0; c < m; ++c) {
+    const std::uint32_t i = cl.pairs[c].i, j = cl.pairs[c].j;
+    pi[c] = i;
+    pj[c] = j;
+    // The same expression as Packing::separation, split into its constant part.
+    const Vec3 d0 = p.box.minimum_image(p.ref[j] - p.ref[i]);
+    d0x[c] = d0.x(); d0y[c] = d0.y(); d0z[c] = d0.z();
+    rsum[c] = p.radius[i] + p.radius[j];
+    ai[c] = p.radius[i];
+    aj[c] = p.radius[j];
+    li[c] = (p.layer[i] >= 0 && p.layer[i] < n_layers) ? p.layer[i] : -1;
+    lj[c] = (p.layer[j] >= 0 && p.layer[j] < n_layers) ? p.layer[j] : -1;
+    const Vec3 xi = c < cl.xi.size() ? cl.xi[c] : Vec3::Zero();
+    xix[c] = xi.x(); xiy[c] = xi.y(); xiz[c] = xi.z();
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    ubx[i] = ux[i]; uby[i] = uy[i]; ubz[i] = uz[i];
+  }
+}
+
+void Dem::Impl::sync_packing() {
+  for (std::size_t i = 0; i < n; ++i) p.u[i] = Vec3(ux[i], uy[i], uz[i]);
+  cl.xi.resize(pi.size());
+  for (std::size_t c = 0; c < pi.size(); ++c) cl.xi[c] = Vec3(xix[c], xiy[c], xiz[c]);
+}
+
+void Dem::Impl::rebuild() {
+  sync_packing();
+  std::unordered_map<std::uint64_t, std::uint8_t> state;
+  for (std::size_t c = 0; c < pi.size(); ++c)
+    if (touch[c] || ever[c]) state.emplace(pair_key(pi[c], pj[c]), std::uint8_t(touch[c] | (ever[c] << 1)));
+  cl.build(p);
+  load_pairs();
+  touch.assign(pi.size(), 0);
+  ever.assign(pi.size(), 0);
+  for (std::size_t c = 0; c < pi.size(); ++c) {
+    auto it = state.find(pair_key(pi[c], pj[c]));
+    if (it != state.end()) {
+      touch[c] = it->second & 1;
+      ever[c] = (it->second >> 1) & 1;
+    }
+  }
+  ++rebuilds;
+}
+
+template <NormalModel M, bool Tang, bool Rec>
+void Dem::Impl::kernel(double tau) {
+  // A local copy with the model fixed at compile time: the ContactLaw kernels
+  // are inlined and their branches on the model fold away.
+  ContactLaw L = law;
+  L.normal = M;
+  L.tangential = Tang;
+  std::fill(fx.begin(), fx.end(), 0.0);
+  std::fill(fy.begin(), fy.end(), 0.0);
+  std::fill(fz.begin(), fz.end(), 0.0);
+  if constexpr (Tang) {
+    std::fill(tx.begin(), tx.end(), 0.0);
+    std::fill(ty.begin(), ty.end(), 0.0);
+    std::fill(tz.begin(), tz.end(), 0.0);
+  }
+  double e = 0.0, fsum = 0.0;
+  std::int64_t ncont = 0, nslide = 0, nopen = 0, nclose = 0;
+  if constexpr (Rec) {
+    std::fill(szz.begin(), szz.end(), 0.0);
+    std::fill(sxz.begin(), sxz.end(), 0.0);
+  }
+  const std::size_t m = pi.size();
+  const std::uint32_t* __restrict I = pi.data();
+  const std::uint32_t* __restrict J = pj.data();
+  double* __restrict Fx = fx.data();
+  double* __restrict Fy = fy.data();
+  double* __restrict Fz = fz.data();
+  const double* __restrict Ux = ux.data();
+  const double* __restrict Uy = uy.data();
+  const double* __restrict Uz = uz.data();
+  for (std::size_t c = 0; c < m; ++c) {
+    const std::uint32_t i = I[c], j = J[c];
+    const double dx = d0x[c] + (Ux[j] - Ux[i]);
+    const double dy = d0y[c] + (Uy[j] - Uy[i]);
+    const double dz = d0z[c] + (Uz[j] - Uz[i]);
+    const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double delta = rsum[c] - r;
+    const std::uint8_t now = delta > 0.0;
+    const std::uint8_t before = touch[c];
+    nopen += before & (now ^ 1);
+    nclose += now & (before ^ 1);
+    ever[c] |= before ^ now;
+    touch[c] = now;
+    if (!now) {
+      if constexpr (Tang) xix[c] = xiy[c] = xiz[c] = 0.0;
+      continue;
+    }
+    const double inv_r = 1.0 / r;
+    const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
+    const NormalResponse nr = L.normal_response(delta);
+    double fjx = nr.force * nx, fjy = nr.force * ny, fjz = nr.force * nz;
+    if constexpr (Rec) {
+      e += nr.energy;
+      fsum += nr.force;
+      ++ncont;
+    }
+    if constexpr (Tang) {
+      const Vec3 nrm(nx, ny, nz);
+      Vec3 xi(xix[c], xiy[c], xiz[c]);
+      rotate_spring(xi, nrm);
+      const Vec3 wsum(ai[c] * wx[i] + aj[c] * wx[j], ai[c] * wy[i] + aj[c] * wy[j], ai[c] * wz[i] + aj[c] * wz[j]);
+      const Vec3 v = Vec3(vx[j] - vx[i], vy[j] - vy[i], vz[j] - vz[i]) - wsum.cross(nrm);
+      xi += (v - nrm * nrm.dot(v)) * tau;
+      const TangentialResponse tr = L.tangential_response(xi, nr.force);
+      xix[c] = xi.x(); xiy[c] = xi.y(); xiz[c] = xi.z();
+      fjx += tr.force_on_j.x();
+      fjy += tr.force_on_j.y();
+      fjz += tr.force_on_j.z();
+      const Vec3 ti = (ai[c] * nrm).cross(-tr.force_on_j);
+      const Vec3 tj = (-aj[c] * nrm).cross(tr.force_on_j);
+      tx[i] += ti.x(); ty[i] += ti.y(); tz[i] += ti.z();
+      tx[j] += tj.x(); ty[j] += tj.y(); tz[j] += tj.z();
+      if constexpr (Rec) {
+        e += tr.energy;
+        nslide += tr.sliding;
+      }
+    }
+    Fx[j] += fjx; Fy[j] += fjy; Fz[j] += fjz;
+    Fx[i] -= fjx; Fy[i] -= fjy; Fz[i] -= fjz;
+    if constexpr (Rec) {
+      const double szz_c = 0.5 * fjz * dz * inv_volume, sxz_c = 0.5 * fjx * dz * inv_volume;
+      if (li[c] >= 0) { szz[li[c]] += szz_c; sxz[li[c]] += sxz_c; }
+      if (lj[c] >= 0) { szz[lj[c]] += szz_c; sxz[lj[c]] += sxz_c; }
+    }
+  }
+  opened += nopen;
+  closed += nclose;
+  if constexpr (Rec) {
+    energy = e;
+    normal_force_sum = fsum;
+    contacts = ncont;
+    sliding = nslide;
+  }
+}
+
+void Dem::Impl::reference_kernel(double tau, bool record) {
+  sync_packing();
+  cl.touching.assign(pi.size(), 0);
+  std::vector<Vec3> v(n), w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    v[i] = Vec3(vx[i], vy[i], vz[i]);
+    w[i] = Vec3(wx[i], wy[i], wz[i]);
+  }
+  const SpringRates rates{v, w, tau};
+  ForceField ff;
+  compute_forces(p, law, cl, ff, &rates);
+  for (std::size_t i = 0; i < n; ++i) {
+    fx[i] = ff.force[i].x(); fy[i] = ff.force[i].y(); fz[i] = ff.force[i].z();
+    tx[i] = ff.torque[i].x(); ty[i] = ff.torque[i].y(); tz[i] = ff.torque[i].z();
+  }
+  for (std::size_t c = 0; c < pi.size(); ++c) {
+    const std::uint8_t now = cl.touching[c], before = touch[c];
+    opened += before & (now ^ 1);
+    closed += now & (before ^ 1);
+    ever[c] |= before ^ now;
+    touch[c] = now;
+    xix[c] = cl.xi[c].x(); xiy[c] = cl.xi[c].y(); xiz[c] = cl.xi[c].z();
+  }
+  energy = ff.energy;
+  normal_force_sum = ff.normal_force_sum;
+  contacts = std::int64_t(ff.contacts);
+  sliding = std::int64_t(ff.sliding);
+  if (record) {
+    // Layer stress exactly as analyse_structure computes it.
+    std::fill(szz.begin(), szz.end(), 0.0);
+    std::fill(sxz.begin(), sxz.end(), 0.0);
+    for (std::size_t c = 0; c < pi.size(); ++c) {
+      if (!touch[c]) continue;
+      const Vec3 d = p.separation(pi[c], pj[c]);
+      const double r = d.norm();
+      Vec3 fj = law.normal_response(rsum[c] - r).force * (d / r);
+      if (law.tangential) fj += -law.k_t * cl.xi[c];
+      for (int l : {li[c], lj[c]}) {
+        if (l < 0) continue;
+        szz[l] += 0.5 * fj.z() * d.z() * inv_volume;
+        sxz[l] += 0.5 * fj.x() * d.z() * inv_volume;
+      }
+    }
+  }
+}
+
+void Dem::Impl::evaluate(double tau, bool record) {
+  ++evaluations;
+  if (reference) return reference_kernel(tau, record);
+  const bool lin = law.normal == NormalModel::linear;
+  if (law.tangential) {
+    if (lin) record ? kernel<NormalModel::linear, true, true>(tau) : kernel<NormalModel::linear, true, false>(tau);
+    else record ? kernel<NormalModel::hertz, true, true>(tau) : kernel<NormalModel::hertz, true, false>(tau);
+  } else {
+    if (lin) record ? kernel<NormalModel::linear, false, true>(tau) : kernel<NormalModel::linear, false, false>(tau);
+    else record ? kernel<NormalModel::hertz, false, true>(tau) : kernel<NormalModel::hertz, false, false>(tau);
+  }
+}
+
+double Dem::Impl::kinetic() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (move[i] == 0.0) continue;
+    e += 0.5 * p.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    e += 0.5 * p.inertia[i] * (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]);
+  }
+  return e;
+}
+
+// ---------------------------------------------------------------------------
+
+Dem::Dem(const Packing& packing, const ContactLaw& law, double dt, double skin, bool reference_forces,
+         const ContactList* contacts)
+    : impl_(new Impl(packing, law, ContactList(skin))), dt_(dt) {
+  try {
+    law.validate();
+    if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("DEM: time step dt must be > 0 s, got " + num(dt));
+    if (!(skin >= 0.0)) throw std::invalid_argument("DEM: Verlet skin must be >= 0 m, got " + num(skin));
+    Impl& s = *impl_;
+    s.reference = reference_forces;
+    s.n = packing.size();
+    s.n_layers = packing.nz + 2;
+    s.inv_volume = 1.0 / (packing.box.lx * packing.box.ly * packing.layer_spacing);
+    const std::size_t n = s.n;
+    for (auto* a : {&s.ux, &s.uy, &s.uz, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx,
+                    &s.ty, &s.tz, &s.ubx, &s.uby, &s.ubz})
+      a->assign(n, 0.0);
+    s.inv_m.assign(n, 0.0);
+    s.inv_I.assign(n, 0.0);
+    s.move.assign(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      s.ux[i] = packing.u[i].x(); s.uy[i] = packing.u[i].y(); s.uz[i] = packing.u[i].z();
+      if (!packing.fixed[i]) {
+        s.inv_m[i] = 1.0 / packing.mass[i];
+        s.inv_I[i] = 1.0 / packing.inertia[i];
+        s.move[i] = 1.0;
+      }
+    }
+    s.szz.assign(s.n_layers, 0.0);
+    s.sxz.assign(s.n_layers, 0.0);
+    s.cl.build(s.p);
+    if (contacts && law.tangential) {
+      std::unordered_map<std::uint64_t, Vec3> hist;
+      for (std::size_t c = 0; c < contacts->pairs.size() && c < contacts->xi.size(); ++c)
+        hist.emplace(pair_key(contacts->pairs[c].i, contacts->pairs[c].j), contacts->xi[c]);
+      for (std::size_t c = 0; c < s.cl.pairs.size(); ++c) {
+        auto it = hist.find(pair_key(s.cl.pairs[c].i, s.cl.pairs[c].j));
+        if (it != hist.end()) s.cl.xi[c] = it->second;
+      }
+    }
+    s.load_pairs();
+    // Initial touching state, so that the first evaluation counts no clapping.
+    s.touch.assign(s.pi.size(), 0);
+    s.ever.assign(s.pi.size(), 0);
+    for (std::size_t c = 0; c < s.pi.size(); ++c)
+      s.touch[c] = s.rsum[c] - s.p.separation(s.pi[c], s.pj[c]).norm() > 0.0;
+    s.evaluate(0.0, true);
+    s.opened = s.closed = 0;
+    s.evaluations = 0;
+  } catch (...) {
+    delete impl_;
+    throw;
+  }
+}
+
+Dem::~Dem() { delete impl_; }
+
+std::size_t Dem::size() const { return impl_->n; }
+
+void Dem::set_velocity(std::size_t i, const Vec3& v) {
+  impl_->vx[i] = v.x(); impl_->vy[i] = v.y(); impl_->vz[i] = v.z();
+}
+void Dem::set_angular_velocity(std::size_t i, const Vec3& w) {
+  impl_->wx[i] = w.x(); impl_->wy[i] = w.y(); impl_->wz[i] = w.z();
+}
+
+void Dem::drive(std::vector<std::uint32_t> particles, std::function<Vec3(double)> displacement) {
+  for (auto i : particles)
+    if (!impl_->p.fixed[i]) throw std::invalid_argument("DEM: only fixed particles can be driven (particle " + std::to_string(i) + " is mobile)");
+  impl_->driven = std::move(particles);
+  impl_->drive_u = std::move(displacement);
+}
+
+void Dem::advance(double tau, bool record) {
+  Impl& s = *impl_;
+  const double h = 0.5 * tau;
+  const std::size_t n = s.n;
+  double dmax2 = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    s.vx[i] += s.fx[i] * s.inv_m[i] * h;
+    s.vy[i] += s.fy[i] * s.inv_m[i] * h;
+    s.vz[i] += s.fz[i] * s.inv_m[i] * h;
+    s.ux[i] += s.move[i] * s.vx[i] * tau;
+    s.uy[i] += s.move[i] * s.vy[i] * tau;
+    s.uz[i] += s.move[i] * s.vz[i] * tau;
+    const double ex = s.ux[i] - s.ubx[i], ey = s.uy[i] - s.uby[i], ez = s.uz[i] - s.ubz[i];
+    dmax2 = std::max(dmax2, ex * ex + ey * ey + ez * ez);
+  }
+  if (s.law.tangential)
+    for (std::size_t i = 0; i < n; ++i) {
+      s.wx[i] += s.tx[i] * s.inv_I[i] * h;
+      s.wy[i] += s.ty[i] * s.inv_I[i] * h;
+      s.wz[i] += s.tz[i] * s.inv_I[i] * h;
+    }
+  std::vector<Vec3> du;
+  if (!s.driven.empty()) {
+    const Vec3 target = s.drive_u(t_ + tau);
+    du.resize(s.driven.size());
+    for (std::size_t k = 0; k < s.driven.size(); ++k) {
+      const std::uint32_t i = s.driven[k];
+      du[k] = target - Vec3(s.ux[i], s.uy[i], s.uz[i]);
+      s.work -= 0.5 * Vec3(s.fx[i], s.fy[i], s.fz[i]).dot(du[k]);
+      s.ux[i] = target.x(); s.uy[i] = target.y(); s.uz[i] = target.z();
+      s.vx[i] = du[k].x() / tau; s.vy[i] = du[k].y() / tau; s.vz[i] = du[k].z() / tau;
+      const double ex = s.ux[i] - s.ubx[i], ey = s.uy[i] - s.uby[i], ez = s.uz[i] - s.ubz[i];
+      dmax2 = std::max(dmax2, ex * ex + ey * ey + ez * ez);
+    }
+  }
+  if (dmax2 > 0.25 * s.cl.skin() * s.cl.skin()) s.rebuild();
+  s.evaluate(tau, record);
+  for (std::size_t k = 0; k < s.driven.size(); ++k) {
+    const std::uint32_t i = s.driven[k];
+    s.work -= 0.5 * Vec3(s.fx[i], s.fy[i], s.fz[i]).dot(du[k]);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    s.vx[i] += s.fx[i] * s.inv_m[i] * h;
+    s.vy[i] += s.fy[i] * s.inv_m[i] * h;
+    s.vz[i] += s.fz[i] * s.inv_m[i] * h;
+  }
+  if (s.law.tangential)
+    for (std::size_t i = 0; i < n; ++i) {
+      s.wx[i] += s.tx[i] * s.inv_I[i] * h;
+      s.wy[i] += s.ty[i] * s.inv_I[i] * h;
+      s.wz[i] += s.tz[i] * s.inv_I[i] * h;
+    }
+  t_ += tau;
+}
+
+void Dem::run_to(double t_end) {
+  while (t_ < t_end - 1e-9 * dt_) advance(std::min(dt_, t_end - t_));
+}
+
+Vec3 Dem::displacement(std::size_t i) const { return Vec3(impl_->ux[i], impl_->uy[i], impl_->uz[i]); }
+Vec3 Dem::velocity(std::size_t i) const { return Vec3(impl_->vx[i], impl_->vy[i], impl_->vz[i]); }
+Vec3 Dem::angular_velocity(std::size_t i) const { return Vec3(impl_->wx[i], impl_->wy[i], impl_->wz[i]); }
+Vec3 Dem::force(std::size_t i) const { return Vec3(impl_->fx[i], impl_->fy[i], impl_->fz[i]); }
+Vec3 Dem::torque(std::size_t i) const { return Vec3(impl_->tx[i], impl_->ty[i], impl_->tz[i]); }
+double Dem::potential_energy() const { return impl_->energy; }
+double Dem::kinetic_energy() const { return impl_->kinetic(); }
+double Dem::source_work() const { return impl_->work; }
+const std::vector<double>& Dem::sigma_zz() const { return impl_->szz; }
+const std::vector<double>& Dem::sigma_xz() const { return impl_->sxz; }
+std::int64_t Dem::opened() const { return impl_->opened; }
+std::int64_t Dem::closed() const { return impl_->closed; }
+std::int64_t Dem::clapping_contacts() const {
+  std::int64_t c = 0;
+  for (auto e : impl_->ever) c += e;
+  return c;
+}
+std::int64_t Dem::touching() const {
+  std::int64_t c = 0;
+  for (auto e : impl_->touch) c += e;
+  return c;
+}
+long Dem::force_evaluations() const { return impl_->evaluations; }
+long Dem::rebuilds() const { return impl_->rebuilds; }
+
+Packing Dem::packing(ContactList* contacts) const {
+  impl_->sync_packing();
+  if (contacts) *contacts = impl_->cl;
+  return impl_->p;
+}
+
+// ---------------------------------------------------------------------------
+
+void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, ForceField& out,
+                const SpringRates* rates) {
+  // Integrator state set up from the packing and list as given (no rebuild).
+  Dem::Impl s(p, law, contacts);
+  s.n = p.size();
+  s.n_layers = p.nz + 2;
+  s.inv_volume = 1.0 / (p.box.lx * p.box.ly * p.layer_spacing);
+  const std::size_t n = s.n;
+  for (auto* a : {&s.ux, &s.uy, &s.uz, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty,
+                  &s.tz, &s.ubx, &s.uby, &s.ubz})
+    a->assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.ux[i] = p.u[i].x(); s.uy[i] = p.u[i].y(); s.uz[i] = p.u[i].z();
+    if (rates) {
+      s.vx[i] = rates->velocity[i].x(); s.vy[i] = rates->velocity[i].y(); s.vz[i] = rates->velocity[i].z();
+      s.wx[i] = rates->angular_velocity[i].x(); s.wy[i] = rates->angular_velocity[i].y();
+      s.wz[i] = rates->angular_velocity[i].z();
+    }
+  }
+  s.szz.assign(s.n_layers, 0.0);
+  s.sxz.assign(s.n_layers, 0.0);
+  s.load_pairs();
+  s.touch.assign(s.pi.size(), 0);
+  s.ever.assign(s.pi.size(), 0);
+  s.evaluate(rates ? rates->dt : 0.0, true);
+  out.force.assign(n, Vec3::Zero());
+  out.torque.assign(n, Vec3::Zero());
+  for (std::size_t i = 0; i < n; ++i) {
+    out.force[i] = Vec3(s.fx[i], s.fy[i], s.fz[i]);
+    out.torque[i] = Vec3(s.tx[i], s.ty[i], s.tz[i]);
+  }
+  out.energy = s.energy;
+  out.contacts = std::size_t(s.contacts);
+  out.sliding = std::size_t(s.sliding);
+  out.normal_force_sum = s.normal_force_sum;
+  contacts.touching = s.touch;
+  contacts.xi.resize(s.pi.size());
+  for (std::size_t c = 0; c < s.pi.size(); ++c) contacts.xi[c] = Vec3(s.xix[c], s.xiy[c], s.xiz[c]);
+}
+
+// ---------------------------------------------------------------------------
+
+PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const PulseOptions& o,
+                      const ContactList* contacts) {
+  auto bad = [](const std::string& what) { throw std::invalid_argument("pulse: " + what); };
+  law.validate();
+  const SourceOptions& src = o.source;
+  if (!(o.duration > 0.0)) bad("duration must be > 0 s, got " + num(o.duration));
+  if (o.record && !(o.record_interval > 0.0)) bad("record_interval must be > 0 s, got " + num(o.record_interval));
+  if (!(o.dt >= 0.0)) bad("dt must be >= 0 s (0 = default tc/dt_divisor), got " + num(o.dt));
+  if (o.dt == 0.0 && !(o.dt_divisor > 0.0)) bad("dt_divisor must be > 0, got " + num(o.dt_divisor));
+  if (!(o.stability_margin > 0.0 && o.stability_margin <= 1.0)) bad("stability_margin must be in (0, 1], got " + num(o.stability_margin));
+  if (!(o.energy_tolerance > 0.0)) bad("energy_tolerance must be > 0");
+  if (src.kind == SourceKind::velocity_pulse) {
+    if (src.layer < 1 || src.layer > packing.nz) bad("source layer must be a mobile layer 1.." + std::to_string(packing.nz) + ", got " + std::to_string(src.layer));
+    if (!std::isfinite(src.velocity)) bad("source velocity must be finite");
+  } else {
+    if (!(src.frequency > 0.0)) bad("tone burst frequency must be > 0 Hz, got " + num(src.frequency));
+    if (!(src.cycles > 0.0)) bad("tone burst cycles must be > 0, got " + num(src.cycles));
+    if (!std::isfinite(src.amplitude)) bad("tone burst amplitude must be finite");
+  }
+
+  PulseResult res;
+  res.n_layers = packing.nz + 2;
+  res.layer_spacing = packing.layer_spacing;
+  res.record_interval = o.record ? o.record_interval : 0.0;
+  res.particles = packing.size();
+
+  ContactList cl(o.skin);
+  cl.build(packing);
+  res.tc = contact_duration(packing, law, cl);
+  res.omega_max_estimate = omega_max_estimate(packing, law, cl);
+  res.dt_limit = o.stability_margin * 2.0 / res.omega_max_estimate;
+  res.dt = o.dt > 0.0 ? o.dt : res.tc / o.dt_divisor;
+  if (o.check_stability && !(res.dt < res.dt_limit))
+    bad("time step dt = " + num(res.dt) + " s is beyond the stability limit: velocity Verlet needs dt < 2/w_max, "
+        "with w_max <= " + num(res.omega_max_estimate) + " rad/s (Gershgorin bound) and margin " +
+        num(o.stability_margin) + " the limit is dt < " + num(res.dt_limit) + " s; use a smaller dt");
+
+  Dem dem(packing, law, res.dt, o.skin, o.reference_forces, contacts ? contacts : nullptr);
+  Dem::Impl& s = *dem.impl_;
+  res.sigma_zz_static = s.szz;
+  res.sigma_xz_static = s.sxz;
+  res.contacts_initial = dem.touching();
+
+  const Vec3 dir = src.polarisation == Polarisation::p ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
+  if (src.kind == SourceKind::velocity_pulse) {
+    for (std::size_t i = 0; i < packing.size(); ++i)
+      if (packing.layer[i] == src.layer && !packing.fixed[i]) dem.set_velocity(i, src.velocity * dir);
+  } else {
+    std::vector<std::uint32_t> wall;
+    for (std::size_t i = 0; i < packing.size(); ++i)
+      if (packing.layer[i] == 0 && packing.fixed[i]) wall.push_back(std::uint32_t(i));
+    if (wall.empty()) bad("tone burst: the packing has no fixed layer 0 to drive");
+    const double f = src.frequency, A = src.amplitude, tb = src.cycles / src.frequency;
+    const Vec3 u0 = packing.u[wall.front()];
+    dem.drive(wall, [=](double t) -> Vec3 {
+      if (t <= 0.0 || t >= tb) return u0;
+      const double w = std::sin(std::numbers::pi * t / tb);
+      return u0 + A * w * w * std::sin(2.0 * std::numbers::pi * f * t) * dir;
+    });
+    // All wall particles share one displacement; keep them in their own places.
+    std::vector<Vec3> base(wall.size());
+    for (std::size_t k = 0; k < wall.size(); ++k) base[k] = packing.u[wall[k]];
+    bool same = true;
+    for (const Vec3& b : base) same = same && b == u0;
+    if (!same) bad("tone burst: the wall particles must share one initial displacement");
+  }
+
+  const double E0 = dem.potential_energy() + dem.kinetic_energy();
+  const double ke0 = dem.kinetic_energy();
+  double wmax = 0.0;
+  std::int64_t open_prev = 0, close_prev = 0;
+  const int L = res.n_layers;
+  std::vector<double> cnt(L, 0.0);
+  for (std::size_t i = 0; i < packing.size(); ++i) cnt[packing.layer[i]] += 1.0;
+
+  auto check = [&](double t, double ke, double pe, double w) -> bool {
+    wmax = std::max(wmax, std::abs(w));
+    res.injected_energy = ke0 + wmax;
+    if (!std::isfinite(ke) || !std::isfinite(pe)) {
+      res.message = "blow-up at t = " + num(t) + " s: energy is not finite; reduce dt (now " + num(res.dt) + " s)";
+      return false;
+    }
+    if (res.injected_energy > 0.0) {
+      const double err = std::abs(ke + pe - E0 - w) / res.injected_energy;
+      res.max_energy_error = std::max(res.max_energy_error, err);
+      if (err > o.energy_tolerance) {
+        res.message = "blow-up at t = " + num(t) + " s: energy error |E - E0 - W| = " + num(err) +
+                      " x injected energy exceeds the tolerance " + num(o.energy_tolerance) + "; reduce dt (now " +
+                      num(res.dt) + " s)";
+        return false;
+      }
+    }
+    return true;
+  };
+  auto record = [&](double t) -> bool {
+    const double ke = dem.kinetic_energy(), pe = dem.potential_energy(), w = dem.source_work();
+    const bool ok = check(t, ke, pe, w);
+    if (!std::isfinite(ke) || !std::isfinite(pe)) return false;
+    res.time.push_back(t);
+    res.sigma_zz.insert(res.sigma_zz.end(), s.szz.begin(), s.szz.end());
+    res.sigma_xz.insert(res.sigma_xz.end(), s.sxz.begin(), s.sxz.end());
+    const std::size_t off = res.u_z.size();
+    for (auto* a : {&res.u_z, &res.u_x, &res.v_z, &res.v_x}) a->resize(off + L, 0.0);
+    for (std::size_t i = 0; i < s.n; ++i) {
+      const int l = s.p.layer[i];
+      res.u_z[off + l] += s.uz[i];
+      res.u_x[off + l] += s.ux[i];
+      res.v_z[off + l] += s.vz[i];
+      res.v_x[off + l] += s.vx[i];
+    }
+    for (int l = 0; l < L; ++l)
+      if (cnt[l] > 0)
+        for (auto* a : {&res.u_z, &res.u_x, &res.v_z, &res.v_x}) (*a)[off + l] /= cnt[l];
+    res.kinetic.push_back(ke);
+    res.potential.push_back(pe);
+    res.source_work.push_back(w);
+    res.opened.push_back(dem.opened() - open_prev);
+    res.closed.push_back(dem.closed() - close_prev);
+    open_prev = dem.opened();
+    close_prev = dem.closed();
+    ++res.n_samples;
+    return ok;
+  };
+
+  const auto start = std::chrono::steady_clock::now();
+  const double T = o.duration, dt = res.dt;
+  const long n_steps = long(std::ceil(T / dt - 1e-9));
+  const long n_samples = o.record ? long(std::floor(T / o.record_interval + 1e-9)) : -1;
+  const double eps = 1e-9 * dt;
+  bool ok = true;
+  if (o.record) ok = record(0.0);
+  long next = 1;  // next sample index
+  for (long step = 0; ok && step < n_steps; ++step) {
+    const double t_end = std::min(double(step + 1) * dt, T);
+    while (ok && next <= n_samples && double(next) * o.record_interval < t_end - eps) {
+      const double ts = double(next) * o.record_interval;
+      dem.advance(ts - dem.time(), true);
+      ok = record(ts);
+      ++next;
+    }
+    if (!ok) break;
+    const bool rec = next <= n_samples && std::abs(double(next) * o.record_interval - t_end) <= eps;
+    const bool chk = !o.record && o.check_steps > 0 && (step + 1) % o.check_steps == 0;
+    dem.advance(t_end - dem.time(), rec || chk || step + 1 == n_steps);
+    ++res.steps;
+    if (rec) {
+      ok = record(double(next) * o.record_interval);
+      ++next;
+    } else if (chk || step + 1 == n_steps) {
+      ok = check(dem.time(), dem.kinetic_energy(), dem.potential_energy(), dem.source_work());
+    }
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  res.completed = ok;
+  if (ok) res.message = "completed";
+  res.force_evaluations = dem.force_evaluations();
+  res.rebuilds = dem.rebuilds();
+  res.clapping_contacts = dem.clapping_contacts();
+  return res;
+}
+
+void write_pulse_h5(const std::string& path, const PulseResult& r, const std::map<std::string, std::string>& metadata) {
+  H5File f = H5File::create(path);
+  const std::size_t S = r.n_samples, L = std::size_t(r.n_layers);
+  f.write("time", r.time, {S}, "s");
+  f.write("sigma_zz", r.sigma_zz, {S, L}, "Pa");
+  f.write("sigma_xz", r.sigma_xz, {S, L}, "Pa");
+  f.write("u_z", r.u_z, {S, L}, "m");
+  f.write("u_x", r.u_x, {S, L}, "m");
+  f.write("v_z", r.v_z, {S, L}, "m/s");
+  f.write("v_x", r.v_x, {S, L}, "m/s");
+  f.write("sigma_zz_static", r.sigma_zz_static, {L}, "Pa");
+  f.write("sigma_xz_static", r.sigma_xz_static, {L}, "Pa");
+  f.write("kinetic", r.kinetic, {S}, "J");
+  f.write("potential", r.potential, {S}, "J");
+  f.write("source_work", r.source_work, {S}, "J");
+  f.write("opened", r.opened, {S}, "1");
+  f.write("closed", r.closed, {S}, "1");
+  f.write_scalar("dt", r.dt, "s");
+  f.write_scalar("tc", r.tc, "s");
+  f.write_scalar("dt_limit", r.dt_limit, "s");
+  f.write_scalar("omega_max_estimate", r.omega_max_estimate, "rad/s");
+  f.write_scalar("record_interval", r.record_interval, "s");
+  f.write_scalar("layer_spacing", r.layer_spacing, "m");
+  f.write_scalar("injected_energy", r.injected_energy, "J");
+  f.write_scalar("max_energy_error", r.max_energy_error, "1");
+  f.write_scalar("clapping_contacts", double(r.clapping_contacts), "1");
+  f.write_scalar("contacts_initial", double(r.contacts_initial), "1");
+  f.write_scalar("steps", double(r.steps), "1");
+  f.write_scalar("force_evaluations", double(r.force_evaluations), "1");
+  f.set_attribute("completed", r.completed ? "true" : "false");
+  f.set_attribute("message", r.message);
+  f.set_attribute("layout", "arrays [n_samples][n_layers] row-major; layer 0 = bottom wall (source side)");
+  for (const auto& [k, v] : metadata) f.set_attribute(k, v);
+  f.commit();
+}
+
+}  // namespace grainwave
