@@ -64,8 +64,8 @@ Packing read_lammps_data(const std::string& path, const FccSpec& hint) {
     const std::string body = line.substr(0, line.find('#'));
     std::istringstream s(body);
     std::string a, b, c, d;
-    if (!(s >> a)) {
-      if (line.rfind("Atoms", 0) == 0) {
+    if (line.rfind("Atoms", 0) == 0) {
+      {
         if (line.find("sphere") == std::string::npos && line.find('#') != std::string::npos)
           fail(lineno, "Atoms section is not atom_style sphere: '" + line + "'");
         if (natoms < 0) fail(lineno, "Atoms section before the atom count");
@@ -84,8 +84,8 @@ Packing read_lammps_data(const std::string& path, const FccSpec& hint) {
         }
         break;
       }
-      continue;
     }
+    if (!(s >> a)) continue;
     s >> b;
     if (b == "atoms") natoms = std::stol(a);
     else if ((s >> c >> d) && c == "xlo") { xlo = std::stod(a); xhi = std::stod(b); have_x = true; }

@@ -1,0 +1,24 @@
+#pragma once
+// Small shared fixtures for the tests.
+#include "grainwave/contacts.hpp"
+#include "grainwave/packing.hpp"
+
+namespace grainwave::test {
+
+/// Two spheres in a large periodic box, j displaced from i by `d`.
+inline Packing pair_packing(const Vec3& d, double a_i = 1e-3, double a_j = 1e-3) {
+  Packing p;
+  p.box.lx = p.box.ly = 1.0;
+  p.density = 2000.0;
+  p.ref = {Vec3::Zero(), d};  // at the origin: separations exact to round-off of d
+  p.u.assign(2, Vec3::Zero());
+  p.radius = {a_i, a_j};
+  p.fixed = {0, 0};
+  p.layer = {1, 1};
+  p.nz = 1;
+  p.layer_spacing = 1.0;
+  p.update_masses();
+  return p;
+}
+
+}  // namespace grainwave::test
