@@ -10,6 +10,10 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include "grainwave/h5.hpp"
 
 namespace grainwave {
@@ -108,6 +112,38 @@ double contact_duration(const Packing& p, const ContactLaw& law, const ContactLi
   return law.contact_duration(msum / nm, dsum / nc);
 }
 
+// In place: r[c] <- sqrt(r[c]), inv[c] <- 1 / sqrt(r[c]) for c < n (IEEE
+// correctly rounded, so identical to std::sqrt and 1.0 / x).
+static void sqrt_and_inverse(double* __restrict r, double* __restrict inv, std::size_t n) {
+  std::size_t c = 0;
+#if defined(__AVX512F__)
+  const __m512d one8 = _mm512_set1_pd(1.0);
+  for (; c + 8 <= n; c += 8) {
+    const __m512d x = _mm512_sqrt_pd(_mm512_loadu_pd(r + c));
+    _mm512_storeu_pd(r + c, x);
+    _mm512_storeu_pd(inv + c, _mm512_div_pd(one8, x));
+  }
+#elif defined(__AVX__)
+  const __m256d one4 = _mm256_set1_pd(1.0);
+  for (; c + 4 <= n; c += 4) {
+    const __m256d x = _mm256_sqrt_pd(_mm256_loadu_pd(r + c));
+    _mm256_storeu_pd(r + c, x);
+    _mm256_storeu_pd(inv + c, _mm256_div_pd(one4, x));
+  }
+#elif defined(__SSE2__)
+  const __m128d one2 = _mm_set1_pd(1.0);
+  for (; c + 2 <= n; c += 2) {
+    const __m128d x = _mm_sqrt_pd(_mm_loadu_pd(r + c));
+    _mm_storeu_pd(r + c, x);
+    _mm_storeu_pd(inv + c, _mm_div_pd(one2, x));
+  }
+#endif
+  for (; c < n; ++c) {
+    r[c] = std::sqrt(r[c]);
+    inv[c] = 1.0 / r[c];
+  }
+}
+
 // ---------------------------------------------------------------------------
 // The integrator state, structure of arrays.
 
@@ -132,6 +168,9 @@ struct Dem::Impl {
   std::vector<int> li, lj;
   std::vector<std::uint8_t> touch, ever;
   std::vector<double> xix, xiy, xiz;
+  std::vector<double> virial_zz, virial_xz;  // per particle sum of 1/2 f_z r_z, 1/2 f_x r_z [N m]
+  std::vector<double> dist, inv_dist;  // per pair: r and 1/r of the current evaluation [m], [1/m], [m + 8]
+  std::vector<std::size_t> runs;  // start of the pairs of each particle i (pairs sorted by i), plus the end
   // results of the last evaluation
   double energy = 0.0, normal_force_sum = 0.0;
   std::int64_t contacts = 0, sliding = 0;
@@ -175,6 +214,14 @@ void Dem::Impl::load_pairs() {
     const Vec3 xi = c < cl.xi.size() ? cl.xi[c] : Vec3::Zero();
     xix[c] = xi.x(); xiy[c] = xi.y(); xiz[c] = xi.z();
   }
+  dist.assign(m + 8, 0.0);
+  inv_dist.assign(m + 8, 0.0);
+  runs.clear();
+  for (std::size_t c = 0; c < m; ++c) {
+    if (c > 0 && pi[c] < pi[c - 1]) throw std::logic_error("DEM: contact pairs are not sorted by particle");
+    if (c == 0 || pi[c] != pi[c - 1]) runs.push_back(c);
+  }
+  runs.push_back(m);
   for (std::size_t i = 0; i < n; ++i) {
     ubx[i] = ux[i]; uby[i] = uy[i]; ubz[i] = uz[i];
   }
@@ -225,9 +272,15 @@ void Dem::Impl::kernel(double tau) {
   if constexpr (Rec) {
     std::fill(szz.begin(), szz.end(), 0.0);
     std::fill(sxz.begin(), sxz.end(), 0.0);
+    virial_zz.assign(n, 0.0);
+    virial_xz.assign(n, 0.0);
   }
-  const std::size_t m = pi.size();
-  const std::uint32_t* __restrict I = pi.data();
+  double* __restrict Vzz = virial_zz.data();
+  double* __restrict Vxz = virial_xz.data();
+  // Pairs are sorted by (i, j): the pairs of one particle i form a run
+  // [runs[r], runs[r+1]).  The force and torque on i are summed in registers
+  // over its run and stored once, so consecutive pairs do not wait on each
+  // other's stores to f_i.
   const std::uint32_t* __restrict J = pj.data();
   double* __restrict Fx = fx.data();
   double* __restrict Fy = fy.data();
@@ -235,64 +288,110 @@ void Dem::Impl::kernel(double tau) {
   const double* __restrict Ux = ux.data();
   const double* __restrict Uy = uy.data();
   const double* __restrict Uz = uz.data();
-  for (std::size_t c = 0; c < m; ++c) {
-    const std::uint32_t i = I[c], j = J[c];
-    const double dx = d0x[c] + (Ux[j] - Ux[i]);
-    const double dy = d0y[c] + (Uy[j] - Uy[i]);
-    const double dz = d0z[c] + (Uz[j] - Uz[i]);
-    const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-    const double delta = rsum[c] - r;
-    const std::uint8_t now = delta > 0.0;
-    const std::uint8_t before = touch[c];
-    nopen += before & (now ^ 1);
-    nclose += now & (before ^ 1);
-    ever[c] |= before ^ now;
-    touch[c] = now;
-    if (!now) {
-      if constexpr (Tang) xix[c] = xiy[c] = xiz[c] = 0.0;
-      continue;
+  const double* __restrict D0x = d0x.data();
+  const double* __restrict D0y = d0y.data();
+  const double* __restrict D0z = d0z.data();
+  const double* __restrict Rs = rsum.data();
+  std::uint8_t* __restrict Touch = touch.data();
+  std::uint8_t* __restrict Ever = ever.data();
+  const std::size_t nruns = runs.empty() ? 0 : runs.size() - 1;
+  // Pass 1: squared distances.  Pass 2: r and 1/r, vectorised (sqrt and
+  // division are correctly rounded in both forms, so the values are those of
+  // the scalar expressions).  Pass 3 below: the contact law and the forces.
+  const std::size_t m = pi.size();
+  double* __restrict R = dist.data();
+  double* __restrict IR = inv_dist.data();
+  for (std::size_t r = 0; r < nruns; ++r) {
+    const std::uint32_t i = pi[runs[r]];
+    const double uix = Ux[i], uiy = Uy[i], uiz = Uz[i];
+    for (std::size_t c = runs[r]; c < runs[r + 1]; ++c) {
+      const std::uint32_t j = J[c];
+      const double dx = D0x[c] + (Ux[j] - uix);
+      const double dy = D0y[c] + (Uy[j] - uiy);
+      const double dz = D0z[c] + (Uz[j] - uiz);
+      R[c] = dx * dx + dy * dy + dz * dz;
     }
-    const double inv_r = 1.0 / r;
-    const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-    const NormalResponse nr = L.normal_response(delta);
-    double fjx = nr.force * nx, fjy = nr.force * ny, fjz = nr.force * nz;
-    if constexpr (Rec) {
-      e += nr.energy;
-      fsum += nr.force;
-      ++ncont;
-    }
-    if constexpr (Tang) {
-      const Vec3 nrm(nx, ny, nz);
-      Vec3 xi(xix[c], xiy[c], xiz[c]);
-      rotate_spring(xi, nrm);
-      const Vec3 wsum(ai[c] * wx[i] + aj[c] * wx[j], ai[c] * wy[i] + aj[c] * wy[j], ai[c] * wz[i] + aj[c] * wz[j]);
-      const Vec3 v = Vec3(vx[j] - vx[i], vy[j] - vy[i], vz[j] - vz[i]) - wsum.cross(nrm);
-      xi += (v - nrm * nrm.dot(v)) * tau;
-      const TangentialResponse tr = L.tangential_response(xi, nr.force);
-      xix[c] = xi.x(); xiy[c] = xi.y(); xiz[c] = xi.z();
-      fjx += tr.force_on_j.x();
-      fjy += tr.force_on_j.y();
-      fjz += tr.force_on_j.z();
-      const Vec3 ti = (ai[c] * nrm).cross(-tr.force_on_j);
-      const Vec3 tj = (-aj[c] * nrm).cross(tr.force_on_j);
-      tx[i] += ti.x(); ty[i] += ti.y(); tz[i] += ti.z();
-      tx[j] += tj.x(); ty[j] += tj.y(); tz[j] += tj.z();
+  }
+  sqrt_and_inverse(R, IR, m);
+  for (std::size_t r = 0; r < nruns; ++r) {
+    const std::size_t c0 = runs[r], c1 = runs[r + 1];
+    const std::uint32_t i = pi[c0];
+    const double uix = Ux[i], uiy = Uy[i], uiz = Uz[i];
+    double fix = 0.0, fiy = 0.0, fiz = 0.0, tix = 0.0, tiy = 0.0, tiz = 0.0, vizz = 0.0, vixz = 0.0;
+    for (std::size_t c = c0; c < c1; ++c) {
+      const std::uint32_t j = J[c];
+      const double dx = D0x[c] + (Ux[j] - uix);
+      const double dy = D0y[c] + (Uy[j] - uiy);
+      const double dz = D0z[c] + (Uz[j] - uiz);
+      const double rr = R[c];
+      const double delta = Rs[c] - rr;
+      const std::uint8_t now = delta > 0.0;
+      const std::uint8_t before = Touch[c];
+      nopen += before & (now ^ 1);
+      nclose += now & (before ^ 1);
+      Ever[c] |= before ^ now;
+      Touch[c] = now;
+      if (!now) {
+        if constexpr (Tang) xix[c] = xiy[c] = xiz[c] = 0.0;
+        continue;
+      }
+      const double inv_r = IR[c];
+      const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
+      const NormalResponse nr = L.normal_response(delta);
+      double fjx = nr.force * nx, fjy = nr.force * ny, fjz = nr.force * nz;
       if constexpr (Rec) {
-        e += tr.energy;
-        nslide += tr.sliding;
+        e += nr.energy;
+        fsum += nr.force;
+        ++ncont;
+      }
+      if constexpr (Tang) {
+        const Vec3 nrm(nx, ny, nz);
+        Vec3 xi(xix[c], xiy[c], xiz[c]);
+        rotate_spring(xi, nrm);
+        const Vec3 wsum(ai[c] * wx[i] + aj[c] * wx[j], ai[c] * wy[i] + aj[c] * wy[j], ai[c] * wz[i] + aj[c] * wz[j]);
+        const Vec3 v = Vec3(vx[j] - vx[i], vy[j] - vy[i], vz[j] - vz[i]) - wsum.cross(nrm);
+        xi += (v - nrm * nrm.dot(v)) * tau;
+        const TangentialResponse tr = L.tangential_response(xi, nr.force);
+        xix[c] = xi.x(); xiy[c] = xi.y(); xiz[c] = xi.z();
+        fjx += tr.force_on_j.x();
+        fjy += tr.force_on_j.y();
+        fjz += tr.force_on_j.z();
+        const Vec3 ti = (ai[c] * nrm).cross(-tr.force_on_j);
+        const Vec3 tj = (-aj[c] * nrm).cross(tr.force_on_j);
+        tix += ti.x(); tiy += ti.y(); tiz += ti.z();
+        tx[j] += tj.x(); ty[j] += tj.y(); tz[j] += tj.z();
+        if constexpr (Rec) {
+          e += tr.energy;
+          nslide += tr.sliding;
+        }
+      }
+      Fx[j] += fjx; Fy[j] += fjy; Fz[j] += fjz;
+      fix -= fjx; fiy -= fjy; fiz -= fjz;
+      if constexpr (Rec) {
+        // 1/2 f^(j) r of the contact, for both particles (summed per layer below)
+        const double wzz = 0.5 * fjz * dz, wxz = 0.5 * fjx * dz;
+        Vzz[j] += wzz; Vxz[j] += wxz;
+        vizz += wzz; vixz += wxz;
       }
     }
-    Fx[j] += fjx; Fy[j] += fjy; Fz[j] += fjz;
-    Fx[i] -= fjx; Fy[i] -= fjy; Fz[i] -= fjz;
     if constexpr (Rec) {
-      const double szz_c = 0.5 * fjz * dz * inv_volume, sxz_c = 0.5 * fjx * dz * inv_volume;
-      if (li[c] >= 0) { szz[li[c]] += szz_c; sxz[li[c]] += sxz_c; }
-      if (lj[c] >= 0) { szz[lj[c]] += szz_c; sxz[lj[c]] += sxz_c; }
+      Vzz[i] += vizz;
+      Vxz[i] += vixz;
+    }
+    Fx[i] += fix; Fy[i] += fiy; Fz[i] += fiz;
+    if constexpr (Tang) {
+      tx[i] += tix; ty[i] += tiy; tz[i] += tiz;
     }
   }
   opened += nopen;
   closed += nclose;
   if constexpr (Rec) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const int l = p.layer[k];
+      if (l < 0 || l >= n_layers) continue;
+      szz[l] += Vzz[k] * inv_volume;
+      sxz[l] += Vxz[k] * inv_volume;
+    }
     energy = e;
     normal_force_sum = fsum;
     contacts = ncont;
@@ -323,11 +422,11 @@ void Dem::Impl::reference_kernel(double tau, bool record) {
     touch[c] = now;
     xix[c] = cl.xi[c].x(); xiy[c] = cl.xi[c].y(); xiz[c] = cl.xi[c].z();
   }
-  energy = ff.energy;
-  normal_force_sum = ff.normal_force_sum;
-  contacts = std::int64_t(ff.contacts);
-  sliding = std::int64_t(ff.sliding);
   if (record) {
+    energy = ff.energy;
+    normal_force_sum = ff.normal_force_sum;
+    contacts = std::int64_t(ff.contacts);
+    sliding = std::int64_t(ff.sliding);
     // Layer stress exactly as analyse_structure computes it.
     std::fill(szz.begin(), szz.end(), 0.0);
     std::fill(sxz.begin(), sxz.end(), 0.0);
@@ -701,6 +800,11 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
     return ok;
   };
 
+  if (o.record) {
+    const std::size_t ns = std::size_t(std::floor(o.duration / o.record_interval + 1e-9)) + 1;
+    for (auto* a : {&res.sigma_zz, &res.sigma_xz, &res.u_z, &res.u_x, &res.v_z, &res.v_x}) a->reserve(ns * L);
+    for (auto* a : {&res.time, &res.kinetic, &res.potential, &res.source_work}) a->reserve(ns);
+  }
   const auto start = std::chrono::steady_clock::now();
   const double T = o.duration, dt = res.dt;
   const long n_steps = long(std::ceil(T / dt - 1e-9));
@@ -735,6 +839,7 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   res.force_evaluations = dem.force_evaluations();
   res.rebuilds = dem.rebuilds();
   res.clapping_contacts = dem.clapping_contacts();
+  res.contacts_final = dem.touching();
   return res;
 }
 
@@ -765,6 +870,7 @@ void write_pulse_h5(const std::string& path, const PulseResult& r, const std::ma
   f.write_scalar("max_energy_error", r.max_energy_error, "1");
   f.write_scalar("clapping_contacts", double(r.clapping_contacts), "1");
   f.write_scalar("contacts_initial", double(r.contacts_initial), "1");
+  f.write_scalar("contacts_final", double(r.contacts_final), "1");
   f.write_scalar("steps", double(r.steps), "1");
   f.write_scalar("force_evaluations", double(r.force_evaluations), "1");
   f.set_attribute("completed", r.completed ? "true" : "false");

@@ -439,3 +439,71 @@ TEST_CASE("recorded static stress equals analyse_structure's", "[unit][dem]") {
   }
   CHECK(st.sigma_zz[0] > 0.0);  // the wall layers' contacts are counted
 }
+
+TEST_CASE("integrator with the specialised loop follows the reference loop", "[unit][dem]") {
+  // Polydisperse, not in equilibrium (contacts open and close), frictional
+  // with sliding: 300 steps with each force loop, states compared.
+  Packing p = disordered(17, 6);
+  ContactLaw law;
+  law.tangential = true;
+  law.mu = 0.1;
+  const double dt = 2e-7;
+  Dem fast(p, law, dt, 0.05e-3, false), ref(p, law, dt, 0.05e-3, true);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.fixed[i] && p.layer[i] == 1) {
+      fast.set_velocity(i, Vec3(0.01, 0, 0.02));
+      ref.set_velocity(i, Vec3(0.01, 0, 0.02));
+    }
+  for (int s = 0; s < 300; ++s) {
+    fast.advance(dt, s % 10 == 0);
+    ref.advance(dt, s % 10 == 0);
+  }
+  double du = 0, umax = 0, dw = 0, wmax = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    du = std::max(du, (fast.displacement(i) - ref.displacement(i)).norm());
+    umax = std::max(umax, ref.displacement(i).norm());
+    dw = std::max(dw, (fast.angular_velocity(i) - ref.angular_velocity(i)).norm());
+    wmax = std::max(wmax, ref.angular_velocity(i).norm());
+  }
+  INFO("max |du| " << du << " of " << umax << " m; max |dw| " << dw << " of " << wmax << " rad/s; opened "
+                   << ref.opened() << ", closed " << ref.closed());
+  CHECK(ref.opened() + ref.closed() > 0);
+  CHECK(fast.opened() == ref.opened());
+  CHECK(fast.closed() == ref.closed());
+  CHECK(du <= 1e-9 * umax);
+  CHECK(dw <= 1e-9 * wmax);
+  CHECK(fast.potential_energy() == Approx(ref.potential_energy()).epsilon(1e-9));
+  for (int l = 0; l < p.nz + 2; ++l) CHECK(fast.sigma_zz()[l] == Approx(ref.sigma_zz()[l]).epsilon(1e-9).margin(1e-6));
+}
+
+TEST_CASE("clapping contacts in a relaxed polydisperse packing", "[physics][dem]") {
+  // Da = 2 delta_bar, relaxed (linear law).  Invariant: initial + closed - opened = final.
+  FccSpec spec;
+  spec.nz = 60;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 1);
+  const ContactLaw law;
+  ContactList cl(0.05e-3);
+  cl.build(p);
+  REQUIRE(relax(p, law, cl, {}).converged);
+  std::vector<std::int64_t> clap;
+  for (double v : {0.01, 1e-4}) {
+    PulseOptions o;
+    o.source.velocity = v;
+    o.duration = 5e-4;
+    const PulseResult r = run_pulse(p, law, o);
+    REQUIRE(r.completed);
+    std::int64_t op = 0, cls = 0;
+    for (std::size_t s = 0; s < r.n_samples; ++s) {
+      op += r.opened[s];
+      cls += r.closed[s];
+    }
+    INFO("v = " << v << ": " << r.clapping_contacts << " clapping contacts of " << r.contacts_initial << ", "
+                << op << " openings, " << cls << " closings, energy error " << r.max_energy_error);
+    CHECK(r.contacts_initial + cls - op == r.contacts_final);
+    CHECK(r.max_energy_error < std::pow(Crystal{}.w0_p() * r.dt / 2, 2));
+    clap.push_back(r.clapping_contacts);
+  }
+  CHECK(clap[0] > 0);
+  CHECK(clap[1] < clap[0]);  // fewer at 100 times smaller amplitude
+}

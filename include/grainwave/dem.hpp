@@ -98,6 +98,7 @@ struct PulseResult {
   std::vector<std::int64_t> closed;  ///< contacts that closed since the previous sample, [n_samples]
   std::int64_t clapping_contacts = 0;  ///< distinct pairs that opened or closed at least once
   std::int64_t contacts_initial = 0;   ///< touching pairs at t = 0
+  std::int64_t contacts_final = 0;     ///< touching pairs at the end (initial + closed - opened)
 
   double dt = 0.0;              ///< regular time step [s]
   double tc = 0.0;              ///< contact duration used for the default dt [s]

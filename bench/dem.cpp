@@ -1,0 +1,95 @@
+// Benchmark of the DEM pulse route (run_pulse): the paper's P-wave run
+// (4 x 4 x 200 monodisperse FCC, dt = tc/50, T = 1.5e-3 s, samples every
+// 1e-6 s) with linear, Hertz and frictional contacts, with and without
+// recording, and the growth of the cost with the cross-section (4x4 .. 32x32,
+// shorter T for the large ones so that every run does ~1e7 particle-steps).
+//
+// Throughput = particles x regular steps / wall time of the integration
+// (run_pulse's own timer: setup excluded).  With recording and dt = tc/50 the
+// recorder splits the step that contains a sample time, so a recorded run does
+// ~1.4 force evaluations per regular step; the table gives both counts.
+//
+// Usage: bench_dem [repeats (default 3)] [--quick]
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "grainwave/dem.hpp"
+#include "grainwave/threads.hpp"
+
+using namespace grainwave;
+
+namespace {
+
+struct Row {
+  std::string name;
+  std::size_t particles;
+  long steps, evals;
+  double seconds, rate;
+};
+
+Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
+            double dt = 0.0) {
+  FccSpec spec;
+  spec.nx = spec.ny = nxy;
+  const Packing p = make_fcc(spec);
+  PulseOptions o;
+  o.duration = duration;
+  o.record = record;
+  o.dt = dt;  // 0: tc / 50
+  std::vector<double> t;
+  PulseResult r;
+  for (int k = 0; k < repeats; ++k) {
+    r = run_pulse(p, law, o);
+    if (!r.completed) std::fprintf(stderr, "%s: %s\n", name.c_str(), r.message.c_str());
+    t.push_back(r.seconds);
+  }
+  std::sort(t.begin(), t.end());
+  const double sec = t[t.size() / 2];
+  return {name, r.particles, r.steps, r.force_evaluations, sec, double(r.particles) * double(r.steps) / sec};
+}
+
+void print(const Row& r) {
+  std::printf("| %-44s | %7zu | %5ld | %5ld | %8.3f | %9.3g |\n", r.name.c_str(), r.particles, r.steps, r.evals, r.seconds,
+              r.rate);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  set_library_threads(1);
+  int repeats = 3;
+  bool quick = false;
+  for (int a = 1; a < argc; ++a) {
+    if (std::strcmp(argv[a], "--quick") == 0) quick = true;
+    else repeats = std::max(1, std::atoi(argv[a]));
+  }
+  const double T = 1.5e-3;
+  ContactLaw linear, hertz, friction;
+  hertz.normal = NormalModel::hertz;
+  friction.tangential = true;
+
+  std::printf("| run | particles | steps | force evaluations | seconds (median of %d) | particle-steps/s |\n", repeats);
+  std::printf("| --- | ---: | ---: | ---: | ---: | ---: |\n");
+  print(measure("4x4x200 linear, recording 1e-6 s", 4, T, linear, true, repeats));
+  print(measure("4x4x200 Hertz, recording 1e-6 s", 4, T, hertz, true, repeats));
+  print(measure("4x4x200 frictional (k_t = 0.2 k), recording", 4, T, friction, true, repeats));
+  print(measure("4x4x200 linear, no recording", 4, T, linear, false, repeats));
+  print(measure("4x4x200 Hertz, no recording", 4, T, hertz, false, repeats));
+  print(measure("4x4x200 frictional, no recording", 4, T, friction, false, repeats));
+  // dt = 1e-6/3 (tc/61): divides the interval, so no split steps
+  print(measure("4x4x200 linear, recording, dt = 1e-6/3 s", 4, T, linear, true, repeats, 1e-6 / 3.0));
+  if (!quick)
+    for (int nxy : {8, 16, 32}) {
+      const double Tn = T * 16.0 / double(nxy * nxy) * (nxy >= 16 ? 4.0 : 1.0);
+      char name[96];
+      std::snprintf(name, sizeof name, "%dx%dx200 linear, recording, T = %.3g s", nxy, nxy, Tn);
+      print(measure(name, nxy, Tn, linear, true, std::min(repeats, 2)));
+      std::snprintf(name, sizeof name, "%dx%dx200 linear, no recording, T = %.3g s", nxy, nxy, Tn);
+      print(measure(name, nxy, Tn, linear, false, std::min(repeats, 2)));
+    }
+  return 0;
+}
