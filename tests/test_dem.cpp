@@ -507,3 +507,19 @@ TEST_CASE("clapping contacts in a relaxed polydisperse packing", "[physics][dem]
   CHECK(clap[0] > 0);
   CHECK(clap[1] < clap[0]);  // fewer at 100 times smaller amplitude
 }
+
+TEST_CASE("monodisperse P pulse with Hertz contacts: w0 from k_n = 3/2 k_H delta^(1/2)", "[physics][dem]") {
+  const PulseResult r = paper_run(Polarisation::p, NormalModel::hertz);
+  REQUIRE(r.completed);
+  const ContactLaw law{NormalModel::hertz};
+  const Crystal c;
+  const double kn = 1.5 * law.k_hertz * std::sqrt(c.delta), fr = law.k_hertz * std::pow(c.delta, 1.5) / c.r();
+  const double w0 = 2.0 * std::sqrt(2.0 * (kn - fr) / c.m());
+  REQUIRE(w0 / (2 * kPi) == Approx(40.4e3).epsilon(1e-3));
+  const DispersionPoints pts = dispersion_ridge(dispersion_map(layer_signal(r, Quantity::u_z)));
+  const SineFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
+  INFO("Hertz fit f0 = " << fit.omega0 / (2 * kPi) << " Hz, V = " << fit.speed() << " m/s");
+  CHECK(fit.omega0 == Approx(w0).epsilon(5e-3));
+  CHECK(fit.speed() == Approx(w0 * c.h() / 2).epsilon(5e-3));
+  CHECK(r.max_energy_error < std::pow(w0 * r.dt / 2, 2));
+}
