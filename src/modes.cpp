@@ -1,0 +1,857 @@
+#include "grainwave/modes.hpp"
+
+#include <arpack.h>
+#include <cholmod.h>
+
+#include <Eigen/Dense>
+#include <Spectra/SymEigsShiftSolver.h>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+extern "C" {
+void dsyevd_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w, double* work,
+             const int* lwork, int* iwork, const int* liwork, int* info, std::size_t, std::size_t);
+void dsbev_(const char* jobz, const char* uplo, const int* n, const int* kd, double* ab, const int* ldab, double* w,
+            double* z, const int* ldz, double* work, int* info, std::size_t, std::size_t);
+void dsbevd_(const char* jobz, const char* uplo, const int* n, const int* kd, double* ab, const int* ldab,
+             double* w, double* z, const int* ldz, double* work, const int* lwork, int* iwork, const int* liwork,
+             int* info, std::size_t, std::size_t);
+void dsytrf_rk_(const char* uplo, const int* n, double* a, const int* lda, double* e, int* ipiv, double* work,
+                const int* lwork, int* info, std::size_t);
+void dsytri_3_(const char* uplo, const int* n, double* a, const int* lda, const double* e, const int* ipiv,
+               double* work, const int* lwork, int* info, std::size_t);
+void dgetri_(const int* n, double* a, const int* lda, const int* ipiv, double* work, const int* lwork, int* info);
+void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info);
+void dgetrs_(const char* trans, const int* n, const int* nrhs, const double* a, const int* lda, const int* ipiv,
+             double* b, const int* ldb, int* info, std::size_t);
+void dgemm_(const char* ta, const char* tb, const int* m, const int* n, const int* k, const double* alpha,
+            const double* a, const int* lda, const double* b, const int* ldb, const double* beta, double* c,
+            const int* ldc, std::size_t, std::size_t);
+}
+
+namespace grainwave {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string fmt_window(const ModeRequest& r) {
+  std::ostringstream s;
+  if (r.lowest)
+    s << "the " << r.nev << " lowest modes";
+  else
+    s << r.nev << " modes nearest " << r.target_hz << " Hz";
+  return s.str();
+}
+
+/// C = alpha op(A) op(B) + beta C with column-major Eigen matrices (BLAS dgemm).
+void gemm(char ta, char tb, int m, int n, int k, double alpha, const double* a, int lda, const double* b, int ldb,
+          double beta, double* c, int ldc) {
+  if (m == 0 || n == 0) return;
+  dgemm_(&ta, &tb, &m, &n, &k, &alpha, a, &lda, b, &ldb, &beta, c, &ldc, 1, 1);
+}
+
+/// Scaled standard form A = M^-1/2 K M^-1/2 (sparse, both triangles).
+SparseMatrix scaled(const SparseMatrix& K, const Eigen::VectorXd& s) {
+  SparseMatrix A = K;
+  for (int c = 0; c < A.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(A, c); it; ++it) it.valueRef() *= s[it.row()] * s[c];
+  return A;
+}
+
+void validate(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+  const long n = K.rows();
+  if (K.rows() != K.cols()) throw std::invalid_argument("solve_modes: K must be square");
+  if (m.size() != n)
+    throw std::invalid_argument("solve_modes: the mass diagonal has " + std::to_string(m.size()) +
+                                " entries, K has " + std::to_string(n) + " rows; they must agree");
+  if (n < 2) throw std::invalid_argument("solve_modes: need at least 2 DOFs");
+  if (!(m.minCoeff() > 0.0)) throw std::invalid_argument("solve_modes: every mass entry must be > 0");
+  if (r.solver == ModeSolver::dense || r.solver == ModeSolver::banded) return;
+  if (r.nev < 1 || r.nev >= n)
+    throw std::invalid_argument("solve_modes: nev = " + std::to_string(r.nev) + " must satisfy 1 <= nev < ndof = " +
+                                std::to_string(n));
+  if (!r.lowest && !(r.target_hz >= 0.0) )
+    throw std::invalid_argument("solve_modes: target_hz must be >= 0 (got " + std::to_string(r.target_hz) + ")");
+  if (!(r.tolerance > 0.0 && r.tolerance < 1.0))
+    throw std::invalid_argument("solve_modes: tolerance must be in (0, 1)");
+  if (r.max_iterations < 1) throw std::invalid_argument("solve_modes: max_iterations must be >= 1");
+  if (r.block_size < 0) throw std::invalid_argument("solve_modes: block_size must be >= 0 (0 = automatic)");
+  if (r.ncv != 0 && (r.solver == ModeSolver::spectra || r.solver == ModeSolver::arpack) &&
+      (r.ncv <= r.nev + 1 || r.ncv > n))
+    throw std::invalid_argument("solve_modes: ncv = " + std::to_string(r.ncv) + " must satisfy nev + 1 < ncv <= ndof (nev = " +
+                                std::to_string(r.nev) + ", ndof = " + std::to_string(n) + ")");
+  if (r.ncv != 0 && r.solver == ModeSolver::block && (r.ncv < r.nev + 1 || r.ncv > n))
+    throw std::invalid_argument("solve_modes: block ncv = " + std::to_string(r.ncv) +
+                                " must satisfy nev < ncv <= ndof (nev = " + std::to_string(r.nev) + ")");
+}
+
+/// Gershgorin bound of the largest eigenvalue of A = M^-1/2 K M^-1/2.
+double gershgorin(const SparseMatrix& A) {
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(A.rows());
+  for (int c = 0; c < A.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(A, c); it; ++it) row[it.row()] += std::abs(it.value());
+  return row.maxCoeff();
+}
+
+double shift_of(const ModeRequest& r, const SparseMatrix& A) {
+  if (r.lowest) return -1e-8 * gershgorin(A);
+  const double w = 2.0 * std::numbers::pi * r.target_hz;
+  return w * w;
+}
+
+void finish(Modes& out, const SparseMatrix& K, const Eigen::VectorXd& m) {
+  // ascending order
+  const long k = out.omega2.size();
+  std::vector<long> idx(k);
+  for (long i = 0; i < k; ++i) idx[i] = i;
+  std::sort(idx.begin(), idx.end(), [&](long a, long b) { return out.omega2[a] < out.omega2[b]; });
+  Eigen::VectorXd w2(k);
+  for (long i = 0; i < k; ++i) w2[i] = out.omega2[idx[i]];
+  if (out.vectors.cols() == k && k > 0) {
+    bool sorted = true;
+    for (long i = 0; i < k; ++i) sorted = sorted && idx[i] == i;
+    if (!sorted) {
+      Eigen::MatrixXd v(out.vectors.rows(), k);
+      for (long i = 0; i < k; ++i) v.col(i) = out.vectors.col(idx[i]);
+      out.vectors.swap(v);
+    }
+  }
+  out.omega2 = w2;
+  out.frequency.resize(k);
+  for (long i = 0; i < k; ++i)
+    out.frequency[i] = std::copysign(std::sqrt(std::abs(w2[i])), w2[i]) / (2.0 * std::numbers::pi);
+  if (out.vectors.cols() == k && k > 0) out.residual = mode_residuals(K, m, out.omega2, out.vectors);
+}
+
+// ---------------------------------------------------------------- full spectrum
+
+void check_memory(std::size_t need, long n, const ModeRequest& r, const char* what) {
+  if (!r.check_memory) return;
+  const std::size_t avail = r.memory_limit_bytes ? r.memory_limit_bytes : available_memory_bytes();
+  if (avail == 0 || need <= avail * 0.9) return;
+  std::ostringstream s;
+  s << what << " full spectrum of " << n << " DOFs needs about " << need / 1e9 << " GB but only " << avail / 1e9
+    << " GB are available (" << (r.memory_limit_bytes ? "memory_limit_bytes" : "MemAvailable") << "); ask for a window instead (solver block/spectra/arpack with nev modes"
+       " around target_hz), or the eigenvalues only (vectors = false) with the banded solver";
+  throw std::runtime_error(s.str());
+}
+
+Modes solve_dense(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+  const int n = int(K.rows());
+  check_memory(full_spectrum_bytes(n, 0, ModeSolver::dense, r.vectors), n, r, "the dense");
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  Eigen::MatrixXd A = Eigen::MatrixXd(scaled(K, s));
+  Modes out;
+  out.solver = "dense";
+  Eigen::VectorXd w(n);
+  const char jobz = r.vectors ? 'V' : 'N', uplo = 'L';
+  int lwork = -1, liwork = -1, info = 0, iq = 0;
+  double wq = 0;
+  dsyevd_(&jobz, &uplo, &n, A.data(), &n, w.data(), &wq, &lwork, &iq, &liwork, &info, 1, 1);
+  lwork = int(wq);
+  liwork = iq;
+  std::vector<double> work(std::size_t(std::max(lwork, 1)));
+  std::vector<int> iwork(std::size_t(std::max(liwork, 1)));
+  dsyevd_(&jobz, &uplo, &n, A.data(), &n, w.data(), work.data(), &lwork, iwork.data(), &liwork, &info, 1, 1);
+  if (info != 0) throw std::runtime_error("dense eigensolver dsyevd failed, info = " + std::to_string(info));
+  out.omega2 = w;
+  if (r.vectors) out.vectors = s.asDiagonal() * A;
+  return out;
+}
+
+Modes solve_banded(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+  const int n = int(K.rows());
+  const int kd = std::max(1, half_bandwidth(K));
+  check_memory(full_spectrum_bytes(n, kd, ModeSolver::banded, r.vectors), n, r, "the banded");
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  const int ldab = kd + 1;
+  std::vector<double> ab(std::size_t(ldab) * n, 0.0);
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(K, c); it; ++it)
+      if (it.row() >= c) ab[std::size_t(c) * ldab + (it.row() - c)] = it.value() * s[it.row()] * s[c];
+  Modes out;
+  out.solver = "banded";
+  Eigen::VectorXd w(n);
+  const char uplo = 'L';
+  int info = 0;
+  if (!r.vectors) {
+    const char jobz = 'N';
+    std::vector<double> work(std::size_t(std::max(1, 3 * n - 2)));
+    int ldz = 1;
+    double z = 0;
+    dsbev_(&jobz, &uplo, &n, &kd, ab.data(), &ldab, w.data(), &z, &ldz, work.data(), &info, 1, 1);
+  } else {
+    const char jobz = 'V';
+    Eigen::MatrixXd Z(n, n);
+    int lwork = -1, liwork = -1, iq = 0;
+    double wq = 0;
+    dsbevd_(&jobz, &uplo, &n, &kd, ab.data(), &ldab, w.data(), Z.data(), &n, &wq, &lwork, &iq, &liwork, &info, 1, 1);
+    lwork = int(wq);
+    liwork = iq;
+    std::vector<double> work(std::size_t(std::max(lwork, 1)));
+    std::vector<int> iwork(std::size_t(std::max(liwork, 1)));
+    dsbevd_(&jobz, &uplo, &n, &kd, ab.data(), &ldab, w.data(), Z.data(), &n, work.data(), &lwork, iwork.data(),
+            &liwork, &info, 1, 1);
+    out.vectors = s.asDiagonal() * Z;
+  }
+  if (info != 0) throw std::runtime_error("banded eigensolver dsbev(d) failed, info = " + std::to_string(info));
+  out.omega2 = w;
+  return out;
+}
+
+// ---------------------------------------------------------------- window solvers
+
+std::string not_converged(const ModeRequest& r, const char* solver, int found, double sigma) {
+  std::ostringstream s;
+  s << solver << " shift-invert did not converge for " << fmt_window(r) << " (sigma = " << sigma
+    << " rad^2/s^2): " << found << " of " << r.nev << " modes converged; raise ncv (now "
+    << (r.ncv ? std::to_string(r.ncv) : std::string("auto")) << "), max_iterations (now " << r.max_iterations
+    << ") or the tolerance (now " << r.tolerance << ")";
+  return s.str();
+}
+
+int default_ncv(const ModeRequest& r, long n) {
+  int ncv = r.ncv ? r.ncv : std::max(2 * r.nev + 1, r.nev + 20);
+  return int(std::min<long>(ncv, n));
+}
+
+Modes solve_spectra(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  const double sigma = shift_of(r, scaled(K, s));
+  Modes out;
+  out.solver = "spectra";
+  out.sigma = sigma;
+  CholmodShiftInvert op(K, m, r.ordering);
+  const auto t0 = Clock::now();
+  Spectra::SymEigsShiftSolver<CholmodShiftInvert> eigs(op, r.nev, default_ncv(r, K.rows()), sigma);
+  out.factor_seconds = since(t0);
+  eigs.init();
+  const int nconv = int(eigs.compute(Spectra::SortRule::LargestMagn, r.max_iterations, r.tolerance,
+                                     Spectra::SortRule::SmallestAlge));
+  out.iterations = int(eigs.num_iterations());
+  out.operations = long(eigs.num_operations());
+  if (eigs.info() != Spectra::CompInfo::Successful) {
+    out.status = ModeStatus::not_converged;
+    out.message = not_converged(r, "spectra", nconv, sigma);
+  }
+  if (nconv > 0) {
+    out.omega2 = eigs.eigenvalues();
+    out.vectors = s.asDiagonal() * eigs.eigenvectors();
+  }
+  return out;
+}
+
+Modes solve_arpack(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  const double sigma = shift_of(r, scaled(K, s));
+  Modes out;
+  out.solver = "arpack";
+  out.sigma = sigma;
+  CholmodShiftInvert op(K, m, r.ordering);
+  auto t0 = Clock::now();
+  op.set_shift(sigma);
+  out.factor_seconds = since(t0);
+  const int n = int(K.rows()), nev = r.nev, ncv = default_ncv(r, n);
+  int ido = 0, info = 1;
+  Eigen::VectorXd resid(n);
+  std::mt19937_64 gen(r.seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int i = 0; i < n; ++i) resid[i] = U(gen);
+  Eigen::MatrixXd V(n, ncv);
+  int iparam[11] = {0}, ipntr[14] = {0};
+  iparam[0] = 1;
+  iparam[2] = r.max_iterations;
+  iparam[6] = 3;
+  const int lworkl = ncv * (ncv + 8);
+  std::vector<double> workd(3 * std::size_t(n)), workl(lworkl);
+  long ops = 0;
+  while (true) {
+    dsaupd_c(&ido, "I", n, "LM", nev, r.tolerance, resid.data(), ncv, V.data(), n, iparam, ipntr, workd.data(),
+             workl.data(), lworkl, &info);
+    if (ido == -1 || ido == 1) {
+      op.perform_op(&workd[ipntr[0] - 1], &workd[ipntr[1] - 1]);
+      ++ops;
+    } else {
+      break;
+    }
+  }
+  out.iterations = iparam[2];
+  out.operations = ops;
+  if (info < 0) throw std::runtime_error("ARPACK dsaupd failed with info = " + std::to_string(info) + " for " + fmt_window(r));
+  if (info == 1 || iparam[4] < nev) {
+    out.status = ModeStatus::not_converged;
+    out.message = not_converged(r, "arpack", iparam[4], sigma);
+  }
+  const int nconv = iparam[4];
+  if (nconv <= 0) return out;
+  std::vector<int> select(ncv, 1);
+  Eigen::VectorXd d(nev);
+  Eigen::MatrixXd Z(n, nev);
+  int info2 = 0;
+  dseupd_c(1, "A", select.data(), d.data(), Z.data(), n, sigma, "I", n, "LM", nev, r.tolerance, resid.data(), ncv,
+           V.data(), n, iparam, ipntr, workd.data(), workl.data(), lworkl, &info2);
+  if (info2 != 0) throw std::runtime_error("ARPACK dseupd failed with info = " + std::to_string(info2) + " for " + fmt_window(r));
+  const int k = std::min(nconv, nev);
+  out.omega2 = d.head(k);
+  out.vectors = s.asDiagonal() * Z.leftCols(k);
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- CHOLMOD operator
+
+struct CholmodShiftInvert::Impl {
+  cholmod_common c;
+  cholmod_factor* L = nullptr;
+  SparseMatrix A;          // scaled, lower triangle incl. full diagonal pattern
+  Eigen::VectorXd diag0;   // diagonal of A
+  std::vector<int> diag_pos;
+  Ordering ordering;
+};
+
+CholmodShiftInvert::CholmodShiftInvert(const SparseMatrix& K, const Eigen::VectorXd& m, Ordering ordering)
+    : impl_(new Impl), n_(K.rows()) {
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  SparseMatrix A = scaled(K, s);
+  SparseMatrix I(n_, n_);
+  I.setIdentity();
+  // Lower triangle with an explicit diagonal (the shift goes there).
+  SparseMatrix low = SparseMatrix(A.triangularView<Eigen::Lower>()) + 0.0 * I;
+  low.makeCompressed();
+  impl_->A = low;
+  impl_->diag_pos.assign(n_, -1);
+  impl_->diag0.resize(n_);
+  for (int c = 0; c < low.outerSize(); ++c)
+    for (int p = low.outerIndexPtr()[c]; p < low.outerIndexPtr()[c + 1]; ++p)
+      if (low.innerIndexPtr()[p] == c) {
+        impl_->diag_pos[c] = p;
+        impl_->diag0[c] = low.valuePtr()[p];
+      }
+  impl_->ordering = ordering;
+  cholmod_start(&impl_->c);
+  impl_->c.supernodal = CHOLMOD_SIMPLICIAL;
+  impl_->c.final_ll = 0;
+  impl_->c.quick_return_if_not_posdef = 0;
+  switch (ordering) {
+    case Ordering::natural:
+      impl_->c.nmethods = 1;
+      impl_->c.method[0].ordering = CHOLMOD_NATURAL;
+      impl_->c.postorder = 0;
+      break;
+    case Ordering::amd:
+      impl_->c.nmethods = 1;
+      impl_->c.method[0].ordering = CHOLMOD_AMD;
+      break;
+    case Ordering::metis:
+      impl_->c.nmethods = 1;
+      impl_->c.method[0].ordering = CHOLMOD_METIS;
+      break;
+    case Ordering::best:
+      impl_->c.nmethods = 0;
+      break;
+  }
+}
+
+CholmodShiftInvert::~CholmodShiftInvert() {
+  if (impl_->L) cholmod_free_factor(&impl_->L, &impl_->c);
+  cholmod_finish(&impl_->c);
+  delete impl_;
+}
+
+void CholmodShiftInvert::set_shift(double sigma) {
+  SparseMatrix& A = impl_->A;
+  for (Eigen::Index i = 0; i < n_; ++i) A.valuePtr()[impl_->diag_pos[i]] = impl_->diag0[i] - sigma;
+  cholmod_sparse cs{};
+  cs.nrow = cs.ncol = std::size_t(n_);
+  cs.nzmax = std::size_t(A.nonZeros());
+  cs.p = A.outerIndexPtr();
+  cs.i = A.innerIndexPtr();
+  cs.x = A.valuePtr();
+  cs.stype = -1;
+  cs.itype = CHOLMOD_INT;
+  cs.xtype = CHOLMOD_REAL;
+  cs.dtype = CHOLMOD_DOUBLE;
+  cs.sorted = 1;
+  cs.packed = 1;
+  if (!impl_->L) {
+    impl_->L = cholmod_analyze(&cs, &impl_->c);
+    if (!impl_->L) throw std::runtime_error("CHOLMOD analyse failed (status " + std::to_string(impl_->c.status) + ")");
+  }
+  cholmod_factorize(&cs, impl_->L, &impl_->c);
+  if (impl_->c.status != CHOLMOD_OK || impl_->L->minor < impl_->L->n) {
+    std::ostringstream s;
+    s << "CHOLMOD LDL^T of A - sigma I failed at sigma = " << sigma << " rad^2/s^2 (status " << impl_->c.status
+      << ", column " << impl_->L->minor << " of " << n_ << "): sigma is (numerically) an eigenvalue; move the target"
+      << " frequency slightly";
+    throw std::runtime_error(s.str());
+  }
+}
+
+void CholmodShiftInvert::perform_op(const double* x, double* y) const {
+  cholmod_dense b{};
+  b.nrow = std::size_t(n_);
+  b.ncol = 1;
+  b.nzmax = b.nrow;
+  b.d = b.nrow;
+  b.x = const_cast<double*>(x);
+  b.xtype = CHOLMOD_REAL;
+  b.dtype = CHOLMOD_DOUBLE;
+  cholmod_dense* r = cholmod_solve(CHOLMOD_A, impl_->L, &b, &impl_->c);
+  if (!r) throw std::runtime_error("CHOLMOD solve failed");
+  std::copy_n(static_cast<double*>(r->x), n_, y);
+  cholmod_free_dense(&r, &impl_->c);
+  ++solves_;
+}
+
+void CholmodShiftInvert::solve_block(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) const {
+  cholmod_dense b{};
+  b.nrow = std::size_t(n_);
+  b.ncol = std::size_t(X.cols());
+  b.nzmax = b.nrow * b.ncol;
+  b.d = b.nrow;
+  b.x = const_cast<double*>(X.data());
+  b.xtype = CHOLMOD_REAL;
+  b.dtype = CHOLMOD_DOUBLE;
+  cholmod_dense* r = cholmod_solve(CHOLMOD_A, impl_->L, &b, &impl_->c);
+  if (!r) throw std::runtime_error("CHOLMOD solve failed");
+  Y.resize(n_, X.cols());
+  std::copy_n(static_cast<double*>(r->x), n_ * X.cols(), Y.data());
+  cholmod_free_dense(&r, &impl_->c);
+  solves_ += X.cols();
+}
+
+double CholmodShiftInvert::factor_nonzeros() const {
+  if (!impl_->L || !impl_->L->is_super) {
+    if (!impl_->L) return 0.0;
+    const int* nz = static_cast<const int*>(impl_->L->nz);
+    double s = 0;
+    for (std::size_t j = 0; j < impl_->L->n; ++j) s += nz[j];
+    return s;
+  }
+  return double(impl_->L->xsize);
+}
+
+// ---------------------------------------------------------------- public helpers
+
+std::string_view to_string(ModeSolver s) {
+  switch (s) {
+    case ModeSolver::dense: return "dense";
+    case ModeSolver::banded: return "banded";
+    case ModeSolver::spectra: return "spectra";
+    case ModeSolver::arpack: return "arpack";
+    case ModeSolver::block: return "block";
+  }
+  return "?";
+}
+
+ModeSolver mode_solver_from_string(std::string_view s) {
+  for (ModeSolver x : {ModeSolver::dense, ModeSolver::banded, ModeSolver::spectra, ModeSolver::arpack, ModeSolver::block})
+    if (s == to_string(x)) return x;
+  throw std::invalid_argument("unknown mode solver '" + std::string(s) + "' (allowed: dense, banded, spectra, arpack, block)");
+}
+
+void Modes::throw_if_failed() const {
+  if (status != ModeStatus::ok) throw std::runtime_error(message);
+}
+
+std::size_t available_memory_bytes() {
+  std::ifstream f("/proc/meminfo");
+  std::string key;
+  std::size_t value = 0;
+  std::string unit;
+  while (f >> key >> value >> unit)
+    if (key == "MemAvailable:") return value * 1024;
+  return 0;
+}
+
+std::size_t full_spectrum_bytes(std::size_t n, std::size_t kd, ModeSolver solver, bool vectors) {
+  const std::size_t d = sizeof(double);
+  if (solver == ModeSolver::banded)
+    return vectors ? ((kd + 1) * n + 3 * n * n + 6 * n) * d  // AB, Z, work 1+5n+2n^2
+                   : ((kd + 1) * n + 4 * n) * d;
+  // dense: A (n^2) plus dsyevd work 1+6n+2n^2 (vectors) or 2n+1
+  return vectors ? (3 * n * n + 8 * n) * d : (n * n + 4 * n) * d;
+}
+
+int half_bandwidth(const SparseMatrix& K) {
+  int kd = 0;
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(K, c); it; ++it) kd = std::max(kd, std::abs(int(it.row()) - c));
+  return kd;
+}
+
+Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m, const Eigen::VectorXd& omega2,
+                               const Eigen::MatrixXd& vectors) {
+  const long k = vectors.cols();
+  Eigen::VectorXd res(k);
+  double knorm1 = 0.0;
+  for (int c = 0; c < K.outerSize(); ++c) {
+    double s = 0;
+    for (SparseMatrix::InnerIterator it(K, c); it; ++it) s += std::abs(it.value());
+    knorm1 = std::max(knorm1, s);
+  }
+  const Eigen::MatrixXd KV = K * vectors;
+  for (long i = 0; i < k; ++i) {
+    const double kn = KV.col(i).norm();
+    const double r = (KV.col(i) - omega2[i] * m.cwiseProduct(vectors.col(i))).norm();
+    res[i] = r / (kn > 0.0 ? kn : knorm1 * vectors.col(i).norm());
+  }
+  return res;
+}
+
+Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r);
+
+Modes solve_modes(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& request) {
+  validate(K, m, request);
+  const auto t0 = Clock::now();
+  Modes out;
+  switch (request.solver) {
+    case ModeSolver::dense: out = solve_dense(K, m, request); break;
+    case ModeSolver::banded: out = solve_banded(K, m, request); break;
+    case ModeSolver::spectra: out = solve_spectra(K, m, request); break;
+    case ModeSolver::arpack: out = solve_arpack(K, m, request); break;
+    case ModeSolver::block: out = solve_block_lanczos(K, m, request); break;
+  }
+  finish(out, K, m);
+  out.seconds = since(t0);
+  return out;
+}
+
+}  // namespace grainwave
+
+// ---------------------------------------------------------------- block solver
+
+namespace grainwave {
+
+std::vector<int> dof_layers(const Packing& p, const DofMap& dofs) {
+  std::vector<int> l(dofs.size());
+  for (std::size_t r = 0; r < dofs.size(); ++r) l[r] = p.layer[dofs.particle[r]];
+  return l;
+}
+
+namespace {
+
+/// Y = (A - sigma I)^-1 X for blocks of right-hand sides.
+struct BlockInverse {
+  virtual ~BlockInverse() = default;
+  virtual void solve(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) = 0;
+};
+
+struct CholmodBlockInverse : BlockInverse {
+  CholmodShiftInvert op;
+  CholmodBlockInverse(const SparseMatrix& K, const Eigen::VectorXd& m, Ordering o, double sigma) : op(K, m, o) {
+    op.set_shift(sigma);
+  }
+  void solve(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) override { op.solve_block(X, Y); }
+};
+
+/// Dense block-tridiagonal factorisation of A - sigma I by layers: blocks
+/// t = 0..T-1 of rows [start_t, start_t + size_t), diagonal blocks D_t and
+/// sparse couplings B_t (rows of t, columns of t+1).  Schur complements
+/// S_0 = D_0, S_{t+1} = D_{t+1} - B_t^T S_t^-1 B_t; each S_t is inverted
+/// explicitly (LAPACK dgetrf + dgetri, LU with partial pivoting, BLAS-3), so a
+/// solve is two dense products per layer plus sparse ones:
+///   forward  y_t = S_t^-1 z_t,  z_{t+1} = x_{t+1} - B_t^T y_t,
+///   backward x_t = S_t^-1 (z_t - B_t x_{t+1}).
+struct LayerBlockInverse : BlockInverse {
+  std::vector<int> start, size;
+  std::vector<Eigen::MatrixXd> Sinv;
+  std::vector<SparseMatrix> B;
+  int n = 0;
+
+  LayerBlockInverse(const SparseMatrix& A, double sigma, const std::vector<int>& blk_of_row) {
+    n = int(A.rows());
+    const int T = blk_of_row.back() + 1;
+    start.assign(T, 0);
+    size.assign(T, 0);
+    for (int i = n - 1; i >= 0; --i) start[blk_of_row[i]] = i;
+    for (int i = 0; i < n; ++i) ++size[blk_of_row[i]];
+    std::vector<Eigen::MatrixXd> D(T);
+    std::vector<std::vector<Eigen::Triplet<double, int>>> trip(T);
+    for (int t = 0; t < T; ++t) D[t] = -sigma * Eigen::MatrixXd::Identity(size[t], size[t]);
+    for (int c = 0; c < A.outerSize(); ++c) {
+      const int tc = blk_of_row[c];
+      for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
+        const int r = int(it.row()), tr = blk_of_row[r];
+        if (tr == tc)
+          D[tc](r - start[tr], c - start[tc]) += it.value();
+        else if (tr + 1 == tc)
+          trip[tr].emplace_back(r - start[tr], c - start[tc], it.value());
+      }
+    }
+    B.resize(T > 1 ? T - 1 : 0);
+    for (int t = 0; t + 1 < T; ++t) {
+      B[t].resize(size[t], size[t + 1]);
+      B[t].setFromTriplets(trip[t].begin(), trip[t].end());
+    }
+    Sinv.resize(T);
+    Eigen::MatrixXd S = std::move(D[0]);
+    double t_lu = 0, t_sp = 0;
+    for (int t = 0; t < T; ++t) {
+      const int b = size[t];
+      const auto t0 = Clock::now();
+      std::vector<int> ipiv(b);
+      int info = 0;
+      dgetrf_(&b, &b, S.data(), &b, ipiv.data(), &info);
+      if (info == 0) {
+        int lwork = -1;
+        double wq = 0;
+        dgetri_(&b, S.data(), &b, ipiv.data(), &wq, &lwork, &info);
+        lwork = std::max(1, int(wq));
+        std::vector<double> work(lwork);
+        dgetri_(&b, S.data(), &b, ipiv.data(), work.data(), &lwork, &info);
+      }
+      if (info != 0) {
+        std::ostringstream s;
+        s << "block factorisation of A - sigma I failed at layer block " << t << " (sigma = " << sigma
+          << " rad^2/s^2, LAPACK info " << info << "): singular Schur complement; move the target frequency"
+          << " slightly or use factor = cholmod";
+        throw std::runtime_error(s.str());
+      }
+      S = (0.5 * (S + S.transpose())).eval();
+      Sinv[t] = std::move(S);
+      t_lu += since(t0);
+      const auto t1 = Clock::now();
+      if (t + 1 < T) {
+        const Eigen::MatrixXd X = Sinv[t] * B[t];
+        S = std::move(D[t + 1]);
+        S.noalias() -= B[t].transpose() * X;
+      }
+      t_sp += since(t1);
+    }
+    if (std::getenv("GRAINWAVE_DEBUG_MODES")) std::fprintf(stderr, "layer factor: lu+inverse %.2f s, sparse %.2f s\n", t_lu, t_sp);
+  }
+
+  void solve(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) override {
+    // Work layer-major: each layer's rows of the p right-hand sides are one
+    // contiguous (size_t x p) block, so the sparse products see plain matrices.
+    const int p = int(X.cols()), T = int(start.size());
+    if (int(zs.size()) != T) {
+      zs.resize(T);
+      ys.resize(T);
+    }
+    for (int t = 0; t < T; ++t) {
+      zs[t] = X.middleRows(start[t], size[t]);
+      ys[t].resize(size[t], p);
+    }
+    for (int t = 0; t < T; ++t) {
+      gemm('N', 'N', size[t], p, size[t], 1.0, Sinv[t].data(), size[t], zs[t].data(), size[t], 0.0, ys[t].data(),
+           size[t]);
+      if (t + 1 < T) zs[t + 1].noalias() -= B[t].transpose() * ys[t];
+    }
+    // Backward: x_{T-1} = y_{T-1}; x_t = S_t^-1 (z_t - B_t x_{t+1}).
+    for (int t = T - 2; t >= 0; --t) {
+      zs[t].noalias() -= B[t] * ys[t + 1];
+      gemm('N', 'N', size[t], p, size[t], 1.0, Sinv[t].data(), size[t], zs[t].data(), size[t], 0.0, ys[t].data(),
+           size[t]);
+    }
+    Y.resize(n, p);
+    for (int t = 0; t < T; ++t) Y.middleRows(start[t], size[t]) = ys[t];
+  }
+  std::vector<Eigen::MatrixXd> zs, ys;
+};
+
+/// Blocks for the layer factor: the request's dof_block when it is valid
+/// (nondecreasing, couplings only between neighbouring blocks), otherwise
+/// consecutive blocks of kd rows.  Returns an empty vector if dof_block was
+/// given but couples non-neighbouring layers.
+std::vector<int> layer_blocks(const SparseMatrix& K, const std::vector<int>& given) {
+  const int n = int(K.rows());
+  std::vector<int> blk(n);
+  if (!given.empty()) {
+    if (int(given.size()) != n)
+      throw std::invalid_argument("solve_modes: dof_block has " + std::to_string(given.size()) +
+                                  " entries; it must have one per DOF (" + std::to_string(n) + ")");
+    int cur = 0;
+    for (int i = 0; i < n; ++i) {
+      if (i > 0 && given[i] < given[i - 1])
+        throw std::invalid_argument("solve_modes: dof_block must be nondecreasing");
+      if (i > 0 && given[i] != given[i - 1]) ++cur;
+      blk[i] = cur;
+    }
+    for (int c = 0; c < K.outerSize(); ++c)
+      for (SparseMatrix::InnerIterator it(K, c); it; ++it)
+        if (std::abs(blk[it.row()] - blk[c]) > 1) return {};
+    return blk;
+  }
+  const int kd = std::max(1, half_bandwidth(K));
+  for (int i = 0; i < n; ++i) blk[i] = i / kd;
+  return blk;
+}
+
+/// Thin orthonormal basis of the columns of W (Householder QR), R returned.
+void orthonormalise(Eigen::MatrixXd& W, Eigen::MatrixXd& R) {
+  const long p = W.cols();
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(W);
+  R = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
+  W = qr.householderQ() * Eigen::MatrixXd::Identity(W.rows(), p);
+}
+
+}  // namespace
+
+Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+  const int n = int(K.rows());
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  const SparseMatrix A = scaled(K, s);
+  const double sigma = shift_of(r, A);
+  Modes out;
+  out.sigma = sigma;
+  const int nev = r.nev;
+  int p = r.block_size ? r.block_size : std::clamp(nev / 8, 4, 24);
+  // Basis: at most mmax vectors plus one residual block; restarts keep
+  // nkeep Ritz vectors (thick restart, Krylov-Schur form).
+  int mmax = r.ncv ? r.ncv : std::max(2 * nev + 4 * p, nev + 8 * p);
+  mmax = ((mmax + p - 1) / p) * p;
+  if (mmax + p > n) {
+    p = std::max(1, std::min(p, n / 4));
+    mmax = std::max(nev + p, ((n - p) / p) * p);
+  }
+  if (mmax + p > n || mmax < nev + p)
+    throw std::invalid_argument("solve_modes: block solver needs nev + 2 block_size <= ndof; lower nev or block_size");
+  const int nkeep = std::min(mmax - p, nev + (mmax - nev) / 2);
+
+  const auto tf = Clock::now();
+  std::unique_ptr<BlockInverse> inv;
+  ShiftFactor f = r.factor;
+  std::vector<int> blk;
+  if (f != ShiftFactor::cholmod) {
+    blk = layer_blocks(K, r.dof_block);
+    if (blk.empty()) {
+      if (f == ShiftFactor::layers)
+        throw std::invalid_argument("solve_modes: factor = layers needs couplings between neighbouring layers only; "
+                                    "dof_block couples layers further apart (use factor = cholmod)");
+      f = ShiftFactor::cholmod;
+    } else {
+      f = ShiftFactor::layers;
+    }
+  }
+  if (f == ShiftFactor::layers) {
+    inv = std::make_unique<LayerBlockInverse>(A, sigma, blk);
+    out.solver = "block/layers";
+  } else {
+    inv = std::make_unique<CholmodBlockInverse>(K, m, r.ordering, sigma);
+    out.solver = "block/cholmod";
+  }
+  out.factor_seconds = since(tf);
+
+  const int ldh = mmax + p;
+  Eigen::MatrixXd V(n, mmax + p), H = Eigen::MatrixXd::Zero(ldh, mmax);
+  {
+    std::mt19937_64 gen(r.seed);
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    Eigen::MatrixXd W(n, p), R;
+    for (long i = 0; i < W.size(); ++i) W.data()[i] = U(gen);
+    orthonormalise(W, R);
+    V.leftCols(p) = W;
+  }
+  Eigen::MatrixXd W, C(ldh, p), C2(ldh, p), R, Vtmp;
+  Eigen::VectorXd theta;
+  Eigen::MatrixXd S;
+  std::vector<int> sel;
+  bool converged = false;
+  int kcur = 0, k = 0, nconv = 0, cycles = 0;
+  double t_solve = 0, t_orth = 0, t_rr = 0;
+  int reorth = 0;
+  while (true) {
+    // Extend the basis to mmax vectors, one block at a time.
+    while (kcur + p <= mmax) {
+      const auto ts = Clock::now();
+      inv->solve(V.middleCols(kcur, p), W);
+      t_solve += since(ts);
+      const auto to = Clock::now();
+      out.operations += p;
+      k = kcur + p;
+      // Block classical Gram-Schmidt against the whole basis, repeated
+      // (DGKS) when a column lost more than half its norm.
+      const Eigen::VectorXd before = W.colwise().norm().transpose();
+      gemm('T', 'N', k, p, n, 1.0, V.data(), n, W.data(), n, 0.0, C.data(), ldh);
+      gemm('N', 'N', n, p, k, -1.0, V.data(), n, C.data(), ldh, 1.0, W.data(), n);
+      H.block(0, kcur, k, p) = C.topRows(k);
+      const Eigen::VectorXd after = W.colwise().norm().transpose();
+      if ((after.array() < 0.5 * before.array()).any()) {
+        gemm('T', 'N', k, p, n, 1.0, V.data(), n, W.data(), n, 0.0, C2.data(), ldh);
+        gemm('N', 'N', n, p, k, -1.0, V.data(), n, C2.data(), ldh, 1.0, W.data(), n);
+        H.block(0, kcur, k, p) += C2.topRows(k);
+        ++reorth;
+      }
+      orthonormalise(W, R);
+      H.block(k, kcur, p, p) = R;
+      V.middleCols(k, p) = W;
+      kcur = k;
+      t_orth += since(to);
+    }
+    ++cycles;
+    const auto tr = Clock::now();
+    // Rayleigh-Ritz on the projected (symmetrised) matrix.
+    const Eigen::MatrixXd T = 0.5 * (H.topLeftCorner(k, k) + H.topLeftCorner(k, k).transpose());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(T);
+    theta = es.eigenvalues();
+    S = es.eigenvectors();
+    sel.resize(k);
+    for (int i = 0; i < k; ++i) sel[i] = i;
+    std::sort(sel.begin(), sel.end(), [&](int a, int b) { return std::abs(theta[a]) > std::abs(theta[b]); });
+    const Eigen::MatrixXd Hres = H.block(k, k - p, p, p);
+    nconv = 0;
+    double worst = 0.0;
+    for (int q = 0; q < nev; ++q) {
+      const int i = sel[q];
+      const double res = (Hres * S.block(k - p, i, p, 1)).norm();
+      worst = std::max(worst, res / std::abs(theta[sel[0]]));
+      if (res <= r.tolerance * std::abs(theta[sel[0]])) ++nconv;
+    }
+    if (std::getenv("GRAINWAVE_DEBUG_MODES"))
+      std::fprintf(stderr, "solve %.2f s, orth %.2f s (%d second passes), rr %.2f s\n", t_solve, t_orth, reorth, t_rr += since(tr)),
+      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst %.2e, theta range %g..%g\n", cycles, k, nconv,
+                   nev, out.operations, worst, std::abs(theta[sel[0]]), std::abs(theta[sel[nev - 1]]));
+    if (nconv == nev) {
+      converged = true;
+      break;
+    }
+    if (cycles >= r.max_iterations) break;
+    // Thick restart: keep the nkeep Ritz vectors of largest |theta| and the residual block.
+    Eigen::MatrixXd Sk(k, nkeep);
+    Eigen::VectorXd tk(nkeep);
+    for (int q = 0; q < nkeep; ++q) {
+      Sk.col(q) = S.col(sel[q]);
+      tk[q] = theta[sel[q]];
+    }
+    Vtmp.resize(n, nkeep);
+    gemm('N', 'N', n, nkeep, k, 1.0, V.data(), n, Sk.data(), k, 0.0, Vtmp.data(), n);
+    V.leftCols(nkeep) = Vtmp;
+    V.middleCols(nkeep, p) = V.middleCols(k, p).eval();
+    const Eigen::MatrixXd coupling = Hres * Sk.bottomRows(p);
+    H.setZero();
+    H.topLeftCorner(nkeep, nkeep).diagonal() = tk;
+    H.block(nkeep, 0, p, nkeep) = coupling;
+    kcur = nkeep;
+  }
+  out.iterations = cycles;
+  if (!converged) {
+    out.status = ModeStatus::not_converged;
+    out.message = not_converged(r, "block", nconv, sigma);
+  }
+  Eigen::MatrixXd Ssel(k, nev);
+  out.omega2.resize(nev);
+  for (int q = 0; q < nev; ++q) {
+    Ssel.col(q) = S.col(sel[q]);
+    out.omega2[q] = sigma + 1.0 / theta[sel[q]];
+  }
+  Eigen::MatrixXd Y(n, nev);
+  gemm('N', 'N', n, nev, k, 1.0, V.data(), n, Ssel.data(), k, 0.0, Y.data(), n);
+  out.vectors = s.asDiagonal() * Y;
+  return out;
+}
+
+}  // namespace grainwave
