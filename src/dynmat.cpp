@@ -45,7 +45,7 @@ struct ContactBlocks {
   double kt = 0.0;
 };
 
-bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pr, bool prestress, ContactBlocks& b) {
+bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pr, double prestress, ContactBlocks& b) {
   const Vec3 d = p.separation(pr.i, pr.j);
   const double r = d.norm();
   const double delta = p.radius[pr.i] + p.radius[pr.j] - r;
@@ -55,7 +55,7 @@ bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pr, boo
   const Eigen::Matrix3d nn = n * n.transpose();
   b.P = Eigen::Matrix3d::Identity() - nn;
   b.kt = law.tangential ? law.k_t : 0.0;
-  const double g = prestress ? -nr.force / r : 0.0;
+  const double g = -prestress * nr.force / r;
   b.uu = nr.stiffness * nn + (b.kt + g) * b.P;
   b.N = cross_matrix(n);
   return true;
@@ -102,8 +102,8 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
   (void)p;
 }
 
-const SparseMatrix& StiffnessAssembler::assemble(const Packing& p, const ContactLaw& law, const ContactList& cl,
-                                                 bool prestress) {
+const SparseMatrix& StiffnessAssembler::assemble_scaled(const Packing& p, const ContactLaw& law,
+                                                        const ContactList& cl, double prestress) {
   if (cl.size() != pairs_) throw std::logic_error("StiffnessAssembler: contact list changed since construction");
   const int q = dofs_->dofs_per_particle;
   const int w = 2 * q;

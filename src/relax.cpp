@@ -72,12 +72,17 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
   Residual res = residual(p, f);
   const DofMap dofs = make_dof_map(p, false);
   const Eigen::Index n = Eigen::Index(dofs.size());
-  Eigen::CholmodSupernodalLLT<SparseMatrix> llt;
+  // Upper: CHOLMOD's supernodal factorisation reads the upper triangle directly
+  // (with Lower it transposes the matrix at every factorisation).
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Upper> llt;
   llt.cholmod().print = 0;  // failures are handled here (larger shift), not printed
-  double shift = 1e-9;      // relative Levenberg-Marquardt shift, adapted below
+  const double min_shift = 1e-9;  // relative Levenberg-Marquardt shift (adapted below)
+  double shift = min_shift;
   std::unique_ptr<StiffnessAssembler> assembler;
   std::size_t built_for = 0;  // contact-list build the assembler and analysis belong to
   std::vector<int> diag_pos;
+  bool have_factor = false;
+  std::vector<std::uint8_t> touching_at_factor;  // contacts of the factorised K
   std::vector<Vec3> u_old;
   const int max_iter = 200;
   for (int it = 0; it < max_iter && !is_converged(p, res, o.force_tolerance); ++it) {
@@ -87,8 +92,16 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
       assembler = std::make_unique<StiffnessAssembler>(p, cl, dofs);
       built_for = cl.builds();
     }
-    SparseMatrix& K = const_cast<SparseMatrix&>(assembler->assemble(p, law, cl, true));
+    // The Hessian with the prestress term's sign flipped: k_n n n^T +
+    // (f_n/r) P is positive semi-definite, so a tiny shift makes it
+    // factorisable where loose particles would make the exact Hessian
+    // indefinite, and transverse steps stay bounded by the physical scale
+    // f_n/r.  The difference to the exact Hessian is 2 f_n/(r k_n) ~ 1e-3 of
+    // the stiffness, so Newton converges at a linear rate of ~1e-3 per
+    // iteration near the minimum.
+    SparseMatrix& K = const_cast<SparseMatrix&>(assembler->assemble_scaled(p, law, cl, -1.0));
     if (new_pattern) {
+      have_factor = false;
       llt.analyzePattern(K);
       diag_pos.resize(n);
       for (Eigen::Index r = 0; r < n; ++r) diag_pos[r] = int(&K.coeffRef(r, r) - K.valuePtr());
@@ -96,23 +109,58 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
     // Levenberg-Marquardt shift: keeps K + shift I positive definite for
     // particles that lose their contacts (rattlers) or meet negative
     // prestress stiffness; tiny against the contact stiffness.
-    const double diag = K.diagonal().mean();
     Eigen::VectorXd rhs(n);
     for (Eigen::Index r = 0; r < n; ++r) rhs[r] = f.force[dofs.particle[r]][dofs.component[r]];
+    const double diag = K.diagonal().mean();
+    for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += shift * diag;
+    // Newton step K dx = F.  While the set of touching contacts is that of
+    // the last factorisation, K differs from it only by the tiny change of
+    // geometry, and CG preconditioned with that factorisation converges in a
+    // few iterations, far cheaper than a new factorisation.
     Eigen::VectorXd step;
-    double applied = 0.0;
-    for (int attempt = 0; attempt < 12; ++attempt) {
+    const bool same_contacts = have_factor && !new_pattern && cl.touching == touching_at_factor;
+    if (same_contacts) {
+      ++rep.krylov_solves;
+      Eigen::VectorXd x = llt.solve(rhs);
+      Eigen::VectorXd r = rhs - K * x;
+      Eigen::VectorXd z = llt.solve(r), d = z;
+      double rz = r.dot(z);
+      const double target = 1e-10 * rhs.norm();
+      for (int k = 0; k < 10 && r.norm() > target; ++k) {
+        const Eigen::VectorXd kd = K * d;
+        const double curvature = d.dot(kd);
+        if (!(curvature > 0)) break;  // indefinite: refactorise
+        const double a = rz / curvature;
+        x += a * d;
+        r -= a * kd;
+        z = llt.solve(r);
+        const double rz_new = r.dot(z);
+        d = z + (rz_new / rz) * d;
+        rz = rz_new;
+      }
+      if (r.norm() <= target) step = x;
+    }
+    double applied = shift * diag;
+    bool failed = false;
+    for (int attempt = 0; step.size() != n && attempt < 12; ++attempt) {
       const double add = shift * diag - applied;
       for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += add;
       applied += add;
+      ++rep.factorizations;
       llt.factorize(K);
       if (llt.info() == Eigen::Success) {
+        have_factor = true;
+        touching_at_factor = cl.touching;
         step = llt.solve(rhs);
         break;
       }
-      shift *= 100.0;
+      have_factor = false;
+      failed = true;
+      shift *= 10.0;
     }
-    shift = std::max(1e-9, shift * 0.1);
+    // Relax the shift only after a first-try success (a failed factorisation
+    // costs as much as a successful one).
+    if (!failed) shift = std::max(min_shift, shift * 0.5);
     if (step.size() != n) break;
     // Backtracking: accept when the energy drops or, once energy changes are
     // below its round-off, when the force norm drops.
@@ -141,8 +189,9 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
       break;
     }
     if (o.progress)
-      std::fprintf(stderr, "relax newton %3d: max force %.3e N (%.2e of mean), energy %.9e J, step %.3g\n", it + 1,
-                   res.max_force, res.max_force / res.mean_force, f.energy, alpha);
+      std::fprintf(stderr, "relax newton %3d: max force %.3e N (%.2e of mean), energy %.9e J, step %.3g, shift %.0e, %s\n",
+                   it + 1, res.max_force, res.max_force / res.mean_force, f.energy, alpha, shift,
+                   same_contacts ? "cg" : "factorised");
   }
   rep.converged = is_converged(p, res, o.force_tolerance);
   fill_report(rep, res, f);

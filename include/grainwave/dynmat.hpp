@@ -53,7 +53,14 @@ class StiffnessAssembler {
   /// K at the packing's current positions; the contact list must be the one
   /// (same pairs) the assembler was built with.
   const SparseMatrix& assemble(const Packing& p, const ContactLaw& law, const ContactList& contacts,
-                               bool prestress = true);
+                               bool prestress = true) {
+    return assemble_scaled(p, law, contacts, prestress ? 1.0 : 0.0);
+  }
+  /// The prestress term multiplied by `prestress_scale` (1 exact, 0 none;
+  /// -1 turns it into a positive transverse stiffness f_n/r, which the
+  /// relaxation uses as a physically scaled regulariser).
+  const SparseMatrix& assemble_scaled(const Packing& p, const ContactLaw& law, const ContactList& contacts,
+                                      double prestress_scale);
   const SparseMatrix& matrix() const { return K_; }
   std::size_t pairs() const { return pairs_; }
 

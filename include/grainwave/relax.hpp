@@ -31,6 +31,8 @@ struct RelaxReport {
   bool converged = false;
   long steps = 0;              ///< Newton iterations or FIRE steps
   long force_evaluations = 0;
+  long factorizations = 0;     ///< Newton: sparse Cholesky factorisations
+  long krylov_solves = 0;      ///< Newton: steps tried by CG preconditioned with an earlier factorisation
   double max_force = 0.0;      ///< largest |F| on a mobile particle at the end [N]
   double max_torque = 0.0;     ///< largest |T| on a mobile particle [N m]
   double mean_contact_force = 0.0;  ///< [N]
