@@ -4,8 +4,10 @@
 // recording, and the growth of the cost with the cross-section (4x4 .. 32x32,
 // shorter T for the large ones so that every run does ~1e7 particle-steps).
 //
-// Throughput = particles x regular steps / wall time of the integration
-// (run_pulse's own timer: setup excluded).  With recording and dt = tc/50 the
+// Throughput = particles x regular steps / time: wall time of the
+// integration (run_pulse's own timer, setup excluded) and this thread's CPU
+// time of the whole run_pulse call (setup included; less sensitive to other
+// processes on a shared machine).  Best of the repeats.  With recording and dt = tc/50 the
 // recorder splits the step that contains a sample time, so a recorded run does
 // ~1.4 force evaluations per regular step; the table gives both counts.
 //
@@ -13,6 +15,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -27,8 +30,14 @@ struct Row {
   std::string name;
   std::size_t particles;
   long steps, evals;
-  double seconds, rate;
+  double seconds, rate, cpu_seconds, cpu_rate;
 };
+
+double cpu_time() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
             double dt = 0.0) {
@@ -39,21 +48,24 @@ Row measure(const std::string& name, int nxy, double duration, const ContactLaw&
   o.duration = duration;
   o.record = record;
   o.dt = dt;  // 0: tc / 50
-  std::vector<double> t;
+  std::vector<double> t, c;
   PulseResult r;
   for (int k = 0; k < repeats; ++k) {
+    const double c0 = cpu_time();
     r = run_pulse(p, law, o);
+    c.push_back(cpu_time() - c0);
     if (!r.completed) std::fprintf(stderr, "%s: %s\n", name.c_str(), r.message.c_str());
     t.push_back(r.seconds);
   }
-  std::sort(t.begin(), t.end());
-  const double sec = t[t.size() / 2];
-  return {name, r.particles, r.steps, r.force_evaluations, sec, double(r.particles) * double(r.steps) / sec};
+  const double sec = *std::min_element(t.begin(), t.end());
+  const double cpu = *std::min_element(c.begin(), c.end());
+  const double work = double(r.particles) * double(r.steps);
+  return {name, r.particles, r.steps, r.force_evaluations, sec, work / sec, cpu, work / cpu};
 }
 
 void print(const Row& r) {
-  std::printf("| %-44s | %7zu | %5ld | %5ld | %8.3f | %9.3g |\n", r.name.c_str(), r.particles, r.steps, r.evals, r.seconds,
-              r.rate);
+  std::printf("| %-46s | %7zu | %5ld | %5ld | %7.3f | %9.3g | %7.3f | %9.3g |\n", r.name.c_str(), r.particles, r.steps,
+              r.evals, r.seconds, r.rate, r.cpu_seconds, r.cpu_rate);
   std::fflush(stdout);
 }
 
@@ -72,8 +84,8 @@ int main(int argc, char** argv) {
   hertz.normal = NormalModel::hertz;
   friction.tangential = true;
 
-  std::printf("| run | particles | steps | force evaluations | seconds (median of %d) | particle-steps/s |\n", repeats);
-  std::printf("| --- | ---: | ---: | ---: | ---: | ---: |\n");
+  std::printf("| run | particles | steps | force evaluations | wall s (best of %d) | particle-steps/s (wall) | CPU s (best, incl. setup) | particle-steps/s (CPU) |\n", repeats);
+  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
   print(measure("4x4x200 linear, recording 1e-6 s", 4, T, linear, true, repeats));
   print(measure("4x4x200 Hertz, recording 1e-6 s", 4, T, hertz, true, repeats));
   print(measure("4x4x200 frictional (k_t = 0.2 k), recording", 4, T, friction, true, repeats));

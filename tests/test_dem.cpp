@@ -523,3 +523,25 @@ TEST_CASE("monodisperse P pulse with Hertz contacts: w0 from k_n = 3/2 k_H delta
   CHECK(fit.speed() == Approx(w0 * c.h() / 2).epsilon(5e-3));
   CHECK(r.max_energy_error < std::pow(w0 * r.dt / 2, 2));
 }
+
+TEST_CASE("Verlet list rebuilds: a pair enters the list, collides and separates", "[unit][dem]") {
+  // Two spheres 3 um apart approach at 0.01 m/s; skin 1 um, so the pair is
+  // not in the first list and is found by a rebuild.  The linear collision is
+  // elastic: the relative velocity reverses.  One closing, one opening.
+  Packing p = two_spheres();
+  p.ref[1].z() += 3e-6;
+  const ContactLaw law;
+  const double v = 0.01, w = std::sqrt(2.0 * law.k / p.mass[0]), tc = kPi / w, dt = tc / 100;
+  Dem dem(p, law, dt, 1e-6);
+  dem.set_velocity(0, Vec3(0, 0, v / 2));
+  dem.set_velocity(1, Vec3(0, 0, -v / 2));
+  REQUIRE(dem.touching() == 0);
+  dem.run_to(3e-6 / v + 1.5 * tc);
+  CHECK(dem.rebuilds() >= 1);
+  CHECK(dem.closed() == 1);
+  CHECK(dem.opened() == 1);
+  CHECK(dem.clapping_contacts() == 1);
+  CHECK(dem.touching() == 0);
+  const double vrel = dem.velocity(1).z() - dem.velocity(0).z();
+  CHECK(vrel == Approx(v).epsilon(1e-3));  // restitution 1 to O(dt^2)
+}

@@ -13,11 +13,18 @@
 // Contact forces come from ContactLaw (normal_response, tangential_response,
 // rotate_spring), evaluated over the pairs of a Verlet list with skin
 // (ContactList::build when a particle moved more than skin/2), so contacts
-// may open and close (clapping).  The force loop is a specialised copy of
-// compute_forces: structure of arrays, the constant minimum-image reference
-// separation of each pair precomputed, the contact model a template
-// parameter, the same inline ContactLaw kernels; `dem_forces` exposes it so a
-// test can compare it with compute_forces.
+// may open and close (clapping: a touching flag per pair; every change
+// between two force evaluations counts as one opening or closing).  The force
+// loop is a specialised copy of compute_forces: structure of arrays, the
+// constant minimum-image reference separation of each pair precomputed (the
+// same split r_j - r_i = (ref_j - ref_i) + (u_j - u_i) as
+// Packing::separation), the contact model a template parameter, the same
+// inline ContactLaw kernels (normal_response, tangential_response,
+// rotate_spring); three passes over the pairs (squared distances; r and 1/r,
+// vectorised; contact law and forces, the force on particle i summed over its
+// pairs in registers).  `dem_forces` exposes it so a test can compare it with
+// compute_forces; Dem(..., reference_forces = true) runs the integrator on
+// compute_forces itself.
 //
 // Sampling at exact times.  Samples are taken at t_s = s * record_interval
 // (s = 0, 1, ...) whatever dt is: a step of the regular grid t_n = n dt that
@@ -27,7 +34,11 @@
 // so stress, energy and clapping counts at a sample obey the same invariants
 // as at any step, and the grid of regular steps is not shifted by the
 // recording.  Cost: one extra force evaluation per sample that does not fall
-// on a grid time (none when dt divides the interval).
+// on a grid time (none when dt divides the interval).  Interpolating between
+// grid steps would be cheaper but the stress needs forces at the sample time,
+// and a linear interpolation of it errs by (w dt)^2/8 at the band edge.  When
+// dt exceeds the interval every step is split, i.e. the effective step is at
+// most the interval.
 //
 // Units SI throughout.  Layer arrays have n_layers = nz + 2 entries (layer 0 =
 // bottom wall, the source side; 1..nz mobile; nz+1 top wall).
