@@ -545,3 +545,24 @@ TEST_CASE("Verlet list rebuilds: a pair enters the list, collides and separates"
   const double vrel = dem.velocity(1).z() - dem.velocity(0).z();
   CHECK(vrel == Approx(v).epsilon(1e-3));  // restitution 1 to O(dt^2)
 }
+
+TEST_CASE("monodisperse P pulse with tangential springs: K_eff = 2 (k_n + k_t - f_n/r)", "[physics][dem]") {
+  // A P wave along z shears every inter-layer contact (at 45 degrees), so the
+  // tangential springs stiffen the chain: f0 = 53.9 kHz, V = 239 m/s.  Plane
+  // P waves do not rotate the particles (by symmetry), so no rotational branch.
+  Packing p = make_fcc({});
+  ContactLaw law;
+  law.tangential = true;
+  const PulseResult r = run_pulse(p, law, PulseOptions{});
+  REQUIRE(r.completed);
+  const Crystal c;
+  const double w0 = 2.0 * std::sqrt(2.0 * (c.k + law.k_t - c.fr()) / c.m());
+  REQUIRE(w0 / (2 * kPi) == Approx(53.9e3).epsilon(1e-3));
+  const DispersionPoints pts = dispersion_ridge(dispersion_map(layer_signal(r, Quantity::u_z)));
+  const SineFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
+  INFO("frictional fit f0 = " << fit.omega0 / (2 * kPi) << " Hz, V = " << fit.speed() << " m/s");
+  CHECK(fit.omega0 == Approx(w0).epsilon(5e-3));
+  CHECK(fit.speed() == Approx(w0 * c.h() / 2).epsilon(5e-3));
+  CHECK(r.max_energy_error < std::pow(w0 * r.dt / 2, 2));
+  CHECK(r.clapping_contacts == 0);
+}
