@@ -141,11 +141,11 @@ Case parse_case(const std::string& text, const std::string& path) {
     s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
     throw CaseError(s.str());
   }
-  static const std::set<std::string> sections{"case", "packing", "contact", "relax"};
+  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis"};
   for (auto&& [k, v] : root) {
     if (!sections.count(std::string(k.str())))
       throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
-                      "] (allowed: case, packing, contact, relax)");
+                      "] (allowed: case, packing, contact, relax, pulse, analysis)");
   }
 
   Case c;
@@ -209,6 +209,46 @@ Case parse_case(const std::string& text, const std::string& path) {
   c.relax.max_steps = rx.integer("max_steps", c.relax.max_steps, 1, 1000000000);
   c.skin = rx.number("skin_m", 0.05 * f.radius, 0.0, f.radius, "in [0, radius_m] m");
   rx.finish();
+
+  Section pu(section_table(root, "pulse", path), "pulse", path);
+  PulseOptions& po = c.pulse;
+  const std::string pol = pu.string("polarisation", "P", {"P", "S"});
+  po.source.polarisation = pol == "P" ? Polarisation::p : Polarisation::s;
+  const std::string src = pu.string("source", "pulse", {"pulse", "tone"});
+  po.source.kind = src == "pulse" ? SourceKind::velocity_pulse : SourceKind::tone_burst;
+  po.source.velocity = pu.positive("velocity_m_s", po.source.velocity, "m/s");
+  po.source.layer = int(pu.integer("source_layer", 1, 1, f.nz));
+  po.source.frequency = pu.positive("tone_frequency_hz", po.source.frequency, "Hz");
+  po.source.amplitude = pu.positive("tone_amplitude_m", po.source.amplitude, "m");
+  po.source.cycles = pu.positive("tone_cycles", po.source.cycles, "periods");
+  po.duration = pu.positive("duration_s", po.duration, "s");
+  po.record_interval = pu.positive("record_interval_s", po.record_interval, "s");
+  if (po.record_interval > po.duration) pu.fail("record_interval_s", "must not exceed duration_s");
+  po.dt = pu.number("dt_s", 0.0, 0.0, 1.0, ">= 0 s (0: tc / dt_divisor)");
+  po.dt_divisor = pu.number("dt_divisor", po.dt_divisor, 2.0, 1e6, "in [2, 1e6] (dt = tc / dt_divisor)");
+  po.energy_tolerance = pu.positive("energy_tolerance", po.energy_tolerance, "(fraction of the injected energy)");
+  po.skin = c.skin;
+  pu.finish();
+
+  Section an(section_table(root, "analysis", path), "analysis", path);
+  AnalysisConfig& a = c.analysis;
+  a.window = an.string("window", "hann", {"hann", "none"}) == "hann" ? Window::hann : Window::none;
+  const std::string base = an.string("baseline", "static", {"static", "none", "first_sample", "time_mean"});
+  a.baseline = base == "static" ? Baseline::given : base == "none" ? Baseline::none
+             : base == "first_sample" ? Baseline::first_sample : Baseline::time_mean;
+  a.space = space_transform_from_string(an.string("space_transform", "sine", {"sine", "fft", "zero_pad"}));
+  a.cutoff_factor = an.positive("cutoff_factor", a.cutoff_factor, "(the paper: 6)");
+  a.cutoff_f_max = an.number("cutoff_f_max_hz", a.cutoff_f_max, 0.0, 1e12, ">= 0 Hz (0: up to Nyquist)");
+  a.speed_f_min = an.number("speed_f_min_hz", a.speed_f_min, 0.0, 1e12, ">= 0 Hz");
+  a.speed_f_max = an.positive("speed_f_max_hz", a.speed_f_max, "Hz");
+  if (a.speed_f_max <= a.speed_f_min) an.fail("speed_f_max_hz", "must exceed speed_f_min_hz");
+  a.layer = int(an.integer("layer", std::min(10, f.nz), 1, f.nz));
+  const std::string q = an.string("quantity", po.source.polarisation == Polarisation::p ? "sigma_zz" : "sigma_xz",
+                                  {"sigma_zz", "sigma_xz", "u_z", "u_x", "v_z", "v_x"});
+  a.quantity = q == "sigma_zz" ? Quantity::sigma_zz : q == "sigma_xz" ? Quantity::sigma_xz : q == "u_z" ? Quantity::u_z
+             : q == "u_x" ? Quantity::u_x : q == "v_z" ? Quantity::v_z : Quantity::v_x;
+  an.finish();
+  c.text = text;
   return c;
 }
 

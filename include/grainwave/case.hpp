@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "grainwave/contact.hpp"
+#include "grainwave/dem.hpp"
 #include "grainwave/packing.hpp"
 #include "grainwave/relax.hpp"
+#include "grainwave/signal.hpp"
 
 namespace grainwave {
 
@@ -30,6 +32,19 @@ struct PackingConfig {
   std::string lammps_data;           ///< if set: read the packing from this LAMMPS data file instead
 };
 
+/// Signal analysis of a pulse run (PHYSICS.md section 6); every pitfall there
+/// is a setting here.
+struct AnalysisConfig {
+  Window window = Window::hann;                ///< time window before the FFT
+  Baseline baseline = Baseline::given;         ///< subtract the static stress first
+  SpaceTransform space = SpaceTransform::sine; ///< sine: k step pi/L_z (lambda_max = 2 L_z)
+  double cutoff_factor = 6.0;                  ///< cut-off = factor x mean |coefficient|
+  double cutoff_f_max = 60e3;                  ///< [Hz] the mean behind the cut-off is taken below this; 0 = up to Nyquist
+  double speed_f_min = 2e3, speed_f_max = 8e3; ///< [Hz] range of the wave-speed slope
+  int layer = 10;                              ///< layer of the stress-time signal and its spectrum (paper: 10)
+  Quantity quantity = Quantity::sigma_zz;      ///< signal analysed (P: sigma_zz; S: sigma_xz by default)
+};
+
 struct Case {
   std::string path;     ///< the case file
   std::string name;     ///< file stem, or [case] name
@@ -38,6 +53,9 @@ struct Case {
   ContactLaw contact;
   RelaxOptions relax;
   double skin = 0.0;    ///< Verlet skin [m]; default 0.05 a0
+  PulseOptions pulse;   ///< [pulse]
+  AnalysisConfig analysis;  ///< [analysis]
+  std::string text;     ///< the case file itself (stored in result files)
 };
 
 /// Parse and validate; throws CaseError with file, line, key, value, allowed.

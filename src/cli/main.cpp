@@ -11,6 +11,8 @@
 #include "grainwave/case.hpp"
 #include "grainwave/lammps.hpp"
 #include "grainwave/packing_io.hpp"
+#include "grainwave/pipeline.hpp"
+#include "grainwave/h5.hpp"
 #include "grainwave/relax.hpp"
 #include "grainwave/structure.hpp"
 #include "grainwave/threads.hpp"
@@ -23,16 +25,6 @@ using json = nlohmann::json;
 namespace {
 
 std::string command_line;
-
-void write_json_atomically(const fs::path& path, const json& j) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
-}
 
 /// The output directory must be creatable; created only after all input checks.
 void prepare_output(const fs::path& dir) {
@@ -54,47 +46,6 @@ void print_case(const Case& c) {
               c.contact.tangential ? "on" : "off", c.contact.k_t, c.contact.mu);
   std::printf("  relax     %s, force tolerance %g x mean contact force\n", to_string(c.relax.method).c_str(),
               c.relax.force_tolerance);
-}
-
-struct PackResult {
-  Packing packing;
-  ContactList contacts;
-  Structure structure;
-  RelaxReport relax;
-  json summary;
-};
-
-PackResult build_packing(const Case& c, std::uint64_t seed, bool progress) {
-  PackResult r{make_packing(c, seed), ContactList(c.skin), {}, {}, {}};
-  r.contacts.build(r.packing);
-  RelaxOptions o = c.relax;
-  o.progress = progress;
-  r.relax = relax(r.packing, c.contact, r.contacts, o);
-  if (!r.relax.converged)
-    throw std::runtime_error("relaxation (" + r.relax.method + ") did not converge: max force " +
-                             std::to_string(r.relax.max_force) + " N = " + std::to_string(r.relax.relative_residual) +
-                             " of the mean contact force after " + std::to_string(r.relax.steps) +
-                             " steps; raise [relax] max_steps or force_tolerance");
-  r.structure = analyse_structure(r.packing, c.contact, r.contacts);
-  const Structure& s = r.structure;
-  json& j = r.summary;
-  j["seed"] = seed;
-  j["particles"] = r.packing.size();
-  j["mobile_particles"] = r.packing.mobile_count();
-  j["contacts"] = s.contacts;
-  j["coordination"] = s.coordination;
-  j["coordination_backbone"] = s.coordination_backbone;
-  j["rattlers"] = s.rattlers;
-  j["rattler_rule_min_contacts"] = s.min_contacts;
-  j["mean_contact_force_N"] = s.mean_contact_force;
-  j["max_force_N"] = s.max_force;
-  j["relative_residual"] = s.mean_contact_force > 0 ? s.max_force / s.mean_contact_force : 0.0;
-  j["relax"] = {{"method", r.relax.method}, {"steps", r.relax.steps},
-                {"force_evaluations", r.relax.force_evaluations}, {"energy_J", r.relax.energy},
-                {"wall_time_s", r.relax.seconds}};
-  j["sigma_zz0_Pa"] = std::vector<double>(s.sigma_zz.begin() + 1, s.sigma_zz.end() - 1);
-  j["sigma_zz0_layers"] = "mobile layers 1..nz (static virial, layer volume lx ly h, compression > 0)";
-  return r;
 }
 
 int cmd_check(const std::string& case_path) {
@@ -119,16 +70,16 @@ int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
   const bool ensemble = c.packing.seeds.size() > 1;
   std::vector<double> coordination;
   for (auto seed : c.packing.seeds) {
-    PackResult r = build_packing(c, seed, !quiet);
     const fs::path dir = ensemble ? out / ("seed-" + std::to_string(seed)) : out;
-    prepare_output(dir);
-    save_packing((dir / "packing.h5").string(), r.packing, r.contacts, packing_parameters(c, seed), seed);
-    write_lammps_data((dir / "packing.data").string(), r.packing);
+    PreparedPacking r = prepare_packing(c, seed, dir, !quiet);
     coordination.push_back(r.structure.coordination);
     if (!quiet)
-      std::printf("seed %llu: relaxed by %s in %ld steps, %.3f s; max force %.3e N (%.2e of mean %.4g N); C = %.4f, "
-                  "rattlers %zu; sigma_zz0(layer 1) = %.2f Pa\n",
-                  (unsigned long long)seed, r.relax.method.c_str(), r.relax.steps, r.relax.seconds,
+      std::printf("seed %llu: %s; max force %.3e N (%.2e of mean %.4g N); C = %.4f, rattlers %zu; "
+                  "sigma_zz0(layer 1) = %.2f Pa\n",
+                  (unsigned long long)seed,
+                  r.reused ? "reused packing.h5 (same parameters)"
+                           : ("relaxed by " + r.relax.method + " in " + std::to_string(r.relax.steps) + " steps, " +
+                              std::to_string(r.relax.seconds) + " s").c_str(),
                   r.structure.max_force, r.structure.max_force / r.structure.mean_contact_force,
                   r.structure.mean_contact_force, r.structure.coordination, r.structure.rattlers,
                   r.structure.sigma_zz[1]);
@@ -155,6 +106,68 @@ int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
   return 0;
 }
 
+json run_header(const Case& c) {
+  json top;
+  top["grainwave_version"] = version;
+  top["command"] = command_line;
+  top["case"] = fs::absolute(c.path).string();
+  top["name"] = c.name;
+  return top;
+}
+
+int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Case c = load_case(case_path);
+  if (c.packing.seeds.size() != 1)
+    throw CaseError(c.path + ": [packing] seeds: the pulse verb runs one realisation; give a single seed");
+  if (!quiet) print_case(c);
+  prepare_output(out);
+  json top = run_header(c);
+  PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
+  top["packing"] = prep.summary;
+  top["pulse"] = run_pulse_stage(c, prep, out, !quiet);
+  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_json_atomically(out / "summary.json", top);
+  const json& a = top["pulse"]["analysis"];
+  std::printf("pulse: %ld steps of %.3g s, %lld clapping contacts, energy error %.2e; highest frequency %.2f kHz, "
+              "V (%.0f-%.0f kHz slope) = %.1f m/s, sine fit f0 = %.2f kHz, V = w0 h/2 = %.1f m/s\n",
+              top["pulse"]["steps"].get<long>(), top["pulse"]["dt_s"].get<double>(),
+              top["pulse"]["clapping_contacts"].get<long long>(), top["pulse"]["max_energy_error"].get<double>(),
+              a["highest_frequency_hz"].get<double>() / 1e3, c.analysis.speed_f_min / 1e3, c.analysis.speed_f_max / 1e3,
+              a["wave_speed_m_s"].get<double>(), a["sine_fit"]["f0_hz"].get<double>() / 1e3,
+              a["sine_fit"]["speed_m_s"].get<double>());
+  std::printf("wrote %s (pulse.h5, analysis.h5)\n", (out / "summary.json").string().c_str());
+  return 0;
+}
+
+int cmd_analyse(const fs::path& dir, const std::string& case_override) {
+  const fs::path pulse = dir / "pulse.h5";
+  if (!fs::exists(pulse)) throw CaseError(pulse.string() + ": no pulse record here (run `grainwave pulse CASE -o DIR` first)");
+  Case c;
+  if (!case_override.empty()) {
+    c = load_case(case_override);
+  } else {
+    H5File f = H5File::open(pulse.string());
+    c = parse_case(f.read_string_attribute("case"), f.read_string_attribute("case_path") + " (stored in pulse.h5)");
+  }
+  const PulseResult r = read_pulse_h5(pulse.string());
+  json analysis = analyse_pulse(c, r, dir);
+  json top;
+  if (fs::exists(dir / "summary.json")) {
+    std::ifstream in(dir / "summary.json");
+    top = json::parse(in, nullptr, false);
+    if (top.is_discarded()) top = json::object();
+  }
+  top["pulse"]["analysis"] = analysis;
+  top["analyse_command"] = command_line;
+  write_json_atomically(dir / "summary.json", top);
+  std::printf("analysis: highest frequency %.2f kHz, V = %.1f m/s (%s window, %s transform); wrote %s\n",
+              analysis["highest_frequency_hz"].get<double>() / 1e3, analysis["wave_speed_m_s"].get<double>(),
+              analysis["window"].get<std::string>().c_str(), analysis["space_transform"].get<std::string>().c_str(),
+              (dir / "analysis.h5").string().c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -176,6 +189,17 @@ int main(int argc, char** argv) {
   pack->add_option("-o,--output", out, "output directory (created)")->required();
   pack->add_flag("-q,--quiet", quiet, "only the final line");
 
+  auto* pulse = app.add_subcommand("pulse", "relax (or reuse) the packing, run the DEM pulse, record every layer, analyse; "
+                                            "write pulse.h5, analysis.h5, summary.json");
+  pulse->add_option("CASE", case_path, "case file (TOML)")->required();
+  pulse->add_option("-o,--output", out, "output directory (created)")->required();
+  pulse->add_flag("-q,--quiet", quiet, "only the final lines");
+  fs::path dir;
+  std::string case_override;
+  auto* analyse = app.add_subcommand("analyse", "re-run the signal analyses on DIR/pulse.h5 without re-simulating");
+  analyse->add_option("DIR", dir, "output directory of a pulse run")->required();
+  analyse->add_option("--case", case_override, "take the [analysis] settings from this case instead of the stored one");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -185,6 +209,8 @@ int main(int argc, char** argv) {
   try {
     if (*check) return cmd_check(case_path);
     if (*pack) return cmd_pack(case_path, out, quiet);
+    if (*pulse) return cmd_pulse(case_path, out, quiet);
+    if (*analyse) return cmd_analyse(dir, case_override);
   } catch (const CaseError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;

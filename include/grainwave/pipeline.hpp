@@ -1,0 +1,49 @@
+#pragma once
+// The stages of a run, shared by the CLI verbs: a packing made once and
+// reused while its parameters are unchanged, the pulse run, and the analyses
+// of recorded signals.  Each stage writes its files atomically into the
+// output directory and returns a JSON summary.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "grainwave/case.hpp"
+#include "grainwave/contacts.hpp"
+#include "grainwave/dem.hpp"
+#include "grainwave/relax.hpp"
+#include "grainwave/structure.hpp"
+
+namespace grainwave {
+
+struct PreparedPacking {
+  Packing packing;
+  ContactList contacts;
+  Structure structure;
+  RelaxReport relax;
+  bool reused = false;      ///< loaded from DIR/packing.h5 (same parameters)
+  nlohmann::json summary;   ///< N, C, rattlers, residual, sigma_zz0 per layer, relaxation
+};
+
+/// DIR/packing.h5 when it exists and was made with the same parameters
+/// (packing_parameters); otherwise generate, relax and save it (packing.h5,
+/// packing.data).  Throws std::runtime_error when the relaxation does not
+/// converge (the message says what to change).
+PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const std::filesystem::path& dir, bool progress);
+
+/// Run the case's pulse on the packing, write DIR/pulse.h5 (with the case
+/// text and the tool's version), analyse it (analyse_pulse) and return the
+/// summary.  A blow-up keeps what was recorded and throws afterwards.
+nlohmann::json run_pulse_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
+                               bool progress);
+
+/// Read a pulse.h5 written by write_pulse_h5.
+PulseResult read_pulse_h5(const std::string& path);
+
+/// Analyses of PHYSICS.md section 6 with the case's [analysis] settings:
+/// writes DIR/analysis.h5 (layer spectrum, frequency-space map, dispersion
+/// map, mean wavenumbers, fits, transmission) and returns the figures.
+nlohmann::json analyse_pulse(const Case& c, const PulseResult& r, const std::filesystem::path& dir);
+
+/// Write JSON to PATH.tmp and rename.
+void write_json_atomically(const std::filesystem::path& path, const nlohmann::json& j);
+
+}  // namespace grainwave
