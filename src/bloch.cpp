@@ -19,10 +19,10 @@ void check_spec(const FccSpec& s) {
     throw std::invalid_argument("BlochCrystal: overlap must be in (0, radius) so that neighbours touch");
 }
 
-/// Two particles of the crystal at 0 and R, both mobile, far from any image.
+/// Two particles of the crystal at 0 and R, both mobile, images out of reach.
 Packing pair_packing(const FccSpec& s, const Vec3& R) {
   Packing p;
-  p.box.lx = p.box.ly = 1e3;
+  p.box.lx = p.box.ly = 8.0 * (2.0 * s.radius);  // no image within reach; a small cell grid
   p.ref = {Vec3::Zero(), R};
   p.u = {Vec3::Zero(), Vec3::Zero()};
   p.radius = {s.radius, s.radius};
