@@ -141,11 +141,11 @@ Case parse_case(const std::string& text, const std::string& path) {
     s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
     throw CaseError(s.str());
   }
-  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis"};
+  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis", "modes"};
   for (auto&& [k, v] : root) {
     if (!sections.count(std::string(k.str())))
       throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
-                      "] (allowed: case, packing, contact, relax, pulse, analysis)");
+                      "] (allowed: case, packing, contact, relax, pulse, analysis, modes)");
   }
 
   Case c;
@@ -248,6 +248,31 @@ Case parse_case(const std::string& text, const std::string& path) {
   a.quantity = q == "sigma_zz" ? Quantity::sigma_zz : q == "sigma_xz" ? Quantity::sigma_xz : q == "u_z" ? Quantity::u_z
              : q == "u_x" ? Quantity::u_x : q == "v_z" ? Quantity::v_z : Quantity::v_x;
   an.finish();
+
+  Section md(section_table(root, "modes", path), "modes", path);
+  ModesConfig& m = c.modes;
+  m.spectrum = md.string("spectrum", m.spectrum, {"kpm", "full"});
+  m.solver = md.string("solver", m.solver, {"auto", "dense", "banded", "spectra", "arpack", "block"});
+  if (m.spectrum == "full" && (m.solver == "spectra" || m.solver == "arpack" || m.solver == "block"))
+    md.fail("solver", "a full spectrum needs solver = \"auto\", \"dense\" or \"banded\"");
+  m.nev = int(md.integer("nev", m.nev, 0, 100000));
+  m.target_hz = 1e3 * md.number("target_khz", m.target_hz / 1e3, 0.0, 1e9, ">= 0 kHz");
+  m.lowest = md.boolean("lowest", m.lowest);
+  m.prestress = md.boolean("prestress", m.prestress);
+  m.f_max_hz = 1e3 * md.number("f_max_khz", 0.0, 0.0, 1e9, ">= 0 kHz (0: automatic)");
+  m.bins = int(md.integer("bins", m.bins, 4, 1000000));
+  m.kpm_moments = int(md.integer("kpm_moments", m.kpm_moments, 16, 1000000));
+  m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 100000));
+  m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
+  if (const toml::node* n = md.node("vtk_modes")) {
+    if (!n->is_array()) md.fail("vtk_modes", "must be an array of mode indices (0-based, in the window)");
+    for (auto& e : *n->as_array()) {
+      if (!e.is_integer() || e.value<std::int64_t>().value() < 0 || e.value<std::int64_t>().value() >= m.nev)
+        md.fail("vtk_modes", "indices must be integers in [0, nev)");
+      m.vtk_modes.push_back(int(e.value<std::int64_t>().value()));
+    }
+  }
+  md.finish();
   c.text = text;
   return c;
 }

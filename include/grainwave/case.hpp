@@ -45,6 +45,22 @@ struct AnalysisConfig {
   Quantity quantity = Quantity::sigma_zz;      ///< signal analysed (P: sigma_zz; S: sigma_xz by default)
 };
 
+/// Harmonic analysis ([modes] section).
+struct ModesConfig {
+  std::string spectrum = "kpm";   ///< how the DOS and S(k, f) are computed: "kpm" (no eigenvectors) or "full" (all modes)
+  std::string solver = "auto";    ///< full: auto|dense|banded; window: auto|spectra|arpack|block
+  int nev = 40;                   ///< modes in the window (0: no window)
+  double target_hz = 20e3;        ///< window centre [Hz]
+  bool lowest = false;            ///< window of the lowest modes instead
+  bool prestress = true;          ///< include the -f_n/r term in K
+  double f_max_hz = 0.0;          ///< top of the frequency bins [Hz]; 0 -> 1.02 x the highest mode estimate
+  int bins = 300;                 ///< frequency bins of the DOS and S(k, f)
+  int kpm_moments = 2048;         ///< Chebyshev moments (resolution ~ f_max / moments)
+  int kpm_vectors = 16;           ///< random vectors for the KPM DOS
+  double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
+  std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
+};
+
 struct Case {
   std::string path;     ///< the case file
   std::string name;     ///< file stem, or [case] name
@@ -55,6 +71,7 @@ struct Case {
   double skin = 0.0;    ///< Verlet skin [m]; default 0.05 a0
   PulseOptions pulse;   ///< [pulse]
   AnalysisConfig analysis;  ///< [analysis]
+  ModesConfig modes;    ///< [modes]
   std::string text;     ///< the case file itself (stored in result files)
 };
 
