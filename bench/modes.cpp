@@ -8,6 +8,7 @@
 // kpm:    DOS and spectral function by the kernel polynomial method vs the
 //         full diagonalisation with vectors, 4x4x200 3-DOF.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <cstdlib>
@@ -16,6 +17,8 @@
 
 #include "grainwave/dynmat.hpp"
 #include "grainwave/modes.hpp"
+#include "grainwave/relax.hpp"
+#include "grainwave/spectrum.hpp"
 
 #include "grainwave/structure.hpp"
 #include "grainwave/threads.hpp"
@@ -104,6 +107,82 @@ void full() {
               d.seconds / b.seconds, (b.omega2 - d.omega2).cwiseAbs().maxCoeff() / d.omega2.maxCoeff());
 }
 
+void print_gaps(const char* what, const std::vector<Interval>& g) {
+  std::printf("%s:", what);
+  for (const Interval& i : g) std::printf(" [%.2f, %.2f]", i.lo_khz, i.hi_khz);
+  std::printf(" kHz\n");
+}
+
+/// DOS and spectral function of the relaxed Da = 2 delta_bar packing
+/// (4x4x200, seed 1): full diagonalisation with vectors vs KPM.
+void kpm() {
+  std::printf("\n## DOS and spectral function, Da = 2 delta_bar, 4x4x200 3-DOF, one core\n\n");
+  FccSpec spec;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 1);
+  ContactLaw law;
+  ContactList cl(0.05e-3);
+  cl.build(p);
+  const RelaxReport rr = relax(p, law, cl, RelaxOptions{});
+  cl.build(p);
+  const Structure st = analyse_structure(p, law, cl);
+  const DofMap dofs = make_dof_map(p, false, st.rattler);
+  const SparseMatrix K = assemble_stiffness(p, law, cl, dofs);
+  const Eigen::VectorXd m = mass_diagonal(p, dofs);
+  std::printf("relax: %s, converged %d, residual %.1e; coordination %.3f, rattlers %zu, DOF %zu\n", rr.method.c_str(),
+              int(rr.converged), rr.relative_residual, st.coordination, st.rattlers, dofs.size());
+  const FrequencyBins bins = make_bins(60e3, 240);
+  const Eigen::VectorXd k = wavenumbers(p);
+
+  auto t0 = std::chrono::steady_clock::now();
+  ModeRequest rq;
+  rq.solver = ModeSolver::dense;
+  const Modes md = solve_modes(K, m, rq);
+  const Eigen::MatrixXd w = plane_wave_weights(p, dofs, m, md.vectors, Polarisation::P);
+  const SpectralFunction sf = spectral_function(k, w, md.frequency, bins);
+  const Eigen::VectorXd dos = dos_histogram(md.frequency, bins);
+  const double t_full = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  KpmOptions ko;
+  const KpmResult kr = kpm_moments(p, dofs, K, m, ko);
+  t0 = std::chrono::steady_clock::now();
+  const SpectralFunction ks = kpm_spectral_function(kr, k, bins);
+  const Eigen::VectorXd kd = kpm_dos(kr, bins);
+  const double t_kpm = kr.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  KpmOptions kd_only = ko;
+  kd_only.spectral = false;
+  const KpmResult kr2 = kpm_moments(p, dofs, K, m, kd_only);
+
+  // agreement: same Jackson-smoothed quantities from the exact eigenpairs
+  const Eigen::VectorXd dos_exact = kpm_binned(kpm_moments_from_eigenvalues(md.omega2, kr.a, kr.b, ko.moments), kr.a, kr.b, bins);
+  const Eigen::MatrixXd smom = kpm_moments_from_weights(md.omega2, w, kr.a, kr.b, ko.moments);
+  const double dmom = (smom - kr.spectral_moments).cwiseAbs().maxCoeff();
+  const double ddos = (kd - dos_exact).cwiseAbs().sum() / dos_exact.cwiseAbs().sum();
+  std::printf("| method | seconds | speed-up | agreement |\n| --- | --- | --- | --- |\n");
+  std::printf("| dense dsyevd with vectors + weights + binning | %.2f | 1.0 | reference |\n", t_full);
+  std::printf("| KPM, %d moments, DOS (%d random vectors) + S(k,f) (%d plane waves) | %.2f | %.1f | moments max |d mu| %.1e; DOS L1 %.1e |\n",
+              ko.moments, ko.random_vectors, p.nz, t_kpm, t_full / t_kpm, dmom, ddos);
+  std::printf("| KPM DOS only | %.2f | %.1f | |\n\n", kr2.seconds, t_full / kr2.seconds);
+
+  // the spectral analysis
+  const Eigen::VectorXd km = mean_wavenumber(sf, 6.0);
+  const SpeedFit v = wave_speed(sf, km, 2e3, 8e3);
+  const Eigen::VectorXd kmk = mean_wavenumber(ks, 6.0);
+  const SpeedFit vk = wave_speed(ks, kmk, 2e3, 8e3);
+  std::printf("V_P (slope of mean k, 2-8 kHz): modes %.1f m/s (%d points), KPM %.1f m/s\n", v.speed, v.points, vk.speed);
+  for (double th : {0.05, 0.1, 0.2, 0.3}) {
+    const auto g = transmission_gaps(w, md.frequency, bins, th);
+    std::printf("threshold %.2f: band edge %.2f kHz; ", th, transmission_band_edge(g, bins));
+    print_gaps("transmission gaps", g);
+  }
+  print_gaps("DOS gaps (0.25 kHz bins)", dos_gaps(md.frequency, bins));
+  std::printf("mean-k gaps (no S above 6 x mean):");
+  for (int b = 0; b < bins.nbins; ++b)
+    if (std::isnan(km[b])) std::printf(" %.2f", bins.centre(b) * 1e-3);
+  std::printf(" kHz\n");
+  std::printf("highest mode %.2f kHz\n", md.frequency.maxCoeff() * 1e-3);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -116,5 +195,6 @@ int main(int argc, char** argv) {
   };
   if (want("window")) window();
   if (want("full")) full();
+  if (want("kpm")) kpm();
   return 0;
 }
