@@ -198,9 +198,9 @@ std::vector<Interval> transmission_gaps(const Eigen::MatrixXd& w, const Eigen::V
   return runs(empty, bins);
 }
 
-double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins) {
+double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins, double min_width_khz) {
   for (const Interval& g : gaps)
-    if (g.lo_khz > 0.0) return g.lo_khz;
+    if (g.lo_khz > 0.0 && g.hi_khz - g.lo_khz >= min_width_khz) return g.lo_khz;
   return bins.f_max * 1e-3;
 }
 

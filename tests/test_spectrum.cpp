@@ -73,6 +73,8 @@ TEST_CASE("DOS normalisations and participation ratio", "[unit][spectrum]") {
   CHECK(gaps[0].hi_khz == Approx(1.0));
   CHECK(gaps[1].lo_khz == Approx(3.0));
   CHECK(gaps[1].hi_khz == Approx(9.0));
+  CHECK(transmission_band_edge(gaps, b, 1.0) == Approx(3.0));
+  CHECK(transmission_band_edge(gaps, b, 7.0) == Approx(10.0));  // no gap that wide: f_max
   CHECK_THROWS_AS(make_bins(0.0, 3), std::invalid_argument);
   // participation ratio: uniform motion 1, one particle 1/N
   Packing p = make_fcc({4, 4, 3});
@@ -180,6 +182,7 @@ TEST_CASE("Da = 2 delta_bar: low-frequency transmission band, gaps and V_P", "[p
   std::printf(" kHz\n");
   const ChainClosedForm P = p_wave_closed_form(FccSpec{}, s.law);
   CHECK(edge > 2.0);          // a transmission band at low frequency
+  CHECK(edge < 20.0);         // and none across the whole spectrum
   CHECK(v.points >= 5);
   CHECK(v.speed > 0.5 * P.speed);
   CHECK(v.speed < P.speed);   // disorder softens the packing

@@ -23,10 +23,10 @@
 
 #include "grainwave/dynmat.hpp"
 #include "grainwave/modes.hpp"
+#include "grainwave/polarisation.hpp"  // P: u_z, S: u_x
 
 namespace grainwave {
 
-enum class Polarisation { P, S };  ///< P: u_z, S: u_x
 
 /// Frequency grid of nbins equal bins on [0, f_max] [Hz].
 struct FrequencyBins {
@@ -100,8 +100,10 @@ struct Interval {
 std::vector<Interval> transmission_gaps(const Eigen::MatrixXd& weights, const Eigen::VectorXd& frequency_hz,
                                         const FrequencyBins& bins, double threshold = 0.1);
 /// Upper edge [kHz] of the low-frequency transmission band: the start of the
-/// first transmission gap (or f_max when there is none).
-double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins);
+/// first transmission gap at least min_width_khz wide (narrower empty runs
+/// are bins between neighbouring chain modes), or f_max when there is none.
+double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins,
+                              double min_width_khz = 1.0);
 /// Maximal runs of bins with zero modes [kHz].
 std::vector<Interval> dos_gaps(const Eigen::VectorXd& frequency_hz, const FrequencyBins& bins);
 
