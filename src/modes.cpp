@@ -25,10 +25,6 @@ void dsbev_(const char* jobz, const char* uplo, const int* n, const int* kd, dou
 void dsbevd_(const char* jobz, const char* uplo, const int* n, const int* kd, double* ab, const int* ldab,
              double* w, double* z, const int* ldz, double* work, const int* lwork, int* iwork, const int* liwork,
              int* info, std::size_t, std::size_t);
-void dsytrf_rk_(const char* uplo, const int* n, double* a, const int* lda, double* e, int* ipiv, double* work,
-                const int* lwork, int* info, std::size_t);
-void dsytri_3_(const char* uplo, const int* n, double* a, const int* lda, const double* e, const int* ipiv,
-               double* work, const int* lwork, int* info, std::size_t);
 void dgetri_(const int* n, double* a, const int* lda, const int* ipiv, double* work, const int* lwork, int* info);
 void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info);
 void dgetrs_(const char* trans, const int* n, const int* nrhs, const double* a, const int* lda, const int* ipiv,

@@ -17,9 +17,10 @@
 //   block    block shift-invert Lanczos with full reorthogonalisation and
 //            blocked solves (many right-hand sides per pass through the
 //            factor, BLAS-3 orthogonalisation): the fast window solver.
-//            The factor is CHOLMOD's, or, when every coupling joins
-//            neighbouring layers only, a dense block-tridiagonal LDL^T by
-//            layer (LAPACK dsytrf), whichever `factor` selects.
+//            The factor is CHOLMOD's, or (default) a dense block-tridiagonal
+//            factorisation by layer: Schur complements S_t of A - sigma I
+//            inverted explicitly (LAPACK dgetrf + dgetri), one block per
+//            lattice layer when every coupling joins neighbouring layers.
 // Window solvers return the nev eigenvalues w^2 nearest sigma = (2 pi
 // target)^2, or the nev lowest ones (sigma slightly below 0).
 #include <Eigen/Core>
@@ -40,7 +41,7 @@ ModeSolver mode_solver_from_string(std::string_view s);
 enum class ShiftFactor {
   automatic,   ///< layers if the couplings allow it and the solver is block, else cholmod
   cholmod,     ///< CHOLMOD simplicial LDL^T (indefinite allowed, no pivoting)
-  layers,      ///< dense block-tridiagonal LDL^T by layer (Bunch-Kaufman within each block)
+  layers,      ///< dense block-tridiagonal factorisation by layer (LU + inverse of each Schur complement)
 };
 
 /// Fill-reducing ordering for the CHOLMOD factorisation.
