@@ -213,7 +213,7 @@ Case parse_case(const std::string& text, const std::string& path) {
   Section pu(section_table(root, "pulse", path), "pulse", path);
   PulseOptions& po = c.pulse;
   const std::string pol = pu.string("polarisation", "P", {"P", "S"});
-  po.source.polarisation = pol == "P" ? Polarisation::p : Polarisation::s;
+  po.source.polarisation = pol == "P" ? Polarisation::P : Polarisation::S;
   const std::string src = pu.string("source", "pulse", {"pulse", "tone"});
   po.source.kind = src == "pulse" ? SourceKind::velocity_pulse : SourceKind::tone_burst;
   po.source.velocity = pu.positive("velocity_m_s", po.source.velocity, "m/s");
@@ -243,7 +243,7 @@ Case parse_case(const std::string& text, const std::string& path) {
   a.speed_f_max = an.positive("speed_f_max_hz", a.speed_f_max, "Hz");
   if (a.speed_f_max <= a.speed_f_min) an.fail("speed_f_max_hz", "must exceed speed_f_min_hz");
   a.layer = int(an.integer("layer", std::min(10, f.nz), 1, f.nz));
-  const std::string q = an.string("quantity", po.source.polarisation == Polarisation::p ? "sigma_zz" : "sigma_xz",
+  const std::string q = an.string("quantity", po.source.polarisation == Polarisation::P ? "sigma_zz" : "sigma_xz",
                                   {"sigma_zz", "sigma_xz", "u_z", "u_x", "v_z", "v_x"});
   a.quantity = q == "sigma_zz" ? Quantity::sigma_zz : q == "sigma_xz" ? Quantity::sigma_xz : q == "u_z" ? Quantity::u_z
              : q == "u_x" ? Quantity::u_x : q == "v_z" ? Quantity::v_z : Quantity::v_x;

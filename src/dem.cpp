@@ -18,10 +18,10 @@
 
 namespace grainwave {
 
-std::string to_string(Polarisation p) { return p == Polarisation::p ? "p" : "s"; }
+std::string to_string(Polarisation p) { return p == Polarisation::P ? "p" : "s"; }
 Polarisation polarisation_from_string(const std::string& s) {
-  if (s == "p" || s == "P") return Polarisation::p;
-  if (s == "s" || s == "S") return Polarisation::s;
+  if (s == "p" || s == "P") return Polarisation::P;
+  if (s == "s" || s == "S") return Polarisation::S;
   throw std::invalid_argument("unknown polarisation '" + s + "' (allowed: p, s)");
 }
 std::string to_string(SourceKind k) { return k == SourceKind::velocity_pulse ? "pulse" : "tone"; }
@@ -719,7 +719,7 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   res.sigma_xz_static = s.sxz;
   res.contacts_initial = dem.touching();
 
-  const Vec3 dir = src.polarisation == Polarisation::p ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
+  const Vec3 dir = src.polarisation == Polarisation::P ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
   if (src.kind == SourceKind::velocity_pulse) {
     for (std::size_t i = 0; i < packing.size(); ++i)
       if (packing.layer[i] == src.layer && !packing.fixed[i]) dem.set_velocity(i, src.velocity * dir);

@@ -162,9 +162,9 @@ json analyse_pulse(const Case& c, const PulseResult& r, const fs::path& dir) {
   mo.cutoff_factor = a.cutoff_factor;
   mo.mean_f_max = a.cutoff_f_max;
   const MeanWavenumber mk = mean_wavenumber(dmap, mo);
-  const SpeedFit speed = wave_speed(mk, a.speed_f_min, a.speed_f_max);
+  const WaveSpeedFit speed = wave_speed(mk, a.speed_f_min, a.speed_f_max);
   const DispersionPoints ridge = dispersion_ridge(dmap, a.cutoff_factor);
-  SineFit sine;
+  SineDispersionFit sine;
   if (ridge.k.size() >= 3) sine = fit_sine(ridge.k, ridge.omega, r.layer_spacing);
   const Transmission tr = transmission(fmap, 1);
   const double f_high = highest_frequency(spec.frequency, spec.amplitude);

@@ -258,7 +258,7 @@ MeanWavenumber mean_wavenumber(const DispersionMap& dm, const MeanWavenumberOpti
   return r;
 }
 
-SpeedFit wave_speed(const MeanWavenumber& mk, double f_min, double f_max) {
+WaveSpeedFit wave_speed(const MeanWavenumber& mk, double f_min, double f_max) {
   double sw = 0, sk = 0, sww = 0, swk = 0, skk = 0;
   int n = 0;
   for (std::size_t m = 0; m < mk.frequency.size(); ++m) {
@@ -268,7 +268,7 @@ SpeedFit wave_speed(const MeanWavenumber& mk, double f_min, double f_max) {
     sw += w; sk += k; sww += w * w; swk += w * k; skk += k * k;
     ++n;
   }
-  SpeedFit r;
+  WaveSpeedFit r;
   r.points = n;
   if (n < 2) return r;
   const double cov = swk - sw * sk / n, var = sww - sw * sw / n, vark = skk - sk * sk / n;
@@ -309,10 +309,10 @@ DispersionPoints dispersion_ridge(const DispersionMap& dm, double cutoff_factor)
   return pts;
 }
 
-SineFit fit_sine(const std::vector<double>& k, const std::vector<double>& w, double h_guess, double w0_guess) {
+SineDispersionFit fit_sine(const std::vector<double>& k, const std::vector<double>& w, double h_guess, double w0_guess) {
   if (k.size() != w.size()) throw std::invalid_argument("fit_sine: k and omega differ in length");
   if (!(h_guess > 0.0)) throw std::invalid_argument("fit_sine: h_guess must be > 0 m");
-  SineFit r;
+  SineDispersionFit r;
   r.points = int(k.size());
   if (k.size() < 2) return r;
   double w0 = w0_guess > 0.0 ? w0_guess : *std::max_element(w.begin(), w.end());

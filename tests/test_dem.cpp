@@ -73,11 +73,11 @@ PulseResult paper_run(Polarisation pol, NormalModel model = NormalModel::linear)
 }
 
 const PulseResult& mono_p() {
-  static const PulseResult r = paper_run(Polarisation::p);
+  static const PulseResult r = paper_run(Polarisation::P);
   return r;
 }
 const PulseResult& mono_s() {
-  static const PulseResult r = paper_run(Polarisation::s);
+  static const PulseResult r = paper_run(Polarisation::S);
   return r;
 }
 
@@ -225,7 +225,7 @@ TEST_CASE("monodisperse P pulse: band edge, sine dispersion and wave speed", "[p
   // exact mode basis of the chain between the walls).
   const DispersionMap dm = dispersion_map(layer_signal(r, Quantity::u_z));
   const DispersionPoints pts = dispersion_ridge(dm);
-  const SineFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
+  const SineDispersionFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
   INFO("fit: f0 = " << fit.omega0 / (2 * kPi) << " Hz, h = " << fit.h << " m, residual " << fit.residual << ", points "
                     << fit.points << ", V = " << fit.speed());
   CHECK(fit.points > 100);
@@ -240,7 +240,7 @@ TEST_CASE("monodisperse P pulse: band edge, sine dispersion and wave speed", "[p
   dopt.space = SpaceTransform::zero_pad;
   const DispersionMap ds = dispersion_map(layer_signal(r, Quantity::sigma_zz), dopt);
   const MeanWavenumber mk = mean_wavenumber(ds);
-  const SpeedFit sf = wave_speed(mk, 2e3, 8e3);
+  const WaveSpeedFit sf = wave_speed(mk, 2e3, 8e3);
   INFO("2-8 kHz slope " << sf.speed << " m/s from " << sf.points << " points, r2 " << sf.r2);
   CHECK(sf.points >= 8);
   CHECK(sf.speed == Approx(vp).epsilon(0.03));
@@ -261,11 +261,11 @@ TEST_CASE("monodisperse S pulse: band edge 34.78 kHz and V_P / V_S = sqrt(2)", "
   INFO("S highest frequency " << fmax << " Hz, closed form " << f0 << " Hz");
   CHECK(std::abs(fmax - f0) <= fm.df);
 
-  const SineFit fs = [&] {
+  const SineDispersionFit fs = [&] {
     const DispersionPoints pts = dispersion_ridge(dispersion_map(layer_signal(rs, Quantity::u_x)));
     return fit_sine(pts.k, pts.omega, rs.layer_spacing);
   }();
-  const SineFit fp = [&] {
+  const SineDispersionFit fp = [&] {
     const DispersionPoints pts = dispersion_ridge(dispersion_map(layer_signal(rp, Quantity::u_z)));
     return fit_sine(pts.k, pts.omega, rp.layer_spacing);
   }();
@@ -509,7 +509,7 @@ TEST_CASE("clapping contacts in a relaxed polydisperse packing", "[physics][dem]
 }
 
 TEST_CASE("monodisperse P pulse with Hertz contacts: w0 from k_n = 3/2 k_H delta^(1/2)", "[physics][dem]") {
-  const PulseResult r = paper_run(Polarisation::p, NormalModel::hertz);
+  const PulseResult r = paper_run(Polarisation::P, NormalModel::hertz);
   REQUIRE(r.completed);
   const ContactLaw law{NormalModel::hertz};
   const Crystal c;
@@ -517,7 +517,7 @@ TEST_CASE("monodisperse P pulse with Hertz contacts: w0 from k_n = 3/2 k_H delta
   const double w0 = 2.0 * std::sqrt(2.0 * (kn - fr) / c.m());
   REQUIRE(w0 / (2 * kPi) == Approx(40.4e3).epsilon(1e-3));
   const DispersionPoints pts = dispersion_ridge(dispersion_map(layer_signal(r, Quantity::u_z)));
-  const SineFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
+  const SineDispersionFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
   INFO("Hertz fit f0 = " << fit.omega0 / (2 * kPi) << " Hz, V = " << fit.speed() << " m/s");
   CHECK(fit.omega0 == Approx(w0).epsilon(5e-3));
   CHECK(fit.speed() == Approx(w0 * c.h() / 2).epsilon(5e-3));
@@ -559,7 +559,7 @@ TEST_CASE("monodisperse P pulse with tangential springs: K_eff = 2 (k_n + k_t - 
   const double w0 = 2.0 * std::sqrt(2.0 * (c.k + law.k_t - c.fr()) / c.m());
   REQUIRE(w0 / (2 * kPi) == Approx(53.9e3).epsilon(1e-3));
   const DispersionPoints pts = dispersion_ridge(dispersion_map(layer_signal(r, Quantity::u_z)));
-  const SineFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
+  const SineDispersionFit fit = fit_sine(pts.k, pts.omega, r.layer_spacing);
   INFO("frictional fit f0 = " << fit.omega0 / (2 * kPi) << " Hz, V = " << fit.speed() << " m/s");
   CHECK(fit.omega0 == Approx(w0).epsilon(5e-3));
   CHECK(fit.speed() == Approx(w0 * c.h() / 2).epsilon(5e-3));

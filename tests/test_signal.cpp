@@ -124,7 +124,7 @@ TEST_CASE("mean wavenumber, gaps and wave speed of a known dispersion", "[unit][
   const DispersionMap dm = dispersion_map(s, o);
   const MeanWavenumber mk = mean_wavenumber(dm);
   CHECK(mk.cutoff > 0.0);
-  const SpeedFit sf = wave_speed(mk, 2e3, 8e3);
+  const WaveSpeedFit sf = wave_speed(mk, 2e3, 8e3);
   CHECK(sf.points >= 9);
   CHECK(sf.speed == Approx(V).epsilon(0.01));
   CHECK(sf.r2 > 0.99);
@@ -147,7 +147,7 @@ TEST_CASE("sine fit recovers w0 and h", "[unit][signal]") {
     k.push_back(kk);
     w.push_back(w0 * std::abs(std::sin(h * kk / 2)) * (1.0 + 1e-3 * std::sin(7.0 * n)));  // 0.1 % ripple
   }
-  const SineFit fit = fit_sine(k, w, 1.3e-3);
+  const SineDispersionFit fit = fit_sine(k, w, 1.3e-3);
   CHECK(fit.converged);
   CHECK(fit.omega0 == Approx(w0).epsilon(1e-3));
   CHECK(fit.h == Approx(h).epsilon(1e-3));

@@ -49,11 +49,12 @@
 #include <vector>
 
 #include "grainwave/contacts.hpp"
+#include "grainwave/polarisation.hpp"
 
 namespace grainwave {
 
-/// Direction of the source motion: P = along z (compressional), S = along x (shear).
-enum class Polarisation { p, s };
+// Direction of the source motion: Polarisation::P = along z (compressional),
+// Polarisation::S = along x (shear).
 std::string to_string(Polarisation p);
 Polarisation polarisation_from_string(const std::string& s);  ///< "p" or "s"; throws std::invalid_argument
 
@@ -66,7 +67,7 @@ SourceKind source_kind_from_string(const std::string& s);  ///< "pulse" or "tone
 
 struct SourceOptions {
   SourceKind kind = SourceKind::velocity_pulse;
-  Polarisation polarisation = Polarisation::p;
+  Polarisation polarisation = Polarisation::P;
   double velocity = 0.01;    ///< pulse velocity [m/s] (paper: 0.01)
   int layer = 1;             ///< pulse: the layer that gets the velocity (paper: 1, next to the bottom wall)
   double frequency = 10e3;   ///< tone burst frequency f [Hz], > 0

@@ -126,13 +126,13 @@ MeanWavenumber mean_wavenumber(const DispersionMap& map, const MeanWavenumberOpt
 
 /// Wave speed from the mean-wavenumber points in [f_min, f_max]: least squares
 /// of k = w / V + k0 (k is the measured quantity, w = 2 pi f the grid), V [m/s].
-struct SpeedFit {
+struct WaveSpeedFit {
   double speed = 0.0;      ///< V [m/s]
   double intercept = 0.0;  ///< k0 [rad/m]
   int points = 0;
   double r2 = 0.0;         ///< coefficient of determination of the k(w) fit
 };
-SpeedFit wave_speed(const MeanWavenumber& mk, double f_min = 2e3, double f_max = 8e3);
+WaveSpeedFit wave_speed(const MeanWavenumber& mk, double f_min = 2e3, double f_max = 8e3);
 
 /// Ridge of a dispersion map: for every k column whose largest coefficient
 /// exceeds cutoff_factor x (mean of the whole map), the frequency of that
@@ -144,7 +144,7 @@ struct DispersionPoints {
 DispersionPoints dispersion_ridge(const DispersionMap& map, double cutoff_factor = 6.0);
 
 /// Least-squares fit of w = w0 |sin(h k / 2)| (Levenberg-Marquardt in w0, h).
-struct SineFit {
+struct SineDispersionFit {
   double omega0 = 0.0;    ///< w0 [rad/s] (f0 = w0 / 2 pi)
   double h = 0.0;         ///< layer spacing [m]
   double residual = 0.0;  ///< rms(w_i - fit_i) / w0
@@ -153,7 +153,7 @@ struct SineFit {
   double speed() const { return omega0 * h / 2.0; }  ///< long-wavelength speed V = w0 h / 2 [m/s]
 };
 /// k [rad/m], omega [rad/s]; h_guess [m] > 0; omega0_guess 0 -> max(omega).
-SineFit fit_sine(const std::vector<double>& k, const std::vector<double>& omega, double h_guess, double omega0_guess = 0.0);
+SineDispersionFit fit_sine(const std::vector<double>& k, const std::vector<double>& omega, double h_guess, double omega0_guess = 0.0);
 
 /// Transmission with distance from the source: ratio(f, l) = |X(l, f)| / |X(ref, f)|
 /// [n_freq][n_layers] (0 where the reference is 0), and per frequency the
