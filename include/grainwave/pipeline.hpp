@@ -43,6 +43,15 @@ PulseResult read_pulse_h5(const std::string& path);
 /// map, mean wavenumbers, fits, transmission) and returns the figures.
 nlohmann::json analyse_pulse(const Case& c, const PulseResult& r, const std::filesystem::path& dir);
 
+/// Harmonic analysis of the prepared packing with the case's [modes]
+/// settings: K and M (rattlers excluded, rotations with tangential springs),
+/// DOS and spectral function S(k, f) for P and S (kernel polynomial method,
+/// or the full spectrum), band gaps and wave speed by the cut-off criterion,
+/// a window of modes with participation ratios; writes DIR/modes.h5,
+/// DIR/dos.csv and DIR/mode-N.vtk; returns the figures.
+nlohmann::json run_modes_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
+                               bool progress);
+
 /// Write JSON to PATH.tmp and rename.
 void write_json_atomically(const std::filesystem::path& path, const nlohmann::json& j);
 

@@ -140,6 +140,29 @@ int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
   return 0;
 }
 
+int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Case c = load_case(case_path);
+  if (c.packing.seeds.size() != 1)
+    throw CaseError(c.path + ": [packing] seeds: the modes verb analyses one realisation; give a single seed");
+  if (!quiet) print_case(c);
+  prepare_output(out);
+  json top = run_header(c);
+  PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
+  top["packing"] = prep.summary;
+  top["modes"] = run_modes_stage(c, prep, out, !quiet);
+  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_json_atomically(out / "summary.json", top);
+  const json& m = top["modes"];
+  std::printf("modes: %zu DOFs (%zu rattlers excluded); P: band edge %.2f kHz, V = %.1f m/s; S: band edge %.2f kHz, "
+              "V = %.1f m/s\n",
+              m["dofs"].get<std::size_t>(), m["rattlers_excluded"].get<std::size_t>(),
+              m["P"]["band_edge_khz"].get<double>(), m["P"]["wave_speed_m_s"].get<double>(),
+              m["S"]["band_edge_khz"].get<double>(), m["S"]["wave_speed_m_s"].get<double>());
+  std::printf("wrote %s (modes.h5, dos.csv)\n", (out / "summary.json").string().c_str());
+  return 0;
+}
+
 int cmd_analyse(const fs::path& dir, const std::string& case_override) {
   const fs::path pulse = dir / "pulse.h5";
   if (!fs::exists(pulse)) throw CaseError(pulse.string() + ": no pulse record here (run `grainwave pulse CASE -o DIR` first)");
@@ -194,6 +217,12 @@ int main(int argc, char** argv) {
   pulse->add_option("CASE", case_path, "case file (TOML)")->required();
   pulse->add_option("-o,--output", out, "output directory (created)")->required();
   pulse->add_flag("-q,--quiet", quiet, "only the final lines");
+  auto* modes = app.add_subcommand("modes", "relax (or reuse) the packing, build K and M, compute the DOS, the spectral "
+                                            "function, band gaps and a window of modes; write modes.h5, dos.csv, "
+                                            "summary.json, mode-N.vtk");
+  modes->add_option("CASE", case_path, "case file (TOML)")->required();
+  modes->add_option("-o,--output", out, "output directory (created)")->required();
+  modes->add_flag("-q,--quiet", quiet, "only the final lines");
   fs::path dir;
   std::string case_override;
   auto* analyse = app.add_subcommand("analyse", "re-run the signal analyses on DIR/pulse.h5 without re-simulating");
@@ -210,6 +239,7 @@ int main(int argc, char** argv) {
     if (*check) return cmd_check(case_path);
     if (*pack) return cmd_pack(case_path, out, quiet);
     if (*pulse) return cmd_pulse(case_path, out, quiet);
+    if (*modes) return cmd_modes(case_path, out, quiet);
     if (*analyse) return cmd_analyse(dir, case_override);
   } catch (const CaseError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());

@@ -1,0 +1,223 @@
+// The modes stage of a run: dynamical matrix of the relaxed packing, modes,
+// DOS, spectral function, band gaps; modes.h5, dos.csv, VTK files.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <stdexcept>
+
+#include "grainwave/dynmat.hpp"
+#include "grainwave/h5.hpp"
+#include "grainwave/modes.hpp"
+#include "grainwave/pipeline.hpp"
+#include "grainwave/spectrum.hpp"
+#include "grainwave/version.hpp"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace grainwave {
+
+namespace {
+
+std::vector<double> to_std(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+/// Row-major copy of a column-major Eigen matrix, shape (rows, cols).
+std::vector<double> to_rows(const Eigen::MatrixXd& a) {
+  std::vector<double> out(std::size_t(a.rows() * a.cols()));
+  for (Eigen::Index r = 0; r < a.rows(); ++r)
+    for (Eigen::Index c = 0; c < a.cols(); ++c) out[std::size_t(r * a.cols() + c)] = a(r, c);
+  return out;
+}
+
+/// Gershgorin bound of the highest frequency of M^-1/2 K M^-1/2 [Hz].
+double frequency_bound(const SparseMatrix& K, const Eigen::VectorXd& m) {
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(K.rows());
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(K, c); it; ++it)
+      row[it.row()] += std::abs(it.value()) / std::sqrt(m[it.row()] * m[it.col()]);
+  return std::sqrt(row.maxCoeff()) / (2 * std::numbers::pi);
+}
+
+json gaps_json(const std::vector<Interval>& gaps) {
+  json j = json::array();
+  for (auto& g : gaps) j.push_back({{"lo_khz", g.lo_khz}, {"hi_khz", g.hi_khz}});
+  return j;
+}
+
+/// Intervals of bins where the mean wavenumber is NaN (no S above the cut-off).
+std::vector<Interval> cutoff_gaps(const Eigen::VectorXd& mean_k, const FrequencyBins& bins) {
+  std::vector<Interval> out;
+  for (int b = 0; b < bins.nbins; ++b) {
+    if (!std::isnan(mean_k[b])) continue;
+    int e = b;
+    while (e + 1 < bins.nbins && std::isnan(mean_k[e + 1])) ++e;
+    out.push_back({b * bins.width() / 1e3, (e + 1) * bins.width() / 1e3});
+    b = e;
+  }
+  return out;
+}
+
+void write_vtk(const fs::path& path, const Packing& p, const DofMap& dofs, const Eigen::VectorXd& phi, double f_hz) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out.precision(10);
+    out << "# vtk DataFile Version 3.0\ngrainwave mode f = " << f_hz << " Hz (M-normalised shape)\nASCII\n"
+        << "DATASET POLYDATA\nPOINTS " << p.size() << " double\n";
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 r = p.position(i);
+      out << r.x() << " " << r.y() << " " << r.z() << "\n";
+    }
+    out << "POINT_DATA " << p.size() << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
+    for (double a : p.radius) out << a << "\n";
+    out << "SCALARS layer int 1\nLOOKUP_TABLE default\n";
+    for (int l : p.layer) out << l << "\n";
+    for (int part = 0; part < (dofs.dofs_per_particle == 6 ? 2 : 1); ++part) {
+      out << "VECTORS " << (part == 0 ? "displacement" : "rotation") << " double\n";
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const int d = dofs.first_dof[i];
+        if (d < 0) {
+          out << "0 0 0\n";
+        } else {
+          const int o = d + 3 * part;
+          out << phi[o] << " " << phi[o + 1] << " " << phi[o + 2] << "\n";
+        }
+      }
+    }
+  }
+  fs::rename(tmp, path);
+}
+
+}  // namespace
+
+json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path& dir, bool progress) {
+  const ModesConfig& mc = c.modes;
+  const Packing& p = prep.packing;
+  const bool rotations = c.contact.tangential;
+  const DofMap dofs = make_dof_map(p, rotations, prep.structure.rattler);
+  const SparseMatrix K = assemble_stiffness(p, c.contact, prep.contacts, dofs, mc.prestress);
+  const Eigen::VectorXd m = mass_diagonal(p, dofs);
+  const double f_bound = frequency_bound(K, m);
+  FrequencyBins bins = make_bins(mc.f_max_hz > 0 ? mc.f_max_hz : 1.02 * f_bound, mc.bins);
+  const Eigen::VectorXd k = wavenumbers(p);
+  json j;
+  j["dofs"] = dofs.size();
+  j["dofs_per_particle"] = dofs.dofs_per_particle;
+  j["rattlers_excluded"] = prep.structure.rattlers;
+  j["prestress"] = mc.prestress;
+  j["frequency_bound_hz"] = f_bound;
+  j["bins"] = {{"f_max_hz", bins.f_max}, {"count", bins.nbins}, {"width_hz", bins.width()}};
+
+  H5File out = H5File::create((dir / "modes.h5").string());
+  out.set_attribute("grainwave_version", version);
+  out.set_attribute("case", c.text);
+  std::vector<std::int64_t> particle(dofs.particle.begin(), dofs.particle.end());
+  std::vector<std::int64_t> component(dofs.component.begin(), dofs.component.end());
+  out.write("dofs/particle", particle, {particle.size()});
+  out.write("dofs/component", component, {component.size()});
+  out.set_attribute("components", "0..2 = u_x, u_y, u_z [m]; 3..5 = th_x, th_y, th_z [rad]", "/dofs");
+  out.write("spectral/k", to_std(k), {std::size_t(k.size())}, "rad/m");
+  std::vector<double> centres(bins.nbins);
+  for (int b = 0; b < bins.nbins; ++b) centres[b] = bins.centre(b);
+  out.write("spectral/frequency", centres, {centres.size()}, "Hz");
+
+  Eigen::VectorXd dos;
+  SpectralFunction sp, ss;
+  if (mc.spectrum == "full") {
+    ModeRequest rq;
+    rq.solver = mc.solver == "auto" ? (dofs.size() <= 4000 ? ModeSolver::dense : ModeSolver::banded)
+                                    : mode_solver_from_string(mc.solver);
+    rq.vectors = true;
+    if (progress) std::fprintf(stderr, "modes: full spectrum of %zu DOFs (%s) ...\n", dofs.size(), std::string(to_string(rq.solver)).c_str());
+    const Modes md = solve_modes(K, m, rq);
+    md.throw_if_failed();
+    const Eigen::MatrixXd wP = plane_wave_weights(p, dofs, m, md.vectors, Polarisation::P);
+    const Eigen::MatrixXd wS = plane_wave_weights(p, dofs, m, md.vectors, Polarisation::S);
+    sp = spectral_function(k, wP, md.frequency, bins);
+    ss = spectral_function(k, wS, md.frequency, bins);
+    dos = dos_histogram(md.frequency, bins);
+    const Eigen::VectorXd pr = participation_ratio(dofs, m, md.vectors);
+    out.write("full/frequency", to_std(md.frequency), {std::size_t(md.frequency.size())}, "Hz");
+    out.write("full/participation_ratio", to_std(pr), {std::size_t(pr.size())}, "1");
+    out.write("full/residual", to_std(md.residual), {std::size_t(md.residual.size())}, "1");
+    const auto tg = transmission_gaps(wP, md.frequency, bins, mc.gap_threshold);
+    j["full"] = {{"solver", md.solver}, {"modes", md.frequency.size()}, {"seconds", md.seconds},
+                 {"max_residual", md.max_residual()}, {"lowest_hz", md.frequency.minCoeff()},
+                 {"highest_hz", md.frequency.maxCoeff()},
+                 {"p_transmission_gaps", gaps_json(tg)},
+                 {"p_band_edge_khz", transmission_band_edge(tg, bins)},
+                 {"dos_gaps", gaps_json(dos_gaps(md.frequency, bins))}};
+  } else {
+    KpmOptions ko;
+    ko.moments = mc.kpm_moments;
+    ko.random_vectors = mc.kpm_vectors;
+    if (progress) std::fprintf(stderr, "modes: kernel polynomial method, %d moments on %zu DOFs ...\n", ko.moments, dofs.size());
+    ko.polarisation = Polarisation::P;
+    const KpmResult rp = kpm_moments(p, dofs, K, m, ko);
+    ko.dos = false;
+    ko.polarisation = Polarisation::S;
+    const KpmResult rs = kpm_moments(p, dofs, K, m, ko);
+    dos = kpm_dos(rp, bins);
+    sp = kpm_spectral_function(rp, k, bins);
+    ss = kpm_spectral_function(rs, k, bins);
+    j["kpm"] = {{"moments", ko.moments}, {"random_vectors", ko.random_vectors}, {"seconds", rp.seconds + rs.seconds}};
+  }
+  out.write("dos", to_std(dos), {std::size_t(dos.size())}, "1/Hz");
+  out.write("spectral/S_P", to_rows(sp.S), {std::size_t(sp.S.rows()), std::size_t(sp.S.cols())}, "1/Hz");
+  out.write("spectral/S_S", to_rows(ss.S), {std::size_t(ss.S.rows()), std::size_t(ss.S.cols())}, "1/Hz");
+  for (int pol = 0; pol < 2; ++pol) {
+    const SpectralFunction& s = pol == 0 ? sp : ss;
+    const Eigen::VectorXd mk = mean_wavenumber(s, c.analysis.cutoff_factor, c.analysis.cutoff_f_max);
+    const auto fit = wave_speed(s, mk, c.analysis.speed_f_min, c.analysis.speed_f_max);
+    const auto gaps = cutoff_gaps(mk, bins);
+    out.write(pol == 0 ? "spectral/mean_k_P" : "spectral/mean_k_S", to_std(mk), {std::size_t(mk.size())}, "rad/m");
+    double edge = bins.f_max / 1e3;
+    for (auto& g : gaps)
+      if (g.lo_khz > 0.5) { edge = g.lo_khz; break; }
+    j[pol == 0 ? "P" : "S"] = {{"wave_speed_m_s", fit.speed}, {"wave_speed_points", fit.points},
+                               {"band_edge_khz", edge}, {"gaps", gaps_json(gaps)}};
+  }
+
+  // dos.csv: frequency, DOS.
+  {
+    const fs::path tmp = dir / "dos.csv.tmp";
+    std::ofstream csv(tmp);
+    csv << "# frequency_hz,dos_per_hz (" << (mc.spectrum == "full" ? "histogram of all modes" : "kernel polynomial method")
+        << "; integrates to the number of DOFs, " << dofs.size() << ")\n";
+    csv.precision(10);
+    for (int b = 0; b < bins.nbins; ++b) csv << bins.centre(b) << "," << dos[b] << "\n";
+    csv.close();
+    fs::rename(tmp, dir / "dos.csv");
+  }
+
+  if (mc.nev > 0) {
+    ModeRequest rq;
+    rq.solver = mc.solver == "auto" || mc.spectrum == "full" ? ModeSolver::block : mode_solver_from_string(mc.solver);
+    rq.nev = std::min<int>(mc.nev, int(dofs.size()) - 2);
+    rq.target_hz = mc.target_hz;
+    rq.lowest = mc.lowest;
+    rq.dof_block = dof_layers(p, dofs);
+    if (progress) std::fprintf(stderr, "modes: window of %d modes near %.1f kHz ...\n", rq.nev, mc.target_hz / 1e3);
+    const Modes w = solve_modes(K, m, rq);
+    w.throw_if_failed();
+    const Eigen::VectorXd pr = participation_ratio(dofs, m, w.vectors);
+    const Eigen::MatrixXd la = layer_amplitude(p, dofs, m, w.vectors);
+    out.write("window/frequency", to_std(w.frequency), {std::size_t(w.frequency.size())}, "Hz");
+    out.write("window/residual", to_std(w.residual), {std::size_t(w.residual.size())}, "1");
+    out.write("window/participation_ratio", to_std(pr), {std::size_t(pr.size())}, "1");
+    out.write("window/layer_amplitude", to_rows(la), {std::size_t(la.rows()), std::size_t(la.cols())}, "1");
+    out.write("window/vectors", to_rows(w.vectors), {std::size_t(w.vectors.rows()), std::size_t(w.vectors.cols())},
+              "kg^-1/2");
+    j["window"] = {{"solver", w.solver}, {"modes", w.frequency.size()}, {"target_hz", mc.target_hz},
+                   {"lowest", mc.lowest}, {"seconds", w.seconds}, {"max_residual", w.max_residual()},
+                   {"lowest_hz", w.frequency.minCoeff()}, {"highest_hz", w.frequency.maxCoeff()}};
+    for (int idx : mc.vtk_modes)
+      if (idx < w.vectors.cols())
+        write_vtk(dir / ("mode-" + std::to_string(idx) + ".vtk"), p, dofs, w.vectors.col(idx), w.frequency[idx]);
+  }
+  out.commit();
+  return j;
+}
+
+}  // namespace grainwave
