@@ -30,9 +30,17 @@ void ContactList::build(const Packing& p) {
     zmin = std::min(zmin, r[i].z());
     zmax = std::max(zmax, r[i].z());
   }
-  const int cx = std::max(1, int(p.box.lx / reach));
-  const int cy = std::max(1, int(p.box.ly / reach));
-  const int cz = std::max(1, int((zmax - zmin) / reach));
+  int cx = std::max(1, int(p.box.lx / reach));
+  int cy = std::max(1, int(p.box.ly / reach));
+  int cz = std::max(1, int((zmax - zmin) / reach));
+  // A sparse packing in a large box would get far more cells than
+  // particles: coarsen (cells may be wider than the reach, never narrower).
+  const double max_cells = 8.0 * double(n) + 64.0;
+  while (double(cx) * cy * cz > max_cells) {
+    if (cx >= cy && cx >= cz) cx = std::max(1, cx / 2);
+    else if (cy >= cz) cy = std::max(1, cy / 2);
+    else cz = std::max(1, cz / 2);
+  }
   const double wx = p.box.lx / cx, wy = p.box.ly / cy, wz = std::max((zmax - zmin) / cz, reach);
   auto cell_of = [&](const Vec3& x) {
     int ix = std::min(cx - 1, int(x.x() / wx));

@@ -143,3 +143,15 @@ TEST_CASE("minimum image: contacts across the periodic faces", "[unit][contact]"
   for (std::size_t i = 0; i < p.size(); ++i)
     if (!p.fixed[i]) CHECK(count[i] == 12);
 }
+
+TEST_CASE("the cell grid stays small for a few particles in a huge box", "[unit][contact]") {
+  // 2 particles in a 100 m periodic box: box / reach would be 2e9 cells.
+  Packing p = test::pair_packing(Vec3(0, 0, 2e-3 - 1e-6));
+  p.box.lx = p.box.ly = 100.0;
+  ContactList cl(1e-4);
+  REQUIRE_NOTHROW(cl.build(p));
+  REQUIRE(cl.size() == 1);
+  ForceField f;
+  compute_forces(p, ContactLaw{}, cl, f);
+  CHECK(f.contacts == 1);
+}

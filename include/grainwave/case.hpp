@@ -55,7 +55,7 @@ struct ModesConfig {
   bool prestress = true;          ///< include the -f_n/r term in K
   double f_max_hz = 0.0;          ///< top of the frequency bins [Hz]; 0 -> 1.02 x the highest mode estimate
   int bins = 300;                 ///< frequency bins of the DOS and S(k, f)
-  int kpm_moments = 2048;         ///< Chebyshev moments (resolution ~ f_max / moments)
+  int kpm_moments = 1024;         ///< Chebyshev moments (resolution ~ f_max / moments)
   int kpm_vectors = 16;           ///< random vectors for the KPM DOS
   double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files

@@ -23,15 +23,9 @@
 
 #include "grainwave/dynmat.hpp"
 #include "grainwave/modes.hpp"
-// Polarisation of the plane waves (P: u_z, S: u_x) is shared with the pulse
-// source through polarisation.hpp; the fallback keeps this header usable alone.
-#if __has_include("grainwave/polarisation.hpp")
-#include "grainwave/polarisation.hpp"
+#include "grainwave/polarisation.hpp"  // P: u_z, S: u_x, shared with the pulse source
+
 namespace grainwave {
-#else
-namespace grainwave {
-enum class Polarisation { P, S };  ///< P: u_z, S: u_x
-#endif
 
 /// Frequency grid of nbins equal bins on [0, f_max] [Hz].
 struct FrequencyBins {

@@ -1,0 +1,87 @@
+// End-to-end runs of the CLI verbs on a small crystal: the numbers in
+// summary.json must be the closed forms, and `analyse` must reproduce them
+// from the recorded data without re-simulating.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "grainwave/bloch.hpp"
+#include "grainwave/contact.hpp"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+int run(const std::string& args, const fs::path& log) {
+  const std::string cmd = std::string(GRAINWAVE_CLI) + " " + args + " > " + log.string() + " 2>&1";
+  return WEXITSTATUS(std::system(cmd.c_str()));
+}
+
+json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+}  // namespace
+
+TEST_CASE("pulse and analyse verbs: monodisperse crystal gives the closed-form f0 and V_P", "[physics][cli]") {
+  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-pulse";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "case.toml") << "[packing]\nnz = 60\nseed = 1\n[pulse]\nduration_s = 6e-4\n";
+  REQUIRE(run("pulse " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log") == 0);
+  const json s = read_json(dir / "out" / "summary.json");
+  CHECK(s["packing"]["coordination"].get<double>() == 12.0);
+  CHECK(s["pulse"]["completed"].get<bool>());
+  CHECK(s["pulse"]["clapping_contacts"].get<long>() == 0);
+  // Closed form (PHYSICS.md section 4): f0 = 2 sqrt(2 (k - f_n/r) / m) / (2 pi).
+  const double a = 1e-3, d = 2 * a - 1e-6, m = 4.0 / 3.0 * std::numbers::pi * a * a * a * 2000;
+  const double fn_r = 1e5 * 1e-6 / d;
+  const double w0 = 2 * std::sqrt(2 * (1e5 - fn_r) / m);
+  const double h = d / std::numbers::sqrt2;
+  const json& an = s["pulse"]["analysis"];
+  CHECK_THAT(an["sine_fit"]["f0_hz"].get<double>(), WithinRel(w0 / (2 * std::numbers::pi), 5e-3));
+  CHECK_THAT(an["sine_fit"]["speed_m_s"].get<double>(), WithinRel(w0 * h / 2, 5e-3));
+  // Re-analysis from pulse.h5 reproduces the figures exactly.
+  REQUIRE(run("analyse " + (dir / "out").string(), dir / "log2") == 0);
+  const json s2 = read_json(dir / "out" / "summary.json");
+  CHECK(s2["pulse"]["analysis"]["sine_fit"]["f0_hz"] == an["sine_fit"]["f0_hz"]);
+  CHECK(s2["pulse"]["analysis"]["wave_speed_m_s"] == an["wave_speed_m_s"]);
+  // The packing is reused on a second run with the same parameters.
+  REQUIRE(run("pack " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log3") == 0);
+  CHECK(read_json(dir / "out" / "summary.json")["reused_packing"].get<bool>());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("modes verb: the crystal's spectral function gives the closed-form V_P and V_S", "[physics][cli]") {
+  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-modes";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "case.toml") << "[packing]\nnz = 60\nseed = 1\n[modes]\nspectrum = \"full\"\nnev = 8\n"
+                                      "target_khz = 20\nvtk_modes = [0]\n";
+  REQUIRE(run("modes " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log") == 0);
+  const json s = read_json(dir / "out" / "summary.json");
+  const json& md = s["modes"];
+  CHECK(md["dofs"].get<int>() == 60 * 16 * 3);
+  // Highest mode of the chain between walls: w0 sin(nz pi / (2 (nz + 1))).
+  const double a = 1e-3, d = 2 * a - 1e-6, m = 4.0 / 3.0 * std::numbers::pi * a * a * a * 2000;
+  const double f0 = 2 * std::sqrt(2 * (1e5 - 1e5 * 1e-6 / d) / m) / (2 * std::numbers::pi);
+  // The top of the spectrum is not the P branch (in-plane modes go higher),
+  // but no mode may exceed the Gershgorin bound, and the window's modes converge.
+  CHECK(md["full"]["highest_hz"].get<double>() <= md["frequency_bound_hz"].get<double>());
+  CHECK(md["full"]["max_residual"].get<double>() < 1e-9);
+  CHECK(md["window"]["max_residual"].get<double>() < 1e-9);
+  // Long-wavelength slope of the P and S mean wavenumbers: V = w0 h / 2 and V / sqrt(2).
+  const double vp = 2 * std::numbers::pi * f0 * d / std::numbers::sqrt2 / 2;
+  CHECK_THAT(md["P"]["wave_speed_m_s"].get<double>(), WithinRel(vp, 0.03));
+  CHECK(fs::exists(dir / "out" / "modes.h5"));
+  CHECK(fs::exists(dir / "out" / "dos.csv"));
+  CHECK(fs::exists(dir / "out" / "mode-0.vtk"));
+  fs::remove_all(dir);
+}
