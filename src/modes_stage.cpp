@@ -58,6 +58,30 @@ std::vector<Interval> cutoff_gaps(const Eigen::VectorXd& mean_k, const Frequency
   return out;
 }
 
+/// Plane-wave dominance per bin: R(f) = max_n S(k_n, f) / sum_n S(k_n, f).
+/// A crystal's modes each carry one wavenumber (R ~ 1); modes localised
+/// along z spread over many (R ~ a few / nz).  Bins with R < threshold (and
+/// spectral weight) do not transmit; the band edge is the start of the
+/// first such run at least min_width wide.
+std::vector<Interval> dominance_gaps(const SpectralFunction& s, const FrequencyBins& bins, double threshold,
+                                     double min_width_hz, Eigen::VectorXd* dominance) {
+  Eigen::VectorXd R = Eigen::VectorXd::Zero(bins.nbins);
+  for (int b = 0; b < bins.nbins; ++b) {
+    const double total = s.S.col(b).cwiseMax(0.0).sum();
+    R[b] = total > 0 ? s.S.col(b).maxCoeff() / total : 0.0;
+  }
+  std::vector<Interval> out;
+  for (int b = 0; b < bins.nbins; ++b) {
+    if (R[b] >= threshold) continue;
+    int e = b;
+    while (e + 1 < bins.nbins && R[e + 1] < threshold) ++e;
+    if ((e + 1 - b) * bins.width() >= min_width_hz) out.push_back({b * bins.width() / 1e3, (e + 1) * bins.width() / 1e3});
+    b = e;
+  }
+  if (dominance) *dominance = R;
+  return out;
+}
+
 void write_vtk(const fs::path& path, const Packing& p, const DofMap& dofs, const Eigen::VectorXd& phi, double f_hz) {
   const fs::path tmp = path.string() + ".tmp";
   {
@@ -172,11 +196,14 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
     const auto fit = wave_speed(s, mk, c.analysis.speed_f_min, c.analysis.speed_f_max);
     const auto gaps = cutoff_gaps(mk, bins);
     out.write(pol == 0 ? "spectral/mean_k_P" : "spectral/mean_k_S", to_std(mk), {std::size_t(mk.size())}, "rad/m");
-    double edge = bins.f_max / 1e3;
-    for (auto& g : gaps)
-      if (g.lo_khz > 0.5) { edge = g.lo_khz; break; }
+    Eigen::VectorXd dominance;
+    const auto tgaps = dominance_gaps(s, bins, mc.gap_threshold, 1e3, &dominance);
+    out.write(pol == 0 ? "spectral/dominance_P" : "spectral/dominance_S", to_std(dominance),
+              {std::size_t(dominance.size())}, "1");
+    const double edge = tgaps.empty() ? bins.f_max / 1e3 : tgaps.front().lo_khz;
     j[pol == 0 ? "P" : "S"] = {{"wave_speed_m_s", fit.speed}, {"wave_speed_points", fit.points},
-                               {"band_edge_khz", edge}, {"gaps", gaps_json(gaps)}};
+                               {"band_edge_khz", edge}, {"transmission_gaps", gaps_json(tgaps)},
+                               {"dominance_threshold", mc.gap_threshold}, {"cutoff_gaps", gaps_json(gaps)}};
   }
 
   // dos.csv: frequency, DOS.
