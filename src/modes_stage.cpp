@@ -1,5 +1,6 @@
 // The modes stage of a run: dynamical matrix of the relaxed packing, modes,
 // DOS, spectral function, band gaps; modes.h5, dos.csv, VTK files.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -244,6 +245,80 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
         write_vtk(dir / ("mode-" + std::to_string(idx) + ".vtk"), p, dofs, w.vectors.col(idx), w.frequency[idx]);
   }
   out.commit();
+  return j;
+}
+
+}  // namespace grainwave
+
+#include "grainwave/modal.hpp"
+
+namespace grainwave {
+
+json run_crosscheck_stage(const Case& c, const PreparedPacking& prep, const json& pulse, const json& modes,
+                          const fs::path& dir, bool modal, bool progress) {
+  json j;
+  const json& an = pulse["analysis"];
+  const std::string pol = c.pulse.source.polarisation == Polarisation::P ? "P" : "S";
+  const json& mp = modes[pol];
+  auto row = [](const std::string& what, double measured, double predicted, const std::string& unit) {
+    return json{{"quantity", what},
+                {"pulse", measured},
+                {"modes", predicted},
+                {"unit", unit},
+                {"relative_difference", predicted != 0 ? (measured - predicted) / predicted : 0.0}};
+  };
+  j["table"] = json::array();
+  j["table"].push_back(row("wave speed, slope of the mean wavenumber over " +
+                               std::to_string(int(c.analysis.speed_f_min / 1e3)) + "-" +
+                               std::to_string(int(c.analysis.speed_f_max / 1e3)) + " kHz",
+                           an["wave_speed_m_s"].get<double>(), mp["wave_speed_m_s"].get<double>(), "m/s"));
+  double pulse_edge = c.analysis.cutoff_f_max / 1e3;
+  for (auto& g : an["gaps"])
+    if (g["lo_khz"].get<double>() > 1.0) { pulse_edge = g["lo_khz"].get<double>(); break; }
+  j["table"].push_back(row("upper edge of the low-frequency transmission band", pulse_edge,
+                           mp["band_edge_khz"].get<double>(), "kHz"));
+  j["pulse_gaps"] = an["gaps"];
+  j["modes_transmission_gaps"] = mp["transmission_gaps"];
+
+  if (modal) {
+    if (c.contact.tangential) throw std::runtime_error("crosscheck: the modal superposition needs frictionless contacts");
+    const Packing& p = prep.packing;
+    const DofMap dofs = make_dof_map(p, false, prep.structure.rattler);
+    const SparseMatrix K = assemble_stiffness(p, c.contact, prep.contacts, dofs, true);
+    ModeRequest rq;
+    rq.solver = ModeSolver::dense;
+    rq.vectors = true;
+    if (progress) std::fprintf(stderr, "crosscheck: all %zu modes with vectors (dense) ...\n", dofs.size());
+    const Modes md = solve_modes(K, mass_diagonal(p, dofs), rq);
+    md.throw_if_failed();
+    const ModalResponse m = modal_pulse_response(p, c.contact, prep.contacts, dofs, md, c.pulse.source,
+                                                 c.pulse.duration, c.pulse.record_interval);
+    const PulseResult r = read_pulse_h5((dir / "pulse.h5").string());
+    if (r.n_samples != m.n_samples) throw std::runtime_error("crosscheck: pulse.h5 and the modal response have different samples");
+    const bool zz = c.analysis.quantity != Quantity::sigma_xz;
+    std::vector<double> diff(std::size_t(m.n_layers), 0.0);
+    for (int l = 1; l + 1 < m.n_layers; ++l)
+      diff[l] = relative_l2_difference(zz ? r.sigma_zz : r.sigma_xz, zz ? m.sigma_zz : m.sigma_xz, m.n_samples,
+                                       m.n_layers, l, zz ? r.sigma_zz_static[l] : r.sigma_xz_static[l]);
+    H5File f = H5File::create((dir / "crosscheck.h5").string());
+    f.write("modal/sigma_zz", m.sigma_zz, {m.n_samples, std::size_t(m.n_layers)}, "Pa");
+    f.write("modal/sigma_xz", m.sigma_xz, {m.n_samples, std::size_t(m.n_layers)}, "Pa");
+    f.write("modal/u_z", m.u_z, {m.n_samples, std::size_t(m.n_layers)}, "m");
+    f.write("modal/u_x", m.u_x, {m.n_samples, std::size_t(m.n_layers)}, "m");
+    f.write("relative_l2_difference", diff, {diff.size()}, "1");
+    f.set_attribute("quantity", zz ? "sigma_zz" : "sigma_xz");
+    f.set_attribute("grainwave_version", version);
+    f.set_attribute("case", c.text);
+    f.commit();
+    const int layer = std::min(c.analysis.layer, m.n_layers - 2);
+    j["modal"] = {{"modes", md.frequency.size()},
+                  {"diagonalisation_s", md.seconds},
+                  {"quantity", zz ? "sigma_zz" : "sigma_xz"},
+                  {"layer", layer},
+                  {"relative_l2_difference_layer", diff[layer]},
+                  {"relative_l2_difference_max", *std::max_element(diff.begin() + 1, diff.end() - 1)},
+                  {"clapping_contacts", pulse["clapping_contacts"]}};
+  }
   return j;
 }
 

@@ -52,6 +52,17 @@ nlohmann::json analyse_pulse(const Case& c, const PulseResult& r, const std::fil
 nlohmann::json run_modes_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
                                bool progress);
 
+/// The cross-check: the pulse measured by the integrator against the modes'
+/// predictions (V_P, band edge, gaps from the spectral function), and, when
+/// `modal` is set, the integrator's layer signals against the modal
+/// superposition (relative L2 difference per layer; needs all modes, i.e. a
+/// dense or banded full spectrum with vectors).  Expects DIR/summary.json of
+/// the pulse and modes stages in `pulse` and `modes`; writes
+/// DIR/crosscheck.h5 when modal.
+nlohmann::json run_crosscheck_stage(const Case& c, const PreparedPacking& prepared, const nlohmann::json& pulse,
+                                    const nlohmann::json& modes, const std::filesystem::path& dir, bool modal,
+                                    bool progress);
+
 /// Write JSON to PATH.tmp and rename.
 void write_json_atomically(const std::filesystem::path& path, const nlohmann::json& j);
 

@@ -163,6 +163,41 @@ int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
   return 0;
 }
 
+int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Case c = load_case(case_path);
+  if (c.packing.seeds.size() != 1)
+    throw CaseError(c.path + ": [packing] seeds: the crosscheck verb compares one realisation; give a single seed");
+  if (modal && c.contact.tangential)
+    throw CaseError(c.path + ": [contact] tangential = true: the modal superposition is frictionless only; use --no-modal");
+  if (modal && c.pulse.source.kind != SourceKind::velocity_pulse)
+    throw CaseError(c.path + ": [pulse] source: the modal superposition needs the velocity pulse; use --no-modal");
+  if (!quiet) print_case(c);
+  prepare_output(out);
+  json top = run_header(c);
+  PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
+  top["packing"] = prep.summary;
+  top["pulse"] = run_pulse_stage(c, prep, out, !quiet);
+  top["modes"] = run_modes_stage(c, prep, out, !quiet);
+  top["crosscheck"] = run_crosscheck_stage(c, prep, top["pulse"], top["modes"], out, modal, !quiet);
+  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_json_atomically(out / "summary.json", top);
+  std::printf("%-58s %12s %12s %10s\n", "quantity", "pulse", "modes", "rel. diff");
+  for (const auto& r : top["crosscheck"]["table"])
+    std::printf("%-58s %12.4g %12.4g %10.2e  [%s]\n", r["quantity"].get<std::string>().c_str(), r["pulse"].get<double>(),
+                r["modes"].get<double>(), r["relative_difference"].get<double>(), r["unit"].get<std::string>().c_str());
+  if (top["crosscheck"].contains("modal")) {
+    const json& m = top["crosscheck"]["modal"];
+    std::printf("modal superposition vs integrator, %s of layer %d: relative L2 difference %.3e (max over layers %.3e), "
+                "%lld clapping contacts\n",
+                m["quantity"].get<std::string>().c_str(), m["layer"].get<int>(),
+                m["relative_l2_difference_layer"].get<double>(), m["relative_l2_difference_max"].get<double>(),
+                m["clapping_contacts"].get<long long>());
+  }
+  std::printf("wrote %s\n", (out / "summary.json").string().c_str());
+  return 0;
+}
+
 int cmd_analyse(const fs::path& dir, const std::string& case_override) {
   const fs::path pulse = dir / "pulse.h5";
   if (!fs::exists(pulse)) throw CaseError(pulse.string() + ": no pulse record here (run `grainwave pulse CASE -o DIR` first)");
@@ -223,6 +258,13 @@ int main(int argc, char** argv) {
   modes->add_option("CASE", case_path, "case file (TOML)")->required();
   modes->add_option("-o,--output", out, "output directory (created)")->required();
   modes->add_flag("-q,--quiet", quiet, "only the final lines");
+  bool no_modal = false;
+  auto* cross = app.add_subcommand("crosscheck", "pulse and modes on the same packing, side by side: V_P, band edge and "
+                                                 "gaps measured vs predicted; integrator vs modal superposition");
+  cross->add_option("CASE", case_path, "case file (TOML)")->required();
+  cross->add_option("-o,--output", out, "output directory (created)")->required();
+  cross->add_flag("-q,--quiet", quiet, "only the final lines");
+  cross->add_flag("--no-modal", no_modal, "skip the modal superposition (it needs all modes: a dense diagonalisation)");
   fs::path dir;
   std::string case_override;
   auto* analyse = app.add_subcommand("analyse", "re-run the signal analyses on DIR/pulse.h5 without re-simulating");
@@ -240,6 +282,7 @@ int main(int argc, char** argv) {
     if (*pack) return cmd_pack(case_path, out, quiet);
     if (*pulse) return cmd_pulse(case_path, out, quiet);
     if (*modes) return cmd_modes(case_path, out, quiet);
+    if (*cross) return cmd_crosscheck(case_path, out, quiet, !no_modal);
     if (*analyse) return cmd_analyse(dir, case_override);
   } catch (const CaseError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
