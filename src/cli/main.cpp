@@ -115,19 +115,43 @@ json run_header(const Case& c) {
   return top;
 }
 
-int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
-  const auto t0 = std::chrono::steady_clock::now();
+/// A case for the verbs that analyse one realisation.
+Case load_single_case(const std::string& case_path, const std::string& verb) {
   Case c = load_case(case_path);
   if (c.packing.seeds.size() != 1)
-    throw CaseError(c.path + ": [packing] seeds: the pulse verb runs one realisation; give a single seed");
+    throw CaseError(c.path + ": [packing] seeds: the " + verb + " verb works on one realisation; give a single seed");
+  return c;
+}
+
+/// Common start and end of a single-realisation run: output directory,
+/// header, packing (made or reused); then wall time and summary.json.
+struct Run {
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  json top;
+  PreparedPacking prep;
+};
+
+Run begin_run(const Case& c, const fs::path& out, bool quiet) {
   if (!quiet) print_case(c);
   prepare_output(out);
-  json top = run_header(c);
-  PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
-  top["packing"] = prep.summary;
-  top["pulse"] = run_pulse_stage(c, prep, out, !quiet);
-  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_json_atomically(out / "summary.json", top);
+  Run r;
+  r.top = run_header(c);
+  r.prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
+  r.top["packing"] = r.prep.summary;
+  return r;
+}
+
+void end_run(Run& r, const fs::path& out) {
+  r.top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - r.t0).count();
+  write_json_atomically(out / "summary.json", r.top);
+}
+
+int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
+  const Case c = load_single_case(case_path, "pulse");
+  Run run = begin_run(c, out, quiet);
+  json& top = run.top;
+  top["pulse"] = run_pulse_stage(c, run.prep, out, !quiet);
+  end_run(run, out);
   const json& a = top["pulse"]["analysis"];
   std::printf("pulse: %ld steps of %.3g s, %lld clapping contacts, energy error %.2e; highest frequency %.2f kHz, "
               "V (%.0f-%.0f kHz slope) = %.1f m/s, sine fit f0 = %.2f kHz, V = w0 h/2 = %.1f m/s\n",
@@ -141,18 +165,11 @@ int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
 }
 
 int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
-  const auto t0 = std::chrono::steady_clock::now();
-  Case c = load_case(case_path);
-  if (c.packing.seeds.size() != 1)
-    throw CaseError(c.path + ": [packing] seeds: the modes verb analyses one realisation; give a single seed");
-  if (!quiet) print_case(c);
-  prepare_output(out);
-  json top = run_header(c);
-  PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
-  top["packing"] = prep.summary;
-  top["modes"] = run_modes_stage(c, prep, out, !quiet);
-  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_json_atomically(out / "summary.json", top);
+  const Case c = load_single_case(case_path, "modes");
+  Run run = begin_run(c, out, quiet);
+  json& top = run.top;
+  top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
+  end_run(run, out);
   const json& m = top["modes"];
   std::printf("modes: %zu DOFs (%zu rattlers excluded); P: band edge %.2f kHz, V = %.1f m/s; S: band edge %.2f kHz, "
               "V = %.1f m/s\n",
@@ -164,24 +181,17 @@ int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
 }
 
 int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
-  const auto t0 = std::chrono::steady_clock::now();
-  Case c = load_case(case_path);
-  if (c.packing.seeds.size() != 1)
-    throw CaseError(c.path + ": [packing] seeds: the crosscheck verb compares one realisation; give a single seed");
+  const Case c = load_single_case(case_path, "crosscheck");
   if (modal && c.contact.tangential)
     throw CaseError(c.path + ": [contact] tangential = true: the modal superposition is frictionless only; use --no-modal");
   if (modal && c.pulse.source.kind != SourceKind::velocity_pulse)
     throw CaseError(c.path + ": [pulse] source: the modal superposition needs the velocity pulse; use --no-modal");
-  if (!quiet) print_case(c);
-  prepare_output(out);
-  json top = run_header(c);
-  PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
-  top["packing"] = prep.summary;
-  top["pulse"] = run_pulse_stage(c, prep, out, !quiet);
-  top["modes"] = run_modes_stage(c, prep, out, !quiet);
-  top["crosscheck"] = run_crosscheck_stage(c, prep, top["pulse"], top["modes"], out, modal, !quiet);
-  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_json_atomically(out / "summary.json", top);
+  Run run = begin_run(c, out, quiet);
+  json& top = run.top;
+  top["pulse"] = run_pulse_stage(c, run.prep, out, !quiet);
+  top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
+  top["crosscheck"] = run_crosscheck_stage(c, run.prep, top["pulse"], top["modes"], out, modal, !quiet);
+  end_run(run, out);
   std::printf("%-58s %12s %12s %10s\n", "quantity", "pulse", "modes", "rel. diff");
   for (const auto& r : top["crosscheck"]["table"])
     std::printf("%-58s %12.4g %12.4g %10.2e  [%s]\n", r["quantity"].get<std::string>().c_str(), r["pulse"].get<double>(),
