@@ -53,6 +53,14 @@ TEST_CASE("pulse and analyse verbs: monodisperse crystal gives the closed-form f
   const json s2 = read_json(dir / "out" / "summary.json");
   CHECK(s2["pulse"]["analysis"]["sine_fit"]["f0_hz"] == an["sine_fit"]["f0_hz"]);
   CHECK(s2["pulse"]["analysis"]["wave_speed_m_s"] == an["wave_speed_m_s"]);
+  // Figures of the run: PNG files (signature checked).
+  REQUIRE(run("figures " + (dir / "out").string(), dir / "log4") == 0);
+  for (const char* name : {"fig2_stress_and_spectrum.png", "fig3_frequency_space.png", "fig4_dispersion.png"}) {
+    std::ifstream png(dir / "out" / "figures" / name, std::ios::binary);
+    char sig[8] = {};
+    png.read(sig, 8);
+    CHECK(std::string(sig + 1, 3) == "PNG");
+  }
   // The packing is reused on a second run with the same parameters.
   REQUIRE(run("pack " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log3") == 0);
   CHECK(read_json(dir / "out" / "summary.json")["reused_packing"].get<bool>());

@@ -13,6 +13,7 @@
 #include "grainwave/packing_io.hpp"
 #include "grainwave/pipeline.hpp"
 #include "grainwave/h5.hpp"
+#include "grainwave/figures.hpp"
 #include "grainwave/relax.hpp"
 #include "grainwave/structure.hpp"
 #include "grainwave/threads.hpp"
@@ -208,6 +209,20 @@ int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet
   return 0;
 }
 
+int cmd_figures(const fs::path& dir) {
+  if (!fs::is_directory(dir)) throw CaseError(dir.string() + ": not a directory of results");
+  std::string title = dir.filename().string();
+  if (fs::exists(dir / "summary.json")) {
+    std::ifstream in(dir / "summary.json");
+    const json j = json::parse(in, nullptr, false);
+    if (!j.is_discarded() && j.contains("name")) title = j["name"].get<std::string>();
+  }
+  const auto made = write_figures(dir, title);
+  if (made.empty()) throw CaseError(dir.string() + ": no pulse.h5 + analysis.h5 or modes.h5 to draw");
+  for (const auto& p : made) std::printf("wrote %s\n", p.string().c_str());
+  return 0;
+}
+
 int cmd_analyse(const fs::path& dir, const std::string& case_override) {
   const fs::path pulse = dir / "pulse.h5";
   if (!fs::exists(pulse)) throw CaseError(pulse.string() + ": no pulse record here (run `grainwave pulse CASE -o DIR` first)");
@@ -277,6 +292,9 @@ int main(int argc, char** argv) {
   cross->add_flag("--no-modal", no_modal, "skip the modal superposition (it needs all modes: a dense diagonalisation)");
   fs::path dir;
   std::string case_override;
+  auto* figures = app.add_subcommand("figures", "draw the PNG figures of a result directory (pulse: Figs. 2-4 analogues; "
+                                                "modes: DOS, spectral function)");
+  figures->add_option("DIR", dir, "output directory of a pulse, modes or crosscheck run")->required();
   auto* analyse = app.add_subcommand("analyse", "re-run the signal analyses on DIR/pulse.h5 without re-simulating");
   analyse->add_option("DIR", dir, "output directory of a pulse run")->required();
   analyse->add_option("--case", case_override, "take the [analysis] settings from this case instead of the stored one");
@@ -294,6 +312,7 @@ int main(int argc, char** argv) {
     if (*modes) return cmd_modes(case_path, out, quiet);
     if (*cross) return cmd_crosscheck(case_path, out, quiet, !no_modal);
     if (*analyse) return cmd_analyse(dir, case_override);
+    if (*figures) return cmd_figures(dir);
   } catch (const CaseError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;
