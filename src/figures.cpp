@@ -71,6 +71,8 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       const auto f = an.read_doubles("spectrum/frequency"), a = an.read_doubles("spectrum/amplitude");
       std::ofstream sp(fig / "spectrum.dat");
       for (std::size_t k = 0; k < f.size(); ++k) sp << f[k] / 1e3 << " " << a[k] * a[k] << "\n";
+      d.close();
+      sp.close();
       const fs::path png = fig / "fig2_stress_and_spectrum.png";
       std::ofstream g(fig / "fig2.gp");
       g << header(png, 1200, 500) << "set multiplot layout 1,2 title '" << title << ": layer " << layer << "'\n"
