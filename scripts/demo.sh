@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Install what is missing, build, and run the main job on the default case:
-# build and relax the paper's Da = 2 delta_bar packing and print its summary.
+# the paper's Da = 2 delta_bar packing, relaxed; its modes (DOS, spectral
+# function, band gaps); the P pulse and its analyses; the cross-check of the
+# two; figures and the report.  About a minute on one core.
 #   scripts/demo.sh [CASE] [OUTPUT_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -8,5 +10,4 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${GRAINWAVE_BUILD_DIR:-$here/build}"
 case_file="${1:-$here/cases/default.toml}"
 out="${2:-$here/out/default}"
-"$build_dir/grainwave" pack "$case_file" -o "$out"
-echo "results: $out (summary.json, packing.h5, packing.data)"
+"$build_dir/grainwave" run "$case_file" -o "$out"

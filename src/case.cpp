@@ -155,6 +155,15 @@ Case parse_case(const std::string& text, const std::string& path) {
   Section meta(section_table(root, "case", path), "case", path);
   c.name = meta.string("name", c.name);
   c.description = meta.string("description", "");
+  auto paper = [&](const std::string& key, PaperValue& v, double scale) {
+    if (meta.has(key)) v.value = scale * meta.positive(key, 1.0, "(the paper's value)");
+    else meta.node(key);
+  };
+  paper("paper_coordination", c.paper.coordination, 1.0);
+  paper("paper_highest_frequency_khz", c.paper.highest_frequency_hz, 1e3);
+  paper("paper_wave_speed_m_s", c.paper.wave_speed_m_s, 1.0);
+  paper("paper_band_edge_khz", c.paper.band_edge_hz, 1e3);
+  paper("paper_clapping_contacts", c.paper.clapping, 1.0);
   meta.finish();
 
   Section pk(section_table(root, "packing", path), "packing", path);

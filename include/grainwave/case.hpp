@@ -6,7 +6,9 @@
 // are raised before any work starts (CaseError).  Unknown sections and keys
 // are refused, so a misspelt key never silently falls back to a default.
 // See docs/case-file.md for every key, unit, default and range.
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -61,10 +63,26 @@ struct ModesConfig {
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
 };
 
+/// The paper's values a case reproduces ([case] paper_* keys; NaN = not
+/// given) with the relative tolerance the report judges them by.
+struct PaperValue {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  double tolerance = 0.05;
+  bool given() const { return !std::isnan(value); }
+};
+struct PaperValues {
+  PaperValue coordination{std::numeric_limits<double>::quiet_NaN(), 0.01};
+  PaperValue highest_frequency_hz{std::numeric_limits<double>::quiet_NaN(), 0.03};
+  PaperValue wave_speed_m_s{std::numeric_limits<double>::quiet_NaN(), 0.05};
+  PaperValue band_edge_hz{std::numeric_limits<double>::quiet_NaN(), 0.3};
+  PaperValue clapping{std::numeric_limits<double>::quiet_NaN(), 1.0};
+};
+
 struct Case {
   std::string path;     ///< the case file
   std::string name;     ///< file stem, or [case] name
   std::string description;
+  PaperValues paper;    ///< what the report compares with
   PackingConfig packing;
   ContactLaw contact;
   RelaxOptions relax;

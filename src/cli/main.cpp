@@ -14,6 +14,7 @@
 #include "grainwave/pipeline.hpp"
 #include "grainwave/h5.hpp"
 #include "grainwave/figures.hpp"
+#include "grainwave/report.hpp"
 #include "grainwave/relax.hpp"
 #include "grainwave/structure.hpp"
 #include "grainwave/threads.hpp"
@@ -209,6 +210,32 @@ int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet
   return 0;
 }
 
+int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
+  const Case c = load_single_case(case_path, "run");
+  if (modal && (c.contact.tangential || c.pulse.source.kind != SourceKind::velocity_pulse))
+    throw CaseError(c.path + ": --modal needs frictionless contacts and the velocity pulse");
+  auto stage = [&](const char* what) {
+    if (!quiet) std::fprintf(stderr, "== %s\n", what);
+  };
+  stage("packing");
+  Run run = begin_run(c, out, quiet);
+  json& top = run.top;
+  stage("modes");
+  top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
+  stage("pulse");
+  top["pulse"] = run_pulse_stage(c, run.prep, out, !quiet);
+  stage("cross-check");
+  top["crosscheck"] = run_crosscheck_stage(c, run.prep, top["pulse"], top["modes"], out, modal, !quiet);
+  stage("figures");
+  const auto figures = write_figures(out, c.name);
+  stage("report");
+  top["report"] = write_report(c, top, out, figures);
+  end_run(run, out);
+  std::printf("%s: report %s (and report.html), figures in %s, data in summary.json\n", c.name.c_str(),
+              (out / "report.md").string().c_str(), (out / "figures").string().c_str());
+  return 0;
+}
+
 int cmd_figures(const fs::path& dir) {
   if (!fs::is_directory(dir)) throw CaseError(dir.string() + ": not a directory of results");
   std::string title = dir.filename().string();
@@ -290,6 +317,13 @@ int main(int argc, char** argv) {
   cross->add_option("-o,--output", out, "output directory (created)")->required();
   cross->add_flag("-q,--quiet", quiet, "only the final lines");
   cross->add_flag("--no-modal", no_modal, "skip the modal superposition (it needs all modes: a dense diagonalisation)");
+  bool with_modal = false;
+  auto* runv = app.add_subcommand("run", "everything a case asks: packing (made or reused), modes, pulse, analyses, "
+                                         "cross-check, figures, report.md/report.html");
+  runv->add_option("CASE", case_path, "case file (TOML)")->required();
+  runv->add_option("-o,--output", out, "output directory (created)")->required();
+  runv->add_flag("-q,--quiet", quiet, "only the final line");
+  runv->add_flag("--modal", with_modal, "also the modal superposition against the integrator (all modes: slow)");
   fs::path dir;
   std::string case_override;
   auto* figures = app.add_subcommand("figures", "draw the PNG figures of a result directory (pulse: Figs. 2-4 analogues; "
@@ -313,6 +347,7 @@ int main(int argc, char** argv) {
     if (*cross) return cmd_crosscheck(case_path, out, quiet, !no_modal);
     if (*analyse) return cmd_analyse(dir, case_override);
     if (*figures) return cmd_figures(dir);
+    if (*runv) return cmd_run(case_path, out, quiet, with_modal);
   } catch (const CaseError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;

@@ -1,0 +1,17 @@
+#pragma once
+// The report of a run: DIR/report.md and DIR/report.html (figures embedded)
+// with a table quantity | paper | pulse | modes | difference | verdict.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "grainwave/case.hpp"
+
+namespace grainwave {
+
+/// Writes report.md and report.html from the run's summary (the JSON that
+/// goes to summary.json) and its figures; returns the table rows as JSON.
+nlohmann::json write_report(const Case& c, const nlohmann::json& summary, const std::filesystem::path& dir,
+                            const std::vector<std::filesystem::path>& figures);
+
+}  // namespace grainwave
