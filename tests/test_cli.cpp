@@ -93,3 +93,22 @@ TEST_CASE("modes verb: the crystal's spectral function gives the closed-form V_P
   CHECK(fs::exists(dir / "out" / "mode-0.vtk"));
   fs::remove_all(dir);
 }
+
+TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embedded figures", "[physics][cli]") {
+  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-run";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "case.toml") << "[case]\nname = \"mono\"\npaper_coordination = 12\npaper_highest_frequency_khz = 1\n"
+                                      "[packing]\nnz = 60\nseed = 1\n[pulse]\nduration_s = 6e-4\n[modes]\nkpm_moments = 256\n"
+                                      "nev = 6\n";
+  REQUIRE(run("run " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log") == 0);
+  std::ifstream md(dir / "out" / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  // C = 12 agrees; a deliberately wrong paper frequency (1 kHz) is flagged.
+  CHECK(text.find("| coordination number C | 12 | 12 | - | +0.0 % | agrees") != std::string::npos);
+  CHECK(text.find("differs (tolerance 3 %)") != std::string::npos);
+  std::ifstream html(dir / "out" / "report.html");
+  const std::string page((std::istreambuf_iterator<char>(html)), {});
+  CHECK(page.find("data:image/png;base64,iVBORw0KGgo") != std::string::npos);  // a PNG, inline
+  fs::remove_all(dir);
+}
