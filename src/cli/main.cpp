@@ -294,35 +294,26 @@ int main(int argc, char** argv) {
   bool quiet = false;
   auto* check = app.add_subcommand("check", "validate a case file and print what it asks for");
   check->add_option("CASE", case_path, "case file (TOML)")->required();
-  auto* pack = app.add_subcommand("pack", "build and relax the packing(s) of a case; write packing.h5, packing.data, summary.json");
-  pack->add_option("CASE", case_path, "case file (TOML)")->required();
-  pack->add_option("-o,--output", out, "output directory (created)")->required();
-  pack->add_flag("-q,--quiet", quiet, "only the final line");
-
-  auto* pulse = app.add_subcommand("pulse", "relax (or reuse) the packing, run the DEM pulse, record every layer, analyse; "
-                                            "write pulse.h5, analysis.h5, summary.json");
-  pulse->add_option("CASE", case_path, "case file (TOML)")->required();
-  pulse->add_option("-o,--output", out, "output directory (created)")->required();
-  pulse->add_flag("-q,--quiet", quiet, "only the final lines");
-  auto* modes = app.add_subcommand("modes", "relax (or reuse) the packing, build K and M, compute the DOS, the spectral "
-                                            "function, band gaps and a window of modes; write modes.h5, dos.csv, "
-                                            "summary.json, mode-N.vtk");
-  modes->add_option("CASE", case_path, "case file (TOML)")->required();
-  modes->add_option("-o,--output", out, "output directory (created)")->required();
-  modes->add_flag("-q,--quiet", quiet, "only the final lines");
+  // Verbs that read a case and write an output directory.
+  auto case_verb = [&](const char* name, const char* help) {
+    auto* v = app.add_subcommand(name, help);
+    v->add_option("CASE", case_path, "case file (TOML)")->required();
+    v->add_option("-o,--output", out, "output directory (created)")->required();
+    v->add_flag("-q,--quiet", quiet, "only the final lines");
+    return v;
+  };
+  auto* pack = case_verb("pack", "build and relax the packing(s) of a case; write packing.h5, packing.data, summary.json");
+  auto* pulse = case_verb("pulse", "relax (or reuse) the packing, run the DEM pulse, record every layer, analyse; "
+                                   "write pulse.h5, analysis.h5, summary.json");
+  auto* modes = case_verb("modes", "relax (or reuse) the packing, build K and M, compute the DOS, the spectral function, "
+                                   "band gaps and a window of modes; write modes.h5, dos.csv, summary.json, mode-N.vtk");
   bool no_modal = false;
-  auto* cross = app.add_subcommand("crosscheck", "pulse and modes on the same packing, side by side: V_P, band edge and "
-                                                 "gaps measured vs predicted; integrator vs modal superposition");
-  cross->add_option("CASE", case_path, "case file (TOML)")->required();
-  cross->add_option("-o,--output", out, "output directory (created)")->required();
-  cross->add_flag("-q,--quiet", quiet, "only the final lines");
+  auto* cross = case_verb("crosscheck", "pulse and modes on the same packing, side by side: V_P, band edge and gaps "
+                                        "measured vs predicted; integrator vs modal superposition");
   cross->add_flag("--no-modal", no_modal, "skip the modal superposition (it needs all modes: a dense diagonalisation)");
   bool with_modal = false;
-  auto* runv = app.add_subcommand("run", "everything a case asks: packing (made or reused), modes, pulse, analyses, "
-                                         "cross-check, figures, report.md/report.html");
-  runv->add_option("CASE", case_path, "case file (TOML)")->required();
-  runv->add_option("-o,--output", out, "output directory (created)")->required();
-  runv->add_flag("-q,--quiet", quiet, "only the final line");
+  auto* runv = case_verb("run", "everything a case asks: packing (made or reused), modes, pulse, analyses, cross-check, "
+                                "figures, report.md/report.html");
   runv->add_flag("--modal", with_modal, "also the modal superposition against the integrator (all modes: slow)");
   fs::path dir;
   std::string case_override;
