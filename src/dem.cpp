@@ -759,10 +759,14 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
       return false;
     }
     if (res.injected_energy > 0.0) {
-      const double err = std::abs(ke + pe - E0 - w) / res.injected_energy;
+      // Sliding contacts dissipate: with tangential springs only an energy
+      // gain signals an unstable integration; without them any drift does.
+      const double balance = (ke + pe - E0 - w) / res.injected_energy;
+      const double err = law.tangential ? std::max(0.0, balance) : std::abs(balance);
       res.max_energy_error = std::max(res.max_energy_error, err);
       if (err > o.energy_tolerance) {
-        res.message = "blow-up at t = " + num(t) + " s: energy error |E - E0 - W| = " + num(err) +
+        res.message = "blow-up at t = " + num(t) + " s: energy error " +
+                      std::string(law.tangential ? "(gain) E - E0 - W" : "|E - E0 - W|") + " = " + num(err) +
                       " x injected energy exceeds the tolerance " + num(o.energy_tolerance) + "; reduce dt (now " +
                       num(res.dt) + " s)";
         return false;

@@ -86,7 +86,9 @@ struct PulseOptions {
   double skin = 0.05e-3;        ///< Verlet-list skin [m] (rebuild when a particle moved more than skin/2)
   double stability_margin = 0.9;  ///< refuse dt >= margin * 2 / w_max_estimate; in (0, 1]
   bool check_stability = true;  ///< false: skip the refusal (only for tests that provoke a blow-up)
-  double energy_tolerance = 0.2;  ///< stop when |E - E0 - W_source| > tolerance x (injected energy)
+  /// Stop when |E - E0 - W_source| > tolerance x (injected energy); with
+  /// tangential springs, whose sliding dissipates, only a gain E - E0 - W > tolerance x injected stops the run.
+  double energy_tolerance = 0.2;
   bool reference_forces = false;  ///< use compute_forces instead of the specialised loop (tests; slower)
 };
 
