@@ -158,6 +158,9 @@ Case parse_case(const std::string& text, const std::string& path) {
   auto paper = [&](const std::string& key, PaperValue& v, double scale) {
     if (meta.has(key)) v.value = scale * meta.positive(key, 1.0, "(the paper's value)");
     else meta.node(key);
+    // The report's verdict: |this run - paper| <= tolerance * |paper|.
+    v.tolerance = meta.number(key + "_tolerance", v.tolerance, 1e-6, 10.0,
+                              "a relative tolerance in [1e-6, 10] (0.05 = 5 %)");
   };
   paper("paper_coordination", c.paper.coordination, 1.0);
   paper("paper_highest_frequency_khz", c.paper.highest_frequency_hz, 1e3);

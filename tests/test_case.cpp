@@ -103,3 +103,19 @@ TEST_CASE("every case in cases/ is valid", "[unit][case]") {
   }
   CHECK(n >= 8);
 }
+
+TEST_CASE("the report's tolerances are settable per quantity", "[unit][case]") {
+  const Case d = parse_case("[case]\npaper_band_edge_khz = 8\n", "t.toml");
+  CHECK(d.paper.band_edge_hz.value == 8e3);
+  CHECK(d.paper.band_edge_hz.tolerance == 0.3);
+  CHECK(d.paper.coordination.tolerance == 0.01);
+  const Case c = parse_case("[case]\npaper_band_edge_khz = 8\npaper_band_edge_khz_tolerance = 0.5\n"
+                            "paper_coordination_tolerance = 0.02\n", "t.toml");
+  CHECK(c.paper.band_edge_hz.tolerance == 0.5);
+  CHECK(c.paper.coordination.tolerance == 0.02);
+  CHECK(c.paper.wave_speed_m_s.tolerance == 0.05);
+  const std::string e = error_of("[case]\npaper_wave_speed_m_s_tolerance = -1\n");
+  CHECK(contains(e, "bad.toml:2"));
+  CHECK(contains(e, "paper_wave_speed_m_s_tolerance = -1"));
+  CHECK(contains(e, "relative tolerance"));
+}
