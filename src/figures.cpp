@@ -143,13 +143,29 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
         for (std::size_t b = 0; b < f.size(); ++b) dm << f[b] / 1e3 << " " << r[b] << "\n";
       }
       dm.close();
+      // Shade the bins that do not transmit (plane-wave dominance below the
+      // threshold) and those without any mode (DOS zero).
+      double threshold = 0.1;
+      std::ofstream gp_gaps(fig / "gaps.dat");
+      if (md.exists("spectral/dominance_P")) {
+        threshold = md.read_double_attribute("threshold", "spectral/dominance_P");
+        const auto r = md.read_doubles("spectral/dominance_P");
+        for (std::size_t b = 0; b < f.size(); ++b) gp_gaps << f[b] / 1e3 << " " << (r[b] < threshold ? 1 : 0) << " " << (dos[b] <= 0 ? 1 : 0) << "\n";
+      }
+      gp_gaps.close();
+      const double width = f.size() > 1 ? (f[1] - f[0]) / 1e3 : 1.0;
       const fs::path png = fig / "modes_dos.png";
       std::ofstream g(fig / "dos.gp");
       g << header(png, 1000, 650) << "set multiplot layout 2,1 title '" << title << ": modes'\n"
         << "set xlabel 'frequency f [kHz]'\nset ylabel 'DOS [modes/kHz]'\nset grid\nset xrange [0:" << f.back() / 1e3 << "]\n"
-        << "plot '" << (fig / "dos.dat").string() << "' w l lc rgb 'black' notitle\n"
+        << "set style fill transparent solid 0.25 noborder\nset boxwidth " << width << " absolute\n"
+        << "stats '" << (fig / "dos.dat").string() << "' u 2 nooutput\nymax = STATS_max * 1.05\nset yrange [0:ymax]\n"
+        << "plot '" << (fig / "gaps.dat").string() << "' u 1:($2 * ymax) w boxes lc rgb 'red' title 'no plane-wave transmission (dominance < " << threshold << ")', "
+        << "'" << (fig / "gaps.dat").string() << "' u 1:($3 * ymax) w boxes lc rgb 'blue' title 'no modes (DOS = 0)', "
+        << "'" << (fig / "dos.dat").string() << "' w l lc rgb 'black' title 'DOS'\n"
         << "set ylabel 'P plane-wave dominance'\nset yrange [0:1.05]\n"
-        << "plot '" << (fig / "dominance.dat").string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', 0.1 w l dt 2 lc rgb 'red' title 'threshold'\n"
+        << "plot '" << (fig / "gaps.dat").string() << "' u 1:($2 * 1.05) w boxes lc rgb 'red' notitle, "
+        << "'" << (fig / "dominance.dat").string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', " << threshold << " w l dt 2 lc rgb 'red' title 'threshold'\n"
         << "unset multiplot\n";
       g.close();
       run_gnuplot(fig / "dos.gp");
@@ -170,6 +186,44 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
         << "plot '" << (fig / "spectral_P.dat").string() << "' matrix nonuniform with image notitle\n";
       g.close();
       run_gnuplot(fig / "spectral.gp");
+      made.push_back(png);
+    }
+    // Participation ratio against frequency (the modes that were computed:
+    // all of them for a full spectrum, else the window).
+    for (const char* group : {"full", "window"}) {
+      const std::string fk = std::string(group) + "/frequency", pk = std::string(group) + "/participation_ratio";
+      if (!md.exists(fk) || !md.exists(pk)) continue;
+      const auto mf = md.read_doubles(fk), pr = md.read_doubles(pk);
+      std::ofstream d(fig / "participation.dat");
+      for (std::size_t i = 0; i < mf.size(); ++i) d << mf[i] / 1e3 << " " << pr[i] << "\n";
+      d.close();
+      const fs::path png = fig / "modes_participation_ratio.png";
+      std::ofstream g(fig / "participation.gp");
+      g << header(png, 900, 500) << "set title '" << title << ": participation ratio of the " << (group == std::string("full") ? "modes" : "window modes") << "'\n"
+        << "set xlabel 'frequency f [kHz]'\nset ylabel 'participation ratio (sum_i A_i)^2 / (N sum_i A_i^2)'\nset yrange [0:1]\nset grid\n"
+        << "plot '" << (fig / "participation.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'black' notitle\n";
+      g.close();
+      run_gnuplot(fig / "participation.gp");
+      made.push_back(png);
+      break;
+    }
+    // The modes' S(k, f) beside the pulse's dispersion map, same axes.
+    if (fs::exists(fig / "dispersion.dat") && fs::exists(dir / "analysis.h5")) {
+      const fs::path png = fig / "compare_dispersion.png";
+      std::ofstream g(fig / "compare.gp");
+      const double wmax = 2 * M_PI * std::min(70e3, f.back());
+      g << header(png, 1400, 600) << "set multiplot layout 1,2 title '" << title << ": pulse (left) and modes (right)'\n"
+        << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
+        << "set yrange [0:" << wmax << "]\nset xrange [0:" << k.back() << "]\n"
+        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\n"
+        << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|FFT| [Pa s m]'\n"
+        << "plot '" << (fig / "dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
+        << (fig / "mean_k.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
+        << "set title 'modes: spectral function S(k, f), P'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
+        << "plot '" << (fig / "spectral_P.dat").string() << "' matrix nonuniform with image notitle\n"
+        << "unset multiplot\n";
+      g.close();
+      run_gnuplot(fig / "compare.gp");
       made.push_back(png);
     }
   }

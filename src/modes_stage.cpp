@@ -83,6 +83,32 @@ std::vector<Interval> dominance_gaps(const SpectralFunction& s, const FrequencyB
   return out;
 }
 
+/// Mean wavenumbers, wave speed and gaps (cut-off and plane-wave dominance)
+/// of the P and S spectral functions; writes spectral/mean_k_* and
+/// spectral/dominance_* to `out`; returns {"P": {...}, "S": {...}}.
+json analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const SpectralFunction& ss,
+                                const FrequencyBins& bins, H5File& out) {
+  const ModesConfig& mc = c.modes;
+  json j;
+  for (int pol = 0; pol < 2; ++pol) {
+    const SpectralFunction& s = pol == 0 ? sp : ss;
+    const Eigen::VectorXd mk = mean_wavenumber(s, c.analysis.cutoff_factor, c.analysis.cutoff_f_max);
+    const auto fit = wave_speed(s, mk, c.analysis.speed_f_min, c.analysis.speed_f_max);
+    const auto gaps = cutoff_gaps(mk, bins);
+    out.write(pol == 0 ? "spectral/mean_k_P" : "spectral/mean_k_S", to_std(mk), {std::size_t(mk.size())}, "rad/m");
+    Eigen::VectorXd dominance;
+    const auto tgaps = dominance_gaps(s, bins, mc.gap_threshold, 1e3, &dominance);
+    const std::string name = pol == 0 ? "spectral/dominance_P" : "spectral/dominance_S";
+    out.write(name, to_std(dominance), {std::size_t(dominance.size())}, "1");
+    out.set_attribute("threshold", mc.gap_threshold, name);
+    const double edge = tgaps.empty() ? bins.f_max / 1e3 : tgaps.front().lo_khz;
+    j[pol == 0 ? "P" : "S"] = {{"wave_speed_m_s", fit.speed}, {"wave_speed_points", fit.points},
+                               {"band_edge_khz", edge}, {"transmission_gaps", gaps_json(tgaps)},
+                               {"dominance_threshold", mc.gap_threshold}, {"cutoff_gaps", gaps_json(gaps)}};
+  }
+  return j;
+}
+
 void write_vtk(const fs::path& path, const Packing& p, const DofMap& dofs, const Eigen::VectorXd& phi, double f_hz) {
   const fs::path tmp = path.string() + ".tmp";
   {
@@ -191,21 +217,7 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
   out.write("dos", to_std(dos), {std::size_t(dos.size())}, "1/Hz");
   out.write("spectral/S_P", to_rows(sp.S), {std::size_t(sp.S.rows()), std::size_t(sp.S.cols())}, "1/Hz");
   out.write("spectral/S_S", to_rows(ss.S), {std::size_t(ss.S.rows()), std::size_t(ss.S.cols())}, "1/Hz");
-  for (int pol = 0; pol < 2; ++pol) {
-    const SpectralFunction& s = pol == 0 ? sp : ss;
-    const Eigen::VectorXd mk = mean_wavenumber(s, c.analysis.cutoff_factor, c.analysis.cutoff_f_max);
-    const auto fit = wave_speed(s, mk, c.analysis.speed_f_min, c.analysis.speed_f_max);
-    const auto gaps = cutoff_gaps(mk, bins);
-    out.write(pol == 0 ? "spectral/mean_k_P" : "spectral/mean_k_S", to_std(mk), {std::size_t(mk.size())}, "rad/m");
-    Eigen::VectorXd dominance;
-    const auto tgaps = dominance_gaps(s, bins, mc.gap_threshold, 1e3, &dominance);
-    out.write(pol == 0 ? "spectral/dominance_P" : "spectral/dominance_S", to_std(dominance),
-              {std::size_t(dominance.size())}, "1");
-    const double edge = tgaps.empty() ? bins.f_max / 1e3 : tgaps.front().lo_khz;
-    j[pol == 0 ? "P" : "S"] = {{"wave_speed_m_s", fit.speed}, {"wave_speed_points", fit.points},
-                               {"band_edge_khz", edge}, {"transmission_gaps", gaps_json(tgaps)},
-                               {"dominance_threshold", mc.gap_threshold}, {"cutoff_gaps", gaps_json(gaps)}};
-  }
+  j.update(analyse_spectral_functions(c, sp, ss, bins, out));
 
   // dos.csv: frequency, DOS.
   {
@@ -245,6 +257,66 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
         write_vtk(dir / ("mode-" + std::to_string(idx) + ".vtk"), p, dofs, w.vectors.col(idx), w.frequency[idx]);
   }
   out.commit();
+  return j;
+}
+
+json average_modes(const Case& c, const std::vector<fs::path>& files, const fs::path& dir) {
+  if (files.empty()) throw std::invalid_argument("average_modes: no modes.h5 files");
+  // The first realisation's grid; the others' densities are interpolated
+  // linearly onto it (their f_max differ by the disorder; zero beyond it).
+  H5File first = H5File::open(files.front().string());
+  const std::vector<double> f = first.read_doubles("spectral/frequency");
+  const std::vector<double> kv = first.read_doubles("spectral/k");
+  if (f.size() < 2) throw std::runtime_error(files.front().string() + ": spectral/frequency has fewer than 2 bins");
+  FrequencyBins bins = make_bins(f.size() * (f[1] - f[0]), int(f.size()));
+  const std::size_t nb = f.size(), nk = kv.size();
+  std::vector<double> dos(nb, 0.0), SP(nk * nb, 0.0), SS(nk * nb, 0.0);
+  auto resample = [&](const std::vector<double>& fr, const std::vector<double>& v, std::size_t rows,
+                      std::vector<double>& acc) {
+    const std::size_t n = fr.size();
+    const double w = fr[1] - fr[0];
+    for (std::size_t b = 0; b < nb; ++b) {
+      const double x = (f[b] - fr[0]) / w;  // fractional source bin
+      if (x < -0.5 || x > double(n) - 0.5) continue;
+      const std::size_t i0 = x <= 0 ? 0 : std::min<std::size_t>(std::size_t(x), n - 1);
+      const std::size_t i1 = std::min(i0 + 1, n - 1);
+      const double t = std::clamp(x - double(i0), 0.0, 1.0);
+      for (std::size_t r = 0; r < rows; ++r) acc[r * nb + b] += (1 - t) * v[r * n + i0] + t * v[r * n + i1];
+    }
+  };
+  for (const auto& path : files) {
+    H5File in = H5File::open(path.string());
+    const auto fr = in.read_doubles("spectral/frequency");
+    if (in.read_doubles("spectral/k").size() != nk)
+      throw std::runtime_error(path.string() + ": spectral/k differs from " + files.front().string() +
+                               " (realisations of an ensemble share the lattice)");
+    resample(fr, in.read_doubles("dos"), 1, dos);
+    resample(fr, in.read_doubles("spectral/S_P"), nk, SP);
+    resample(fr, in.read_doubles("spectral/S_S"), nk, SS);
+  }
+  const double inv = 1.0 / double(files.size());
+  for (auto* v : {&dos, &SP, &SS})
+    for (double& x : *v) x *= inv;
+  SpectralFunction sp, ss;
+  sp.k = ss.k = Eigen::Map<const Eigen::VectorXd>(kv.data(), Eigen::Index(nk));
+  sp.bins = ss.bins = bins;
+  sp.S = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(SP.data(), nk, nb);
+  ss.S = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(SS.data(), nk, nb);
+
+  H5File out = H5File::create((dir / "modes.h5").string());
+  out.set_attribute("grainwave_version", version);
+  out.set_attribute("case", c.text);
+  out.set_attribute("ensemble", "average of the DOS and spectral functions of " + std::to_string(files.size()) +
+                                    " realisations, on the first one's frequency grid");
+  out.write("spectral/k", kv, {nk}, "rad/m");
+  out.write("spectral/frequency", f, {nb}, "Hz");
+  out.write("dos", dos, {nb}, "1/Hz");
+  out.write("spectral/S_P", SP, {nk, nb}, "1/Hz");
+  out.write("spectral/S_S", SS, {nk, nb}, "1/Hz");
+  json j = analyse_spectral_functions(c, sp, ss, bins, out);
+  out.commit();
+  j["realisations"] = files.size();
+  j["bins"] = {{"f_max_hz", bins.f_max}, {"count", bins.nbins}, {"width_hz", bins.width()}};
   return j;
 }
 

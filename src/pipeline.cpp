@@ -241,3 +241,48 @@ json run_pulse_stage(const Case& c, const PreparedPacking& prep, const fs::path&
 }
 
 }  // namespace grainwave
+
+namespace grainwave {
+
+PulseResult average_pulses(const std::vector<PulseResult>& runs) {
+  if (runs.empty()) throw std::invalid_argument("average_pulses: no runs");
+  PulseResult a = runs.front();
+  for (std::size_t i = 1; i < runs.size(); ++i) {
+    const PulseResult& r = runs[i];
+    if (r.n_samples != a.n_samples || r.n_layers != a.n_layers || r.record_interval != a.record_interval)
+      throw std::runtime_error("average_pulses: realisation " + std::to_string(i + 1) + " has " +
+                               std::to_string(r.n_samples) + " samples of " + std::to_string(r.n_layers) +
+                               " layers, the first " + std::to_string(a.n_samples) + " of " +
+                               std::to_string(a.n_layers) + ": an ensemble needs the same duration and lattice");
+    auto add = [](std::vector<double>& acc, const std::vector<double>& v) {
+      for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += v[k];
+    };
+    for (auto m : {&PulseResult::sigma_zz, &PulseResult::sigma_xz, &PulseResult::u_z, &PulseResult::u_x,
+                   &PulseResult::v_z, &PulseResult::v_x, &PulseResult::sigma_zz_static, &PulseResult::sigma_xz_static,
+                   &PulseResult::kinetic, &PulseResult::potential, &PulseResult::source_work})
+      add(a.*m, r.*m);
+    for (std::size_t k = 0; k < a.opened.size(); ++k) {
+      a.opened[k] += r.opened[k];
+      a.closed[k] += r.closed[k];
+    }
+    a.clapping_contacts += r.clapping_contacts;
+    a.contacts_initial += r.contacts_initial;
+    a.contacts_final += r.contacts_final;
+    a.steps += r.steps;
+    a.force_evaluations += r.force_evaluations;
+    a.seconds += r.seconds;
+    a.injected_energy += r.injected_energy;
+    a.max_energy_error = std::max(a.max_energy_error, r.max_energy_error);
+    a.completed = a.completed && r.completed;
+  }
+  const double inv = 1.0 / double(runs.size());
+  for (auto m : {&PulseResult::sigma_zz, &PulseResult::sigma_xz, &PulseResult::u_z, &PulseResult::u_x,
+                 &PulseResult::v_z, &PulseResult::v_x, &PulseResult::sigma_zz_static, &PulseResult::sigma_xz_static,
+                 &PulseResult::kinetic, &PulseResult::potential, &PulseResult::source_work})
+    for (double& x : a.*m) x *= inv;
+  a.injected_energy *= inv;
+  a.message = "coherent average of " + std::to_string(runs.size()) + " realisations (counts summed)";
+  return a;
+}
+
+}  // namespace grainwave

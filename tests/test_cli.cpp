@@ -11,6 +11,7 @@
 
 #include "grainwave/bloch.hpp"
 #include "grainwave/contact.hpp"
+#include "grainwave/h5.hpp"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -110,5 +111,50 @@ TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embe
   std::ifstream html(dir / "out" / "report.html");
   const std::string page((std::istreambuf_iterator<char>(html)), {});
   CHECK(page.find("data:image/png;base64,iVBORw0KGgo") != std::string::npos);  // a PNG, inline
+  fs::remove_all(dir);
+}
+
+TEST_CASE("run verb on an ensemble: mean and spread over the realisations, coherent average", "[physics][cli]") {
+  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-ensemble";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "case.toml") << "[case]\nname = \"ens\"\npaper_coordination = 12\npaper_coordination_tolerance = 0.5\n"
+                                      "[packing]\nnz = 30\nradius_spread_overlaps = 2.0\nseeds = [4, 7]\n"
+                                      "[pulse]\nduration_s = 3e-4\n[modes]\nkpm_moments = 256\nnev = 4\n";
+  REQUIRE(run("run " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log") == 0);
+  const fs::path out = dir / "out";
+  const json s = read_json(out / "summary.json");
+  const json a = read_json(out / "seed-4" / "summary.json"), b = read_json(out / "seed-7" / "summary.json");
+  // Mean and sample standard deviation of C from the realisations' own summaries.
+  const double ca = a["packing"]["coordination"], cb = b["packing"]["coordination"];
+  REQUIRE(ca != cb);
+  const json& row = s["report"][0];
+  CHECK(row["quantity"] == "coordination number C");
+  CHECK(row["pulse_n"] == 2);
+  CHECK_THAT(row["pulse"].get<double>(), WithinRel(0.5 * (ca + cb), 1e-12));
+  CHECK_THAT(row["pulse_sd"].get<double>(), WithinRel(std::abs(ca - cb) / std::sqrt(2.0), 1e-12));
+  // The per-case tolerance is the one judged by (C ~ 10 is within 50 % of 12).
+  CHECK(row["verdict"] == "agrees (within 50 %)");
+  // The ensemble's pulse.h5 is the coherent average of the realisations' signals.
+  const auto ea = grainwave::H5File::open((out / "seed-4" / "pulse.h5").string()).read_doubles("sigma_zz");
+  const auto eb = grainwave::H5File::open((out / "seed-7" / "pulse.h5").string()).read_doubles("sigma_zz");
+  const auto em = grainwave::H5File::open((out / "pulse.h5").string()).read_doubles("sigma_zz");
+  REQUIRE(em.size() == ea.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < em.size(); ++i) worst = std::max(worst, std::abs(em[i] - 0.5 * (ea[i] + eb[i])));
+  CHECK(worst <= 1e-12 * std::abs(ea[ea.size() / 2]));
+  // The averaged DOS still counts every degree of freedom (within the KPM
+  // and binning error of one realisation).
+  const auto dos = grainwave::H5File::open((out / "modes.h5").string()).read_doubles("dos");
+  const double width = s["modes"]["bins"]["width_hz"];
+  double modes = 0;
+  for (double d : dos) modes += d * width;
+  const double dofs = a["modes"]["dofs"];
+  CHECK(std::abs(modes - dofs) < 0.02 * dofs);
+  CHECK(fs::exists(out / "figures" / "compare_dispersion.png"));
+  CHECK(fs::exists(out / "seed-4" / "report.md"));
+  std::ifstream md(out / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  CHECK(text.find("Ensemble of 2 realisations (seeds 4, 7)") != std::string::npos);
   fs::remove_all(dir);
 }

@@ -5,6 +5,7 @@
 // output directory and returns a JSON summary.
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "grainwave/case.hpp"
 #include "grainwave/contacts.hpp"
@@ -51,6 +52,18 @@ nlohmann::json analyse_pulse(const Case& c, const PulseResult& r, const std::fil
 /// DIR/dos.csv and DIR/mode-N.vtk; returns the figures.
 nlohmann::json run_modes_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
                                bool progress);
+
+/// Ensemble average of the modes of several realisations (their
+/// DIR_i/modes.h5): DOS and S(k, f) averaged on the first one's frequency
+/// grid, then the same analyses as one realisation (mean wavenumbers, wave
+/// speed, band edge, gaps); writes DIR/modes.h5 and returns the figures.
+nlohmann::json average_modes(const Case& c, const std::vector<std::filesystem::path>& modes_files,
+                             const std::filesystem::path& dir);
+
+/// Coherent ensemble average of pulse runs: the mean of every recorded
+/// signal over the realisations (same sample times and layers; throws
+/// std::runtime_error otherwise).  Counts (clapping, steps) are summed.
+PulseResult average_pulses(const std::vector<PulseResult>& runs);
 
 /// The cross-check: the pulse measured by the integrator against the modes'
 /// predictions (V_P, band edge, gaps from the spectral function), and, when

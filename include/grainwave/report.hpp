@@ -14,4 +14,14 @@ namespace grainwave {
 nlohmann::json write_report(const Case& c, const nlohmann::json& summary, const std::filesystem::path& dir,
                             const std::vector<std::filesystem::path>& figures);
 
+/// The report of an ensemble: for each quantity the mean and sample standard
+/// deviation over the realisations' summaries (pulse and modes), the value
+/// measured on the ensemble averages (`summary`: coherent pulse average,
+/// averaged spectral function), and the verdict on the mean.  Writes
+/// report.md and report.html; returns the rows (with pulse_sd, modes_sd, ...).
+nlohmann::json write_ensemble_report(const Case& c, const nlohmann::json& summary,
+                                     const std::vector<nlohmann::json>& realisations,
+                                     const std::filesystem::path& dir,
+                                     const std::vector<std::filesystem::path>& figures);
+
 }  // namespace grainwave

@@ -38,6 +38,9 @@ void prepare_output(const fs::path& dir) {
 }
 
 void print_case(const Case& c) {
+  struct Flush {
+    ~Flush() { std::fflush(stdout); }
+  } flush;  // before the stages' progress lines on stderr
   const auto& f = c.packing.fcc;
   std::printf("case %s (%s)\n", c.name.c_str(), c.path.c_str());
   std::printf("  packing   FCC %d x %d x %d mobile layers (+2 fixed), a0 = %g m, rho = %g kg/m^3, overlap = %g m\n",
@@ -135,8 +138,8 @@ struct Run {
   PreparedPacking prep;
 };
 
-Run begin_run(const Case& c, const fs::path& out, bool quiet) {
-  if (!quiet) print_case(c);
+Run begin_run(const Case& c, const fs::path& out, bool quiet, bool header = true) {
+  if (!quiet && header) print_case(c);
   prepare_output(out);
   Run r;
   r.top = run_header(c);
@@ -212,15 +215,14 @@ int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet
   return 0;
 }
 
-int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
-  const Case c = load_single_case(case_path, "run");
-  if (modal && (c.contact.tangential || c.pulse.source.kind != SourceKind::velocity_pulse))
-    throw CaseError(c.path + ": --modal needs frictionless contacts and the velocity pulse");
+/// Every stage of one realisation into `out`; returns its summary (also in
+/// out/summary.json).
+json run_realisation(const Case& c, const fs::path& out, bool quiet, bool modal, bool header = true) {
   auto stage = [&](const char* what) {
     if (!quiet) std::fprintf(stderr, "== %s\n", what);
   };
   stage("packing");
-  Run run = begin_run(c, out, quiet);
+  Run run = begin_run(c, out, quiet, header);
   json& top = run.top;
   stage("modes");
   top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
@@ -233,6 +235,60 @@ int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool 
   stage("report");
   top["report"] = write_report(c, top, out, figures);
   end_run(run, out);
+  return top;
+}
+
+/// Every realisation into out/seed-N, then the ensemble: coherent average of
+/// the signals and its analysis, averaged spectral functions, figures of the
+/// averages, and the report with mean and spread.
+json run_ensemble(const Case& c, const fs::path& out, bool quiet, bool modal) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!quiet) print_case(c);
+  prepare_output(out);
+  const std::size_t n = c.packing.seeds.size();
+  std::vector<json> realisations;
+  std::vector<PulseResult> pulses;
+  std::vector<fs::path> modes_files;
+  std::vector<double> coordination;
+  for (std::size_t i = 0; i < n; ++i) {
+    Case ci = c;
+    ci.packing.seeds = {c.packing.seeds[i]};
+    const fs::path dir = out / ("seed-" + std::to_string(ci.packing.seeds.front()));
+    std::fprintf(stderr, "== realisation %zu of %zu (seed %llu) -> %s\n", i + 1, n,
+                 (unsigned long long)ci.packing.seeds.front(), dir.string().c_str());
+    json r = run_realisation(ci, dir, quiet, modal, false);
+    r["directory"] = dir.filename().string();
+    coordination.push_back(r["packing"]["coordination"].get<double>());
+    pulses.push_back(read_pulse_h5((dir / "pulse.h5").string()));
+    modes_files.push_back(dir / "modes.h5");
+    realisations.push_back(std::move(r));
+  }
+  if (!quiet) std::fprintf(stderr, "== ensemble of %zu: averages, figures, report\n", n);
+  json top = run_header(c);
+  double mean_c = 0;
+  for (double z : coordination) mean_c += z / double(n);
+  top["packing"] = {{"coordination", mean_c}, {"note", "mean over the realisations"}};
+  const PulseResult average = average_pulses(pulses);
+  pulses.clear();
+  write_pulse_h5((out / "pulse.h5").string(), average,
+                 {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path},
+                  {"ensemble", average.message}});
+  top["pulse"] = {{"coherent_average_of", n}, {"analysis", analyse_pulse(c, average, out)}};
+  top["modes"] = average_modes(c, modes_files, out);
+  const auto figures = write_figures(out, c.name + " (ensemble average of " + std::to_string(n) + ")");
+  top["report"] = write_ensemble_report(c, top, realisations, out, figures);
+  top["realisations"] = realisations;
+  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_json_atomically(out / "summary.json", top);
+  return top;
+}
+
+int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
+  const Case c = load_case(case_path);
+  if (modal && (c.contact.tangential || c.pulse.source.kind != SourceKind::velocity_pulse))
+    throw CaseError(c.path + ": --modal needs frictionless contacts and the velocity pulse");
+  if (c.packing.seeds.size() > 1) run_ensemble(c, out, quiet, modal);
+  else run_realisation(c, out, quiet, modal);
   std::printf("%s: report %s (and report.html), figures in %s, data in summary.json\n", c.name.c_str(),
               (out / "report.md").string().c_str(), (out / "figures").string().c_str());
   return 0;
@@ -245,14 +301,14 @@ int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path&
     if (e.path().extension() == ".toml") cases.push_back(e.path());
   std::sort(cases.begin(), cases.end());
   if (cases.empty()) throw CaseError(cases_dir.string() + ": no .toml cases");
-  for (auto& p : cases) load_single_case(p.string(), "validate");  // every case valid before any work
+  for (auto& p : cases) load_case(p.string());  // every case valid before any work
   std::ostringstream md;
   md << "# Validation against the paper\n\nGenerated by `" << command_line << "` (grainwave " << version
      << "); every number below is in the run's report.md and summary.json under " << out.string()
      << "/NAME. Do not edit by hand: re-run the command.\n\n";
   int agree = 0, differ = 0;
   for (const auto& p : cases) {
-    const Case c = load_single_case(p.string(), "validate");
+    const Case c = load_case(p.string());
     std::fprintf(stderr, "validate: %s\n", c.name.c_str());
     const fs::path dir = out / c.name;
     cmd_run(p.string(), dir, true, false);
@@ -261,17 +317,22 @@ int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path&
     md << "## " << c.name << "\n\n" << c.description << "\n\n`grainwave run " << p.string() << " -o " << dir.string()
        << "`\n\n| quantity | paper | pulse | modes | verdict |\n| --- | --- | --- | --- | --- |\n";
     for (const auto& r : s["report"]) {
-      auto cell = [](const json& v) {
+      auto cell = [&r](const char* key) {
+        const json& v = r[key];
         if (v.is_null()) return std::string("-");
-        char b[32];
-        std::snprintf(b, sizeof b, "%.4g", v.get<double>());
+        char b[64];
+        const std::string sd = std::string(key) + "_sd";
+        if (r.contains(sd) && r[sd].is_number())
+          std::snprintf(b, sizeof b, "%.4g ± %.2g", v.get<double>(), r[sd].get<double>());
+        else
+          std::snprintf(b, sizeof b, "%.4g", v.get<double>());
         return std::string(b);
       };
       const std::string verdict = r["verdict"].get<std::string>();
       agree += verdict.rfind("agrees", 0) == 0;
       differ += verdict.rfind("differs", 0) == 0;
       md << "| " << r["quantity"].get<std::string>() << (r["unit"].get<std::string>().empty() ? "" : " [" + r["unit"].get<std::string>() + "]")
-         << " | " << cell(r["paper"]) << " | " << cell(r["pulse"]) << " | " << cell(r["modes"]) << " | " << verdict << " |\n";
+         << " | " << cell("paper") << " | " << cell("pulse") << " | " << cell("modes") << " | " << verdict << " |\n";
     }
     md << "\n";
   }
