@@ -337,7 +337,10 @@ int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path&
     md << "\n";
   }
   md << "Summary: " << agree << " comparisons agree with the paper within their tolerance, " << differ
-     << " differ (see docs/results.md and docs/packings.md for why).\n";
+     << " differ. Ensemble cases (several seeds) show the mean ± sample standard deviation over the "
+        "realisations and are judged on the mean. Why the others differ, with the measurements behind "
+        "each explanation: docs/results.md, section \"Differences from the paper\"; the coordination "
+        "numbers of the 5-seed packings: docs/packings.md.\n";
   const fs::path tmp = doc.string() + ".tmp";
   {
     std::ofstream o(tmp);
