@@ -267,6 +267,9 @@ Case parse_case(const std::string& text, const std::string& path) {
   m.solver = md.string("solver", m.solver, {"auto", "dense", "banded", "spectra", "arpack", "block"});
   if (m.spectrum == "full" && (m.solver == "spectra" || m.solver == "arpack" || m.solver == "block"))
     md.fail("solver", "a full spectrum needs solver = \"auto\", \"dense\" or \"banded\"");
+  if (m.spectrum == "kpm" && (m.solver == "dense" || m.solver == "banded"))
+    md.fail("solver", "with spectrum = \"kpm\" the solver is the window's: \"auto\", \"spectra\", \"arpack\" or "
+                      "\"block\" (dense and banded compute every mode: use spectrum = \"full\")");
   m.nev = int(md.integer("nev", m.nev, 0, 100000));
   m.target_hz = 1e3 * md.number("target_khz", m.target_hz / 1e3, 0.0, 1e9, ">= 0 kHz");
   m.lowest = md.boolean("lowest", m.lowest);

@@ -78,7 +78,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       g << header(png, 1200, 500) << "set multiplot layout 1,2 title '" << title << ": layer " << layer << "'\n"
         << "set xlabel 'time t [ms]'\nset ylabel '" << quantity << " / " << quantity << "^0'\nset grid\n"
         << "plot '" << (fig / "stress_time.dat").string() << "' w l lw 1 lc rgb 'black' notitle\n"
-        << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 [(Pa s)^2]'\nset logscale y\nset xrange [0:70]\n"
+        << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 (unnormalised) [" << an.unit("spectrum/amplitude") << "^2]'\nset logscale y\nset xrange [0:70]\n"
         << "plot '" << (fig / "spectrum.dat").string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
       g.close();
       run_gnuplot(fig / "fig2.gp");
@@ -95,7 +95,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       std::ofstream g(fig / "fig3.gp");
       g << header(png) << "set title '" << title << ": frequency-space diagram (darker = larger |FFT|)'\n"
         << "set xlabel 'layer'\nset ylabel 'frequency f [kHz]'\nset yrange [0:70]\nset xrange [0:" << shape[1] - 1 << "]\n"
-        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cblabel '|FFT| [Pa s]'\n"
+        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cblabel '|FFT| (unnormalised) [" << an.unit("frequency_map/amplitude") << "]'\n"
         << "plot '" << (fig / "frequency_map.dat").string() << "' matrix nonuniform with image notitle\n";
       g.close();
       run_gnuplot(fig / "fig3.gp");
@@ -117,7 +117,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       g << header(png) << "set title '" << title << ": dispersion (darker = larger |2D FFT|; dots: cut-off mean k)'\n"
         << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
         << "set yrange [0:" << 2 * M_PI * 70e3 << "]\nset xrange [0:" << k.back() << "]\n"
-        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cblabel '|FFT| [Pa s m]'\n"
+        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
         << "plot '" << (fig / "dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
         << (fig / "mean_k.dat").string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
       g.close();
@@ -132,14 +132,21 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
     const auto dos = md.read_doubles("dos");
     const auto k = md.read_doubles("spectral/k");
     std::vector<std::size_t> shape;
-    const auto S = md.read_doubles("spectral/S_P", &shape);  // [nk][nbins]
+    // The polarisation of the pulse analysed beside it (S for sigma_xz, u_x,
+    // v_x), else P.
+    std::string pol = "P";
+    if (fs::exists(dir / "analysis.h5")) {
+      const std::string q = H5File::open((dir / "analysis.h5").string()).read_string_attribute("quantity");
+      if (!q.empty() && q.back() == 'x') pol = "S";
+    }
+    const auto S = md.read_doubles("spectral/S_" + pol, &shape);  // [nk][nbins]
     {
       std::ofstream d(fig / "dos.dat");
       for (std::size_t b = 0; b < f.size(); ++b) d << f[b] / 1e3 << " " << dos[b] * 1e3 << "\n";
       d.close();
       std::ofstream dm(fig / "dominance.dat");
-      if (md.exists("spectral/dominance_P")) {
-        const auto r = md.read_doubles("spectral/dominance_P");
+      if (md.exists("spectral/dominance_" + pol)) {
+        const auto r = md.read_doubles("spectral/dominance_" + pol);
         for (std::size_t b = 0; b < f.size(); ++b) dm << f[b] / 1e3 << " " << r[b] << "\n";
       }
       dm.close();
@@ -147,9 +154,9 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       // threshold) and those without any mode (DOS zero).
       double threshold = 0.1;
       std::ofstream gp_gaps(fig / "gaps.dat");
-      if (md.exists("spectral/dominance_P")) {
-        threshold = md.read_double_attribute("threshold", "spectral/dominance_P");
-        const auto r = md.read_doubles("spectral/dominance_P");
+      if (md.exists("spectral/dominance_" + pol)) {
+        threshold = md.read_double_attribute("threshold", "spectral/dominance_" + pol);
+        const auto r = md.read_doubles("spectral/dominance_" + pol);
         for (std::size_t b = 0; b < f.size(); ++b) gp_gaps << f[b] / 1e3 << " " << (r[b] < threshold ? 1 : 0) << " " << (dos[b] <= 0 ? 1 : 0) << "\n";
       }
       gp_gaps.close();
@@ -163,7 +170,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
         << "plot '" << (fig / "gaps.dat").string() << "' u 1:($2 * ymax) w boxes lc rgb 'red' title 'no plane-wave transmission (dominance < " << threshold << ")', "
         << "'" << (fig / "gaps.dat").string() << "' u 1:($3 * ymax) w boxes lc rgb 'blue' title 'no modes (DOS = 0)', "
         << "'" << (fig / "dos.dat").string() << "' w l lc rgb 'black' title 'DOS'\n"
-        << "set ylabel 'P plane-wave dominance'\nset yrange [0:1.05]\n"
+        << "set ylabel '" << pol << " plane-wave dominance'\nset yrange [0:1.05]\n"
         << "plot '" << (fig / "gaps.dat").string() << "' u 1:($2 * 1.05) w boxes lc rgb 'red' notitle, "
         << "'" << (fig / "dominance.dat").string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', " << threshold << " w l dt 2 lc rgb 'red' title 'threshold'\n"
         << "unset multiplot\n";
@@ -176,14 +183,14 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       std::vector<double> t(shape[0] * shape[1]);
       for (std::size_t r = 0; r < shape[0]; ++r)
         for (std::size_t c = 0; c < shape[1]; ++c) t[c * shape[0] + r] = std::max(S[r * shape[1] + c], 1e-12);
-      write_matrix(fig / "spectral_P.dat", k, f, t, 2 * M_PI);
+      write_matrix(fig / ("spectral_" + pol + ".dat"), k, f, t, 2 * M_PI);
       const fs::path png = fig / "modes_spectral_function.png";
       std::ofstream g(fig / "spectral.gp");
-      g << header(png) << "set title '" << title << ": spectral function S(k, f), P (darker = larger)'\n"
+      g << header(png) << "set title '" << title << ": spectral function S(k, f), " << pol << " (darker = larger)'\n"
         << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
         << "set yrange [0:" << 2 * M_PI * f.back() << "]\nset xrange [0:" << k.back() << "]\n"
         << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cbrange [" << 1e-9 << ":*]\nset cblabel 'S [1/Hz]'\n"
-        << "plot '" << (fig / "spectral_P.dat").string() << "' matrix nonuniform with image notitle\n";
+        << "plot '" << (fig / ("spectral_" + pol + ".dat")).string() << "' matrix nonuniform with image notitle\n";
       g.close();
       run_gnuplot(fig / "spectral.gp");
       made.push_back(png);
@@ -210,17 +217,18 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
     // The modes' S(k, f) beside the pulse's dispersion map, same axes.
     if (fs::exists(fig / "dispersion.dat") && fs::exists(dir / "analysis.h5")) {
       const fs::path png = fig / "compare_dispersion.png";
+      const H5File an = H5File::open((dir / "analysis.h5").string());
       std::ofstream g(fig / "compare.gp");
       const double wmax = 2 * M_PI * std::min(70e3, f.back());
       g << header(png, 1400, 600) << "set multiplot layout 1,2 title '" << title << ": pulse (left) and modes (right)'\n"
         << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
         << "set yrange [0:" << wmax << "]\nset xrange [0:" << k.back() << "]\n"
         << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\n"
-        << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|FFT| [Pa s m]'\n"
+        << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
         << "plot '" << (fig / "dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
         << (fig / "mean_k.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
-        << "set title 'modes: spectral function S(k, f), P'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
-        << "plot '" << (fig / "spectral_P.dat").string() << "' matrix nonuniform with image notitle\n"
+        << "set title 'modes: spectral function S(k, f), " << pol << "'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
+        << "plot '" << (fig / ("spectral_" + pol + ".dat")).string() << "' matrix nonuniform with image notitle\n"
         << "unset multiplot\n";
       g.close();
       run_gnuplot(fig / "compare.gp");

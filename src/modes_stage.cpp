@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -71,8 +72,12 @@ std::vector<Interval> dominance_gaps(const SpectralFunction& s, const FrequencyB
     const double total = s.S.col(b).cwiseMax(0.0).sum();
     R[b] = total > 0 ? s.S.col(b).maxCoeff() / total : 0.0;
   }
+  // Bins below the lowest mode carry no weight at all: they are not a gap of
+  // the band (the band starts at the lowest mode).
+  int first = 0;
+  while (first < bins.nbins && s.S.col(first).cwiseMax(0.0).sum() <= 0) ++first;
   std::vector<Interval> out;
-  for (int b = 0; b < bins.nbins; ++b) {
+  for (int b = first; b < bins.nbins; ++b) {
     if (R[b] >= threshold) continue;
     int e = b;
     while (e + 1 < bins.nbins && R[e + 1] < threshold) ++e;
@@ -340,10 +345,15 @@ json run_crosscheck_stage(const Case& c, const PreparedPacking& prep, const json
                 {"relative_difference", predicted != 0 ? (measured - predicted) / predicted : 0.0}};
   };
   j["table"] = json::array();
+  // A slope through fewer than 3 mean-wavenumber points is no measurement (as in the report).
+  auto speed = [](const json& fit) {
+    return fit.value("wave_speed_points", 0) >= 3 ? fit["wave_speed_m_s"].get<double>()
+                                                  : std::numeric_limits<double>::quiet_NaN();
+  };
   j["table"].push_back(row("wave speed, slope of the mean wavenumber over " +
                                std::to_string(int(c.analysis.speed_f_min / 1e3)) + "-" +
                                std::to_string(int(c.analysis.speed_f_max / 1e3)) + " kHz",
-                           an["wave_speed_m_s"].get<double>(), mp["wave_speed_m_s"].get<double>(), "m/s"));
+                           speed(an), speed(mp), "m/s"));
   double pulse_edge = c.analysis.cutoff_f_max / 1e3;
   for (auto& g : an["gaps"])
     if (g["lo_khz"].get<double>() > 1.0) { pulse_edge = g["lo_khz"].get<double>(); break; }

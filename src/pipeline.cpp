@@ -170,18 +170,22 @@ json analyse_pulse(const Case& c, const PulseResult& r, const fs::path& dir) {
   const double f_high = highest_frequency(spec.frequency, spec.amplitude);
 
   H5File f = H5File::create((dir / "analysis.h5").string());
+  // The transforms are unnormalised sums (signal.hpp): their unit is the signal's.
+  const std::string unit = a.quantity == Quantity::sigma_zz || a.quantity == Quantity::sigma_xz ? "Pa"
+                         : a.quantity == Quantity::u_z || a.quantity == Quantity::u_x           ? "m"
+                                                                                                : "m/s";
   f.write("spectrum/frequency", spec.frequency, {spec.frequency.size()}, "Hz");
-  f.write("spectrum/amplitude", spec.amplitude, {spec.amplitude.size()}, "Pa s");
+  f.write("spectrum/amplitude", spec.amplitude, {spec.amplitude.size()}, unit);
   f.set_attribute("layer", double(layer), "/spectrum");
   f.write("frequency_map/frequency", fmap.frequency, {fmap.n_freq}, "Hz");
-  f.write("frequency_map/amplitude", fmap.amplitude, {fmap.n_freq, std::size_t(fmap.n_layers)}, "Pa s");
+  f.write("frequency_map/amplitude", fmap.amplitude, {fmap.n_freq, std::size_t(fmap.n_layers)}, unit);
   f.write("dispersion/frequency", dmap.frequency, {dmap.n_freq}, "Hz");
   f.write("dispersion/wavenumber", dmap.wavenumber, {dmap.n_k}, "rad/m");
-  f.write("dispersion/amplitude", dmap.amplitude, {dmap.n_freq, dmap.n_k}, "Pa s m");
+  f.write("dispersion/amplitude", dmap.amplitude, {dmap.n_freq, dmap.n_k}, unit);
   f.set_attribute("space_transform", to_string(dmap.space), "/dispersion");
   f.write("mean_wavenumber/frequency", mk.frequency, {mk.frequency.size()}, "Hz");
   f.write("mean_wavenumber/k_mean", mk.k_mean, {mk.k_mean.size()}, "rad/m");
-  f.write_scalar("mean_wavenumber/cutoff", mk.cutoff, "Pa s m");
+  f.write_scalar("mean_wavenumber/cutoff", mk.cutoff, unit);
   f.write("ridge/k", ridge.k, {ridge.k.size()}, "rad/m");
   f.write("ridge/omega", ridge.omega, {ridge.omega.size()}, "rad/s");
   f.write("transmission/frequency", tr.frequency, {tr.n_freq}, "Hz");

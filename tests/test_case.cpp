@@ -119,3 +119,12 @@ TEST_CASE("the report's tolerances are settable per quantity", "[unit][case]") {
   CHECK(contains(e, "paper_wave_speed_m_s_tolerance = -1"));
   CHECK(contains(e, "relative tolerance"));
 }
+
+TEST_CASE("a window solver that would compute every mode is refused with the KPM spectrum", "[unit][case]") {
+  const std::string e = error_of("[modes]\nspectrum = \"kpm\"\nsolver = \"dense\"\n");
+  CHECK(contains(e, "bad.toml:3"));
+  CHECK(contains(e, "solver = \"dense\""));
+  CHECK(contains(e, "spectrum = \"full\""));
+  CHECK(error_of("[modes]\nspectrum = \"full\"\nsolver = \"dense\"\n").empty());
+  CHECK(error_of("[modes]\nsolver = \"block\"\n").empty());
+}
