@@ -15,7 +15,7 @@ std::string to_string(Window w) { return w == Window::hann ? "hann" : "none"; }
 std::string to_string(Baseline b) {
   switch (b) {
     case Baseline::none: return "none";
-    case Baseline::given: return "given";
+    case Baseline::given: return "static";
     case Baseline::first_sample: return "first_sample";
     case Baseline::time_mean: return "time_mean";
   }
