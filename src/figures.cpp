@@ -44,9 +44,22 @@ std::string header(const fs::path& png, int w = 900, int h = 650) {
          png.string() + "'\n";
 }
 
+/// Text for a gnuplot '...' string in enhanced mode: _ ^ @ & ~ escaped (they
+/// would be sub/superscripts), ' doubled.
+std::string gnuplot_text(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    if (ch == '_' || ch == '^' || ch == '@' || ch == '&' || ch == '~') out += '\\';
+    if (ch == '\'') out += '\'';
+    out += ch;
+  }
+  return out;
+}
+
 }  // namespace
 
-std::vector<fs::path> write_figures(const fs::path& dir, const std::string& title) {
+std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name) {
+  const std::string title = gnuplot_text(name);
   const fs::path fig = dir / "figures";
   fs::create_directories(fig);
   std::vector<fs::path> made;
@@ -76,7 +89,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& titl
       const fs::path png = fig / "fig2_stress_and_spectrum.png";
       std::ofstream g(fig / "fig2.gp");
       g << header(png, 1200, 500) << "set multiplot layout 1,2 title '" << title << ": layer " << layer << "'\n"
-        << "set xlabel 'time t [ms]'\nset ylabel '" << quantity << " / " << quantity << "^0'\nset grid\n"
+        << "set xlabel 'time t [ms]'\nset ylabel '" << gnuplot_text(quantity) << " / " << gnuplot_text(quantity) << "^0'\nset grid\n"
         << "plot '" << (fig / "stress_time.dat").string() << "' w l lw 1 lc rgb 'black' notitle\n"
         << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 (unnormalised) [" << an.unit("spectrum/amplitude") << "^2]'\nset logscale y\nset xrange [0:70]\n"
         << "plot '" << (fig / "spectrum.dat").string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
