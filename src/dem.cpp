@@ -147,6 +147,17 @@ static void sqrt_and_inverse(double* __restrict r, double* __restrict inv, std::
 // ---------------------------------------------------------------------------
 // The integrator state, structure of arrays.
 
+namespace {
+// Result of one pair: the force on j and 1/2 f^(j)_z r_z, in one 32-byte
+// record so that the sum per particle loads a pair with one vector load.
+typedef double v2d __attribute__((vector_size(16)));
+struct alignas(32) PairOut {
+  v2d fxy;   // f_x, f_y [N]
+  v2d fz_w;  // f_z [N], 1/2 f_z r_z [N m]
+};
+
+}  // namespace
+
 struct Dem::Impl {
   Impl(const Packing& packing, const ContactLaw& contact_law, ContactList list)
       : p(packing), law(contact_law), cl(std::move(list)) {}
@@ -171,6 +182,16 @@ struct Dem::Impl {
   std::vector<double> virial_zz, virial_xz;  // per particle sum of 1/2 f_z r_z, 1/2 f_x r_z [N m]
   std::vector<double> dist, inv_dist;  // per pair: r and 1/r of the current evaluation [m], [1/m], [m + 8]
   std::vector<std::size_t> runs;  // start of the pairs of each particle i (pairs sorted by i), plus the end
+  // frictionless loop: pair forces without conflicts, then a sum per particle
+  std::vector<PairOut> pout;             // per pair: force on j [N], 1/2 f^(j)_z r_z [N m]
+  std::vector<double> pwxz;              // 1/2 f^(j)_x r_z of each pair [N m]
+  std::vector<double> now_d, told_d;     // touching flag of this / the last evaluation as 0.0 or 1.0
+  bool told_valid = false;               // told_d mirrors touch
+  std::vector<std::uint32_t> istart;     // pairs [istart[p], istart[p+1]) have i = p, [n + 1]
+  std::vector<std::uint32_t> jstart, jlist;  // pairs jlist[jstart[p] .. jstart[p+1]) have j = p
+  // bonded contacts: 1.0 for the pairs frozen in contact, else 0.0
+  bool bonded = false;
+  std::vector<double> bond;
   // results of the last evaluation
   double energy = 0.0, normal_force_sum = 0.0;
   std::int64_t contacts = 0, sliding = 0;
@@ -185,9 +206,19 @@ struct Dem::Impl {
   void load_pairs();
   void rebuild();
   void sync_packing();
-  void evaluate(double tau, bool record);
-  template <NormalModel M, bool Tang, bool Rec>
+  /// Forces at the current positions.  kick > 0: the frictionless loop also
+  /// applies the half kick v += F/m kick and returns true (else the caller kicks).
+  bool evaluate(double tau, bool record, double kick = 0.0);
+  template <NormalModel M, bool Tang, bool Rec, bool Bond>
   void kernel(double tau);
+  template <NormalModel M, bool Rec, bool Bond>
+  void kernel_frictionless(double kick);
+  PairOut* aligned_out() { return pout.data(); }
+  // layer sums of u_z, u_x, v_z, v_x [n_layers] and the kinetic energy, from
+  // the last recorded frictionless evaluation (valid while rec_sums_valid)
+  std::vector<double> lsum_uz, lsum_ux, lsum_vz, lsum_vx;
+  double kin_rec = 0.0;
+  bool rec_sums_valid = false;
   void reference_kernel(double tau, bool record);
   double kinetic() const;
 };
@@ -225,6 +256,25 @@ void Dem::Impl::load_pairs() {
   for (std::size_t i = 0; i < n; ++i) {
     ubx[i] = ux[i]; uby[i] = uy[i]; ubz[i] = uz[i];
   }
+  istart.assign(n + 1, 0);
+  jstart.assign(n + 1, 0);
+  for (std::size_t c = 0; c < m; ++c) {
+    ++istart[pi[c] + 1];
+    ++jstart[pj[c] + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    istart[i + 1] += istart[i];
+    jstart[i + 1] += jstart[i];
+  }
+  jlist.resize(m);
+  {
+    std::vector<std::uint32_t> fill(jstart.begin(), jstart.end() - 1);
+    for (std::size_t c = 0; c < m; ++c) jlist[fill[pj[c]]++] = std::uint32_t(c);
+  }
+  for (auto* a : {&pwxz, &now_d, &told_d}) a->assign(m, 0.0);
+  pout.assign(m, PairOut{});
+  told_valid = false;
+  bond.assign(m, 0.0);
 }
 
 void Dem::Impl::sync_packing() {
@@ -252,7 +302,7 @@ void Dem::Impl::rebuild() {
   ++rebuilds;
 }
 
-template <NormalModel M, bool Tang, bool Rec>
+template <NormalModel M, bool Tang, bool Rec, bool Bond>
 void Dem::Impl::kernel(double tau) {
   // A local copy with the model fixed at compile time: the ContactLaw kernels
   // are inlined and their branches on the model fold away.
@@ -275,6 +325,7 @@ void Dem::Impl::kernel(double tau) {
     virial_zz.assign(n, 0.0);
     virial_xz.assign(n, 0.0);
   }
+  const double* __restrict Bd = bond.data();
   double* __restrict Vzz = virial_zz.data();
   double* __restrict Vxz = virial_xz.data();
   // Pairs are sorted by (i, j): the pairs of one particle i form a run
@@ -325,7 +376,7 @@ void Dem::Impl::kernel(double tau) {
       const double dz = D0z[c] + (Uz[j] - uiz);
       const double rr = R[c];
       const double delta = Rs[c] - rr;
-      const std::uint8_t now = delta > 0.0;
+      const std::uint8_t now = Bond ? std::uint8_t(Bd[c] != 0.0) : std::uint8_t(delta > 0.0);
       const std::uint8_t before = Touch[c];
       nopen += before & (now ^ 1);
       nclose += now & (before ^ 1);
@@ -337,7 +388,15 @@ void Dem::Impl::kernel(double tau) {
       }
       const double inv_r = IR[c];
       const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-      const NormalResponse nr = L.normal_response(delta);
+      NormalResponse nr;
+      if constexpr (Bond) {
+        // linear law continued through zero overlap
+        nr.force = L.k * delta;
+        nr.stiffness = L.k;
+        nr.energy = 0.5 * L.k * delta * delta;
+      } else {
+        nr = L.normal_response(delta);
+      }
       double fjx = nr.force * nx, fjy = nr.force * ny, fjz = nr.force * nz;
       if constexpr (Rec) {
         e += nr.energy;
@@ -399,6 +458,237 @@ void Dem::Impl::kernel(double tau) {
   }
 }
 
+// The frictionless loop in two passes without write conflicts.  Pass 1, over
+// the pairs: separation, overlap, the force on j and the virial of each pair
+// into pair arrays (no stores to particles, so the loop vectorises; the
+// touching flags as 0.0/1.0 so that every lane works on doubles).  Pass 2,
+// over the particles: the force on p is the sum over the pairs with j = p (a
+// list per particle) minus the sum over those with i = p (a contiguous run,
+// pairs being sorted by i).
+namespace {
+
+struct PairPass {
+  const std::uint32_t* __restrict pi;
+  const std::uint32_t* __restrict pj;
+  const double* __restrict ux;
+  const double* __restrict uy;
+  const double* __restrict uz;
+  const double* __restrict d0x;
+  const double* __restrict d0y;
+  const double* __restrict d0z;
+  const double* __restrict rsum;
+  const double* __restrict bond;
+  const double* __restrict told;
+  PairOut* __restrict out;
+  double* __restrict wxz;
+  double* __restrict now;
+  std::size_t begin, end;  // the pairs [begin, end)
+  double k;
+  // results
+  double energy = 0.0, force_sum = 0.0, contacts = 0.0, changes = 0.0;
+};
+
+// The loop vectorises because dem.cpp is compiled with -fno-math-errno (see
+// CMakeLists.txt): the square roots here are of non-negative numbers.
+template <NormalModel M, bool Rec, bool Bond>
+__attribute__((always_inline)) inline void pair_pass_body(PairPass& a) {
+  double e = 0.0, fs = 0.0, nc = 0.0, ch = 0.0;
+  const double k = a.k;
+  const std::uint32_t* __restrict PI = a.pi;
+  const std::uint32_t* __restrict PJ = a.pj;
+  const double* __restrict Ux = a.ux;
+  const double* __restrict Uy = a.uy;
+  const double* __restrict Uz = a.uz;
+  const double* __restrict D0x = a.d0x;
+  const double* __restrict D0y = a.d0y;
+  const double* __restrict D0z = a.d0z;
+  const double* __restrict Rs = a.rsum;
+  const double* __restrict Bd = a.bond;
+  const double* __restrict Told = a.told;
+  double* __restrict Out = reinterpret_cast<double*>(a.out);
+  double* __restrict Wxz = a.wxz;
+  double* __restrict Now = a.now;
+#pragma omp simd reduction(+ : e, fs, nc, ch)
+  for (std::size_t c = a.begin; c < a.end; ++c) {
+    const std::uint32_t i = PI[c], j = PJ[c];
+    const double dx = D0x[c] + (Ux[j] - Ux[i]);
+    const double dy = D0y[c] + (Uy[j] - Uy[i]);
+    const double dz = D0z[c] + (Uz[j] - Uz[i]);
+    const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double inv_r = 1.0 / r;
+    const double delta = Rs[c] - r;
+    double t, fn, en;
+    if constexpr (Bond) {
+      t = Bd[c];
+      fn = t * (k * delta);
+      en = t * (0.5 * k * delta * delta);
+    } else {
+      t = delta > 0.0 ? 1.0 : 0.0;
+      const double dp = delta > 0.0 ? delta : 0.0;
+      if constexpr (M == NormalModel::linear) {
+        fn = k * dp;
+        en = 0.5 * k * dp * dp;
+      } else {
+        const double sq = std::sqrt(dp);
+        fn = k * dp * sq;
+        en = 0.4 * k * dp * dp * sq;
+      }
+      const double dt_ = t - Told[c];
+      ch += dt_ * dt_;  // |change|, the flags being 0 or 1
+      Now[c] = t;
+    }
+    const double sc = fn * inv_r;
+    const double fjx = sc * dx, fjy = sc * dy, fjz = sc * dz;
+    Out[4 * c] = fjx;
+    Out[4 * c + 1] = fjy;
+    Out[4 * c + 2] = fjz;
+    if constexpr (Rec) {
+      e += en;
+      fs += fn;
+      nc += t;
+      Out[4 * c + 3] = 0.5 * fjz * dz;
+      Wxz[c] = 0.5 * fjx * dz;
+    } else {
+      Out[4 * c + 3] = 0.0;
+    }
+  }
+  a.energy += e;
+  a.force_sum += fs;
+  a.contacts += nc;
+  a.changes += ch;
+}
+
+template <NormalModel M, bool Rec, bool Bond>
+void pair_pass_generic(PairPass& a) {
+  pair_pass_body<M, Rec, Bond>(a);
+}
+#if defined(__x86_64__) && !defined(__AVX2__)
+// The same loop compiled for AVX2 (without FMA, so that every operation
+// rounds as in the generic version), chosen at run time.
+template <NormalModel M, bool Rec, bool Bond>
+__attribute__((target("avx2"))) void pair_pass_avx2(PairPass& a) {
+  pair_pass_body<M, Rec, Bond>(a);
+}
+#define GRAINWAVE_DEM_AVX2_DISPATCH 1
+#endif
+
+template <NormalModel M, bool Rec, bool Bond>
+void pair_pass(PairPass& a) {
+#ifdef GRAINWAVE_DEM_AVX2_DISPATCH
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return pair_pass_avx2<M, Rec, Bond>(a);
+#endif
+  pair_pass_generic<M, Rec, Bond>(a);
+}
+
+}  // namespace
+
+template <NormalModel M, bool Rec, bool Bond>
+void Dem::Impl::kernel_frictionless(double kick) {
+  const std::size_t m = pi.size();
+  if (!told_valid) {
+    for (std::size_t c = 0; c < m; ++c) told_d[c] = touch[c];
+    told_valid = true;
+  }
+  PairPass a{pi.data(), pj.data(), ux.data(), uy.data(), uz.data(), d0x.data(), d0y.data(), d0z.data(),
+             rsum.data(), bond.data(), told_d.data(), aligned_out(), pwxz.data(), now_d.data(), 0, 0,
+             M == NormalModel::linear ? law.k : law.k_hertz};
+  const std::uint32_t* __restrict IS = istart.data();
+  const std::uint32_t* __restrict JS = jstart.data();
+  const std::uint32_t* __restrict JL = jlist.data();
+  const PairOut* __restrict PO = a.out;
+  const double* __restrict Qxz = pwxz.data();
+  double* __restrict Fx = fx.data();
+  double* __restrict Fy = fy.data();
+  double* __restrict Fz = fz.data();
+  double* __restrict Vx = vx.data();
+  double* __restrict Vy = vy.data();
+  double* __restrict Vz = vz.data();
+  const double* __restrict IM = inv_m.data();
+  const double* __restrict Mv = move.data();
+  const double* __restrict Mass = p.mass.data();
+  const double* __restrict Inert = p.inertia.data();
+  if constexpr (Rec) {
+    for (auto* v : {&szz, &sxz, &lsum_uz, &lsum_ux, &lsum_vz, &lsum_vx}) v->assign(n_layers, 0.0);
+  }
+  int cur = n ? p.layer[0] : 0;
+  double lzz = 0.0, lxz = 0.0, luz = 0.0, lux = 0.0, lvz = 0.0, lvx = 0.0, kin = 0.0;
+  auto flush = [&]() {
+    if (cur >= 0 && cur < n_layers) {
+      szz[cur] += lzz * inv_volume;
+      sxz[cur] += lxz * inv_volume;
+      lsum_uz[cur] += luz; lsum_ux[cur] += lux; lsum_vz[cur] += lvz; lsum_vx[cur] += lvx;
+    }
+    lzz = lxz = luz = lux = lvz = lvx = 0.0;
+  };
+  // Blocks of particles, so that the pair results are still in cache when
+  // they are summed: after pass 1 over the pairs with i < q1, every pair of a
+  // particle q < q1 is done (j > i for every pair).
+  constexpr std::size_t block = 64;
+  for (std::size_t q0 = 0; q0 < n; q0 += block) {
+    const std::size_t q1 = std::min(n, q0 + block);
+    a.begin = IS[q0];
+    a.end = IS[q1];
+    pair_pass<M, Rec, Bond>(a);
+    // Pass 2: forces (and virials) per particle.
+    for (std::size_t q = q0; q < q1; ++q) {
+      v2d j01 = {0.0, 0.0}, j23 = {0.0, 0.0}, i01 = {0.0, 0.0}, i23 = {0.0, 0.0};
+      double vxz = 0.0;
+      for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
+        const std::uint32_t c = JL[k];
+        j01 += PO[c].fxy;
+        j23 += PO[c].fz_w;
+        if constexpr (Rec) vxz += Qxz[c];
+      }
+      for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
+        i01 += PO[c].fxy;
+        i23 += PO[c].fz_w;
+        if constexpr (Rec) vxz += Qxz[c];
+      }
+      const double gx = j01[0] - i01[0], gy = j01[1] - i01[1], gz = j23[0] - i23[0];
+      const double vzz = j23[1] + i23[1];
+      Fx[q] = gx; Fy[q] = gy; Fz[q] = gz;
+      if (kick != 0.0) {  // the second half kick of the step
+        Vx[q] += gx * IM[q] * kick;
+        Vy[q] += gy * IM[q] * kick;
+        Vz[q] += gz * IM[q] * kick;
+      }
+      if constexpr (Rec) {
+        const int l = p.layer[q];
+        if (l != cur) {
+          flush();
+          cur = l;
+        }
+        lzz += vzz;
+        lxz += vxz;
+        luz += uz[q]; lux += ux[q]; lvz += Vz[q]; lvx += Vx[q];
+        kin += Mv[q] * (0.5 * Mass[q] * (Vx[q] * Vx[q] + Vy[q] * Vy[q] + Vz[q] * Vz[q]) +
+                        0.5 * Inert[q] * (wx[q] * wx[q] + wy[q] * wy[q] + wz[q] * wz[q]));
+      }
+    }
+  }
+  if (!Bond && a.changes > 0.0) {
+    // some pair opened or closed: the flags and counters, pair by pair
+    for (std::size_t c = 0; c < m; ++c) {
+      const std::uint8_t now = now_d[c] > 0.5, before = touch[c];
+      opened += before & (now ^ 1);
+      closed += now & (before ^ 1);
+      ever[c] |= before ^ now;
+      touch[c] = now;
+    }
+    std::swap(now_d, told_d);
+  }
+  if constexpr (Rec) {
+    flush();
+    kin_rec = kin;
+    rec_sums_valid = true;
+    energy = a.energy;
+    normal_force_sum = a.force_sum;
+    contacts = std::int64_t(a.contacts + 0.5);
+    sliding = 0;
+  }
+}
+
 void Dem::Impl::reference_kernel(double tau, bool record) {
   sync_packing();
   cl.touching.assign(pi.size(), 0);
@@ -445,17 +735,27 @@ void Dem::Impl::reference_kernel(double tau, bool record) {
   }
 }
 
-void Dem::Impl::evaluate(double tau, bool record) {
+bool Dem::Impl::evaluate(double tau, bool record, double kick) {
   ++evaluations;
-  if (reference) return reference_kernel(tau, record);
-  const bool lin = law.normal == NormalModel::linear;
-  if (law.tangential) {
-    if (lin) record ? kernel<NormalModel::linear, true, true>(tau) : kernel<NormalModel::linear, true, false>(tau);
-    else record ? kernel<NormalModel::hertz, true, true>(tau) : kernel<NormalModel::hertz, true, false>(tau);
-  } else {
-    if (lin) record ? kernel<NormalModel::linear, false, true>(tau) : kernel<NormalModel::linear, false, false>(tau);
-    else record ? kernel<NormalModel::hertz, false, true>(tau) : kernel<NormalModel::hertz, false, false>(tau);
+  rec_sums_valid = false;
+  if (reference) {
+    reference_kernel(tau, record);
+    return false;
   }
+  const bool lin = law.normal == NormalModel::linear;
+  using NM = NormalModel;
+  if (law.tangential) {
+    if (bonded) record ? kernel<NM::linear, true, true, true>(tau) : kernel<NM::linear, true, false, true>(tau);
+    else if (lin) record ? kernel<NM::linear, true, true, false>(tau) : kernel<NM::linear, true, false, false>(tau);
+    else record ? kernel<NM::hertz, true, true, false>(tau) : kernel<NM::hertz, true, false, false>(tau);
+    told_valid = false;
+    return false;
+  }
+  const double h = kick;
+  if (bonded) record ? kernel_frictionless<NM::linear, true, true>(h) : kernel_frictionless<NM::linear, false, true>(h);
+  else if (lin) record ? kernel_frictionless<NM::linear, true, false>(h) : kernel_frictionless<NM::linear, false, false>(h);
+  else record ? kernel_frictionless<NM::hertz, true, false>(h) : kernel_frictionless<NM::hertz, false, false>(h);
+  return kick != 0.0;
 }
 
 double Dem::Impl::kinetic() const {
@@ -528,7 +828,19 @@ Dem::~Dem() { delete impl_; }
 
 std::size_t Dem::size() const { return impl_->n; }
 
+void Dem::bond_contacts() {
+  Impl& s = *impl_;
+  if (s.reference) throw std::invalid_argument("DEM: bonded contacts need the specialised force loop (reference_forces = false)");
+  if (s.law.normal != NormalModel::linear)
+    throw std::invalid_argument("DEM: bonded contacts need the linear normal law (the Hertz law has no continuation "
+                                "through zero overlap)");
+  for (std::size_t c = 0; c < s.pi.size(); ++c) s.bond[c] = s.touch[c] ? 1.0 : 0.0;
+  s.bonded = true;
+}
+bool Dem::bonded() const { return impl_->bonded; }
+
 void Dem::set_velocity(std::size_t i, const Vec3& v) {
+  impl_->rec_sums_valid = false;
   impl_->vx[i] = v.x(); impl_->vy[i] = v.y(); impl_->vz[i] = v.z();
 }
 void Dem::set_angular_velocity(std::size_t i, const Vec3& w) {
@@ -547,15 +859,34 @@ void Dem::advance(double tau, bool record) {
   const double h = 0.5 * tau;
   const std::size_t n = s.n;
   double dmax2 = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    s.vx[i] += s.fx[i] * s.inv_m[i] * h;
-    s.vy[i] += s.fy[i] * s.inv_m[i] * h;
-    s.vz[i] += s.fz[i] * s.inv_m[i] * h;
-    s.ux[i] += s.move[i] * s.vx[i] * tau;
-    s.uy[i] += s.move[i] * s.vy[i] * tau;
-    s.uz[i] += s.move[i] * s.vz[i] * tau;
-    const double ex = s.ux[i] - s.ubx[i], ey = s.uy[i] - s.uby[i], ez = s.uz[i] - s.ubz[i];
-    dmax2 = std::max(dmax2, ex * ex + ey * ey + ez * ez);
+  s.rec_sums_valid = false;
+  {
+    double* __restrict Vx = s.vx.data();
+    double* __restrict Vy = s.vy.data();
+    double* __restrict Vz = s.vz.data();
+    double* __restrict Ux = s.ux.data();
+    double* __restrict Uy = s.uy.data();
+    double* __restrict Uz = s.uz.data();
+    const double* __restrict Fx = s.fx.data();
+    const double* __restrict Fy = s.fy.data();
+    const double* __restrict Fz = s.fz.data();
+    const double* __restrict IM = s.inv_m.data();
+    const double* __restrict Mv = s.move.data();
+    const double* __restrict Bx = s.ubx.data();
+    const double* __restrict By = s.uby.data();
+    const double* __restrict Bz = s.ubz.data();
+#pragma omp simd reduction(max : dmax2)
+    for (std::size_t i = 0; i < n; ++i) {
+      Vx[i] += Fx[i] * IM[i] * h;
+      Vy[i] += Fy[i] * IM[i] * h;
+      Vz[i] += Fz[i] * IM[i] * h;
+      Ux[i] += Mv[i] * Vx[i] * tau;
+      Uy[i] += Mv[i] * Vy[i] * tau;
+      Uz[i] += Mv[i] * Vz[i] * tau;
+      const double ex = Ux[i] - Bx[i], ey = Uy[i] - By[i], ez = Uz[i] - Bz[i];
+      const double e2 = ex * ex + ey * ey + ez * ez;
+      dmax2 = e2 > dmax2 ? e2 : dmax2;
+    }
   }
   if (s.law.tangential)
     for (std::size_t i = 0; i < n; ++i) {
@@ -577,17 +908,18 @@ void Dem::advance(double tau, bool record) {
       dmax2 = std::max(dmax2, ex * ex + ey * ey + ez * ez);
     }
   }
-  if (dmax2 > 0.25 * s.cl.skin() * s.cl.skin()) s.rebuild();
-  s.evaluate(tau, record);
+  if (!s.bonded && dmax2 > 0.25 * s.cl.skin() * s.cl.skin()) s.rebuild();
+  const bool kicked = s.evaluate(tau, record, h);
   for (std::size_t k = 0; k < s.driven.size(); ++k) {
     const std::uint32_t i = s.driven[k];
     s.work -= 0.5 * Vec3(s.fx[i], s.fy[i], s.fz[i]).dot(du[k]);
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    s.vx[i] += s.fx[i] * s.inv_m[i] * h;
-    s.vy[i] += s.fy[i] * s.inv_m[i] * h;
-    s.vz[i] += s.fz[i] * s.inv_m[i] * h;
-  }
+  if (!kicked)
+    for (std::size_t i = 0; i < n; ++i) {
+      s.vx[i] += s.fx[i] * s.inv_m[i] * h;
+      s.vy[i] += s.fy[i] * s.inv_m[i] * h;
+      s.vz[i] += s.fz[i] * s.inv_m[i] * h;
+    }
   if (s.law.tangential)
     for (std::size_t i = 0; i < n; ++i) {
       s.wx[i] += s.tx[i] * s.inv_I[i] * h;
@@ -607,7 +939,7 @@ Vec3 Dem::angular_velocity(std::size_t i) const { return Vec3(impl_->wx[i], impl
 Vec3 Dem::force(std::size_t i) const { return Vec3(impl_->fx[i], impl_->fy[i], impl_->fz[i]); }
 Vec3 Dem::torque(std::size_t i) const { return Vec3(impl_->tx[i], impl_->ty[i], impl_->tz[i]); }
 double Dem::potential_energy() const { return impl_->energy; }
-double Dem::kinetic_energy() const { return impl_->kinetic(); }
+double Dem::kinetic_energy() const { return impl_->rec_sums_valid ? impl_->kin_rec : impl_->kinetic(); }
 double Dem::source_work() const { return impl_->work; }
 const std::vector<double>& Dem::sigma_zz() const { return impl_->szz; }
 const std::vector<double>& Dem::sigma_xz() const { return impl_->sxz; }
@@ -645,6 +977,9 @@ void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, 
   for (auto* a : {&s.ux, &s.uy, &s.uz, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty,
                   &s.tz, &s.ubx, &s.uby, &s.ubz})
     a->assign(n, 0.0);
+  s.inv_m.assign(n, 0.0);
+  s.inv_I.assign(n, 0.0);
+  s.move.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     s.ux[i] = p.u[i].x(); s.uy[i] = p.u[i].y(); s.uz[i] = p.u[i].z();
     if (rates) {
@@ -713,7 +1048,12 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
         "with w_max <= " + num(res.omega_max_estimate) + " rad/s (Gershgorin bound) and margin " +
         num(o.stability_margin) + " the limit is dt < " + num(res.dt_limit) + " s; use a smaller dt");
 
+  if (!o.unilateral && law.normal != NormalModel::linear)
+    bad("bonded contacts (unilateral = false) need the linear normal law: the Hertz law has no continuation "
+        "through zero overlap; use normal = linear or unilateral = true");
+  if (!o.unilateral && o.reference_forces) bad("bonded contacts (unilateral = false) need reference_forces = false");
   Dem dem(packing, law, res.dt, o.skin, o.reference_forces, contacts ? contacts : nullptr);
+  if (!o.unilateral) dem.bond_contacts();
   Dem::Impl& s = *dem.impl_;
   res.sigma_zz_static = s.szz;
   res.sigma_xz_static = s.sxz;
@@ -774,34 +1114,70 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
     }
     return true;
   };
-  auto record = [&](double t) -> bool {
-    const double ke = dem.kinetic_energy(), pe = dem.potential_energy(), w = dem.source_work();
-    const bool ok = check(t, ke, pe, w);
-    if (!std::isfinite(ke) || !std::isfinite(pe)) return false;
-    res.time.push_back(t);
-    res.sigma_zz.insert(res.sigma_zz.end(), s.szz.begin(), s.szz.end());
-    res.sigma_xz.insert(res.sigma_xz.end(), s.sxz.begin(), s.sxz.end());
-    const std::size_t off = res.u_z.size();
-    for (auto* a : {&res.u_z, &res.u_x, &res.v_z, &res.v_x}) a->resize(off + L, 0.0);
+  // One recorded state: the layer arrays, energies, source work and the
+  // cumulative clapping counts, at a grid time (or, split sampling, at t_s).
+  struct Frame {
+    std::vector<double> szz, sxz, uz, ux, vz, vx;
+    double ke = 0.0, pe = 0.0, w = 0.0;
+    std::int64_t opened = 0, closed = 0;
+  };
+  auto capture = [&](Frame& f) {
+    f.szz = s.szz;
+    f.sxz = s.sxz;
+    if (s.rec_sums_valid) {  // summed by the force loop
+      f.uz = s.lsum_uz; f.ux = s.lsum_ux; f.vz = s.lsum_vz; f.vx = s.lsum_vx;
+    } else {
+    for (auto* a : {&f.uz, &f.ux, &f.vz, &f.vx}) a->assign(L, 0.0);
+    // particles are stored layer by layer: sum runs of one layer in registers
+    int cur = s.n ? s.p.layer[0] : 0;
+    double az = 0.0, ax = 0.0, bz = 0.0, bx = 0.0;
+    auto flush = [&]() {
+      if (cur >= 0 && cur < L) {
+        f.uz[cur] += az; f.ux[cur] += ax; f.vz[cur] += bz; f.vx[cur] += bx;
+      }
+      az = ax = bz = bx = 0.0;
+    };
     for (std::size_t i = 0; i < s.n; ++i) {
       const int l = s.p.layer[i];
-      res.u_z[off + l] += s.uz[i];
-      res.u_x[off + l] += s.ux[i];
-      res.v_z[off + l] += s.vz[i];
-      res.v_x[off + l] += s.vx[i];
+      if (l != cur) {
+        flush();
+        cur = l;
+      }
+      az += s.uz[i]; ax += s.ux[i]; bz += s.vz[i]; bx += s.vx[i];
+    }
+    flush();
     }
     for (int l = 0; l < L; ++l)
       if (cnt[l] > 0)
-        for (auto* a : {&res.u_z, &res.u_x, &res.v_z, &res.v_x}) (*a)[off + l] /= cnt[l];
-    res.kinetic.push_back(ke);
-    res.potential.push_back(pe);
-    res.source_work.push_back(w);
-    res.opened.push_back(dem.opened() - open_prev);
-    res.closed.push_back(dem.closed() - close_prev);
-    open_prev = dem.opened();
-    close_prev = dem.closed();
+        for (auto* a : {&f.uz, &f.ux, &f.vz, &f.vx}) (*a)[l] /= cnt[l];
+    f.ke = dem.kinetic_energy();
+    f.pe = dem.potential_energy();
+    f.w = dem.source_work();
+    f.opened = dem.opened();
+    f.closed = dem.closed();
+  };
+  auto push = [&](double t, const Frame& f) -> bool {
+    const bool ok = check(t, f.ke, f.pe, f.w);
+    if (!std::isfinite(f.ke) || !std::isfinite(f.pe)) return false;
+    res.time.push_back(t);
+    for (auto [dst, src] : {std::pair{&res.sigma_zz, &f.szz}, std::pair{&res.sigma_xz, &f.sxz},
+                            std::pair{&res.u_z, &f.uz}, std::pair{&res.u_x, &f.ux}, std::pair{&res.v_z, &f.vz},
+                            std::pair{&res.v_x, &f.vx}})
+      dst->insert(dst->end(), src->begin(), src->end());
+    res.kinetic.push_back(f.ke);
+    res.potential.push_back(f.pe);
+    res.source_work.push_back(f.w);
+    res.opened.push_back(f.opened - open_prev);
+    res.closed.push_back(f.closed - close_prev);
+    open_prev = f.opened;
+    close_prev = f.closed;
     ++res.n_samples;
     return ok;
+  };
+  Frame tmp;
+  auto record = [&](double t) -> bool {
+    capture(tmp);
+    return push(t, tmp);
   };
 
   if (o.record) {
@@ -814,36 +1190,121 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   const long n_steps = long(std::ceil(T / dt - 1e-9));
   const long n_samples = o.record ? long(std::floor(T / o.record_interval + 1e-9)) : -1;
   const double eps = 1e-9 * dt;
+  // progress: about every 2 % of the regular steps, then once at the end
+  const long progress_every = std::max(1L, long(std::ceil(double(n_steps) / 50.0)));
+  auto report_progress = [&](long step) {
+    if (o.progress && step < n_steps && step % progress_every == 0) o.progress(std::min(dem.time(), T), T);
+  };
   bool ok = true;
-  if (o.record) ok = record(0.0);
-  long next = 1;  // next sample index
-  for (long step = 0; ok && step < n_steps; ++step) {
-    const double t_end = std::min(double(step + 1) * dt, T);
-    while (ok && next <= n_samples && double(next) * o.record_interval < t_end - eps) {
-      const double ts = double(next) * o.record_interval;
-      dem.advance(ts - dem.time(), true);
-      ok = record(ts);
-      ++next;
+  if (o.record && o.sampling == Sampling::interpolate) {
+    // Regular steps only; samples by 6-point Lagrange interpolation of the
+    // grid frames t_k = k dt (see dem.hpp).
+    constexpr int P = 6, R = 8;  // stencil points, ring of frames
+    std::vector<Frame> ring(R);
+    auto frame = [&](long k) -> Frame& { return ring[std::size_t(k % R)]; };
+    struct Stencil {
+      long k0 = 0, last = 0, floor = 0;  // first and last grid index used; grid index <= t_s
+      bool on_grid = false;
+      double x = 0.0;  // (t_s - t_k0) / dt
+    };
+    auto stencil = [&](long sidx) {
+      Stencil st;
+      const double g = double(sidx) * o.record_interval / dt;
+      const double gr = std::round(g);
+      if (std::abs(g - gr) <= 1e-9) {
+        st.on_grid = true;
+        st.k0 = st.last = st.floor = long(gr);
+        return st;
+      }
+      st.floor = long(std::floor(g));
+      st.k0 = std::max(0L, st.floor - (P / 2 - 1));
+      st.last = st.k0 + P - 1;
+      st.x = g - double(st.k0);
+      return st;
+    };
+    Frame out = Frame{};
+    for (auto* a : {&out.szz, &out.sxz, &out.uz, &out.ux, &out.vz, &out.vx}) a->assign(L, 0.0);
+    auto emit = [&](long sidx, const Stencil& st) -> bool {
+      const double ts = double(sidx) * o.record_interval;
+      if (st.on_grid) return push(ts, frame(st.k0));
+      double wgt[P];
+      for (int q = 0; q < P; ++q) {
+        double w = 1.0;
+        for (int r = 0; r < P; ++r)
+          if (r != q) w *= (st.x - r) / double(q - r);
+        wgt[q] = w;
+      }
+      for (auto m : {&Frame::szz, &Frame::sxz, &Frame::uz, &Frame::ux, &Frame::vz, &Frame::vx}) {
+        std::vector<double>& dst = out.*m;
+        std::fill(dst.begin(), dst.end(), 0.0);
+        for (int q = 0; q < P; ++q) {
+          const std::vector<double>& src = frame(st.k0 + q).*m;
+          for (int l = 0; l < L; ++l) dst[l] += wgt[q] * src[l];
+        }
+      }
+      out.ke = out.pe = out.w = 0.0;
+      for (int q = 0; q < P; ++q) {
+        const Frame& f = frame(st.k0 + q);
+        out.ke += wgt[q] * f.ke;
+        out.pe += wgt[q] * f.pe;
+        out.w += wgt[q] * f.w;
+      }
+      out.opened = frame(st.floor).opened;
+      out.closed = frame(st.floor).closed;
+      return push(ts, out);
+    };
+    capture(frame(0));
+    long next = 0;
+    Stencil st = stencil(0);
+    auto emit_ready = [&](long k) {
+      while (ok && next <= n_samples && st.last <= k) {
+        ok = emit(next, st);
+        if (++next <= n_samples) st = stencil(next);
+      }
+    };
+    emit_ready(0);
+    for (long step = 0; ok && (next <= n_samples || step < n_steps); ++step) {
+      report_progress(step);
+      dem.advance(dt, true);
+      ++res.steps;
+      capture(frame(step + 1));
+      emit_ready(step + 1);
     }
-    if (!ok) break;
-    const bool rec = next <= n_samples && std::abs(double(next) * o.record_interval - t_end) <= eps;
-    const bool chk = !o.record && o.check_steps > 0 && (step + 1) % o.check_steps == 0;
-    dem.advance(t_end - dem.time(), rec || chk || step + 1 == n_steps);
-    ++res.steps;
-    if (rec) {
-      ok = record(double(next) * o.record_interval);
-      ++next;
-    } else if (chk || step + 1 == n_steps) {
-      ok = check(dem.time(), dem.kinetic_energy(), dem.potential_energy(), dem.source_work());
+  } else {
+    if (o.record) ok = record(0.0);
+    long next = 1;  // next sample index
+    for (long step = 0; ok && step < n_steps; ++step) {
+      report_progress(step);
+      const double t_end = std::min(double(step + 1) * dt, T);
+      while (ok && next <= n_samples && double(next) * o.record_interval < t_end - eps) {
+        const double ts = double(next) * o.record_interval;
+        dem.advance(ts - dem.time(), true);
+        ok = record(ts);
+        ++next;
+      }
+      if (!ok) break;
+      const bool rec = next <= n_samples && std::abs(double(next) * o.record_interval - t_end) <= eps;
+      const bool chk = !o.record && o.check_steps > 0 && (step + 1) % o.check_steps == 0;
+      dem.advance(t_end - dem.time(), rec || chk || step + 1 == n_steps);
+      ++res.steps;
+      if (rec) {
+        ok = record(double(next) * o.record_interval);
+        ++next;
+      } else if (chk || step + 1 == n_steps) {
+        ok = check(dem.time(), dem.kinetic_energy(), dem.potential_energy(), dem.source_work());
+      }
     }
   }
+  if (o.progress) o.progress(ok ? T : std::min(dem.time(), T), T);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   res.completed = ok;
   if (ok) res.message = "completed";
   res.force_evaluations = dem.force_evaluations();
   res.rebuilds = dem.rebuilds();
   res.clapping_contacts = dem.clapping_contacts();
-  res.contacts_final = dem.touching();
+  res.contacts_final = o.record && o.sampling == Sampling::interpolate
+                           ? res.contacts_initial + (close_prev - open_prev)  // at the last sample
+                           : dem.touching();
   return res;
 }
 

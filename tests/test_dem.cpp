@@ -283,33 +283,88 @@ TEST_CASE("samples are taken at exact times when dt does not divide the interval
   const ContactLaw law;
   const Crystal c;
   const double w1 = std::sqrt(4.0 * (c.k - c.fr()) / c.m());
-  PulseOptions o;
-  o.duration = 6e-5;
-  o.record_interval = 1e-6;
-  o.dt = 2.03e-5 / 50 * 1.013;  // ~0.41 us: no integer number of steps per interval
-  REQUIRE(std::abs(std::remainder(o.record_interval, o.dt)) > 0.1 * o.dt);
-  const PulseResult r = run_pulse(p, law, o);
-  REQUIRE(r.completed);
-  REQUIRE(r.n_samples == 61);
-  const double A = o.source.velocity / w1;
-  double err = 0.0, err_grid = 0.0;
-  for (std::size_t s = 0; s < r.n_samples; ++s) {
-    CHECK(r.time[s] == double(s) * o.record_interval);
-    const double t = r.time[s];
-    err = std::max(err, std::abs(r.at(r.u_z, s, 1) - A * std::sin(w1 * t)) / A);
-    // what a recorder that takes the nearest grid step would have compared with
-    const double tg = std::round(t / o.dt) * o.dt;
-    err_grid = std::max(err_grid, std::abs(r.at(r.u_z, s, 1) - A * std::sin(w1 * tg)) / A);
+  for (Sampling sampling : {Sampling::interpolate, Sampling::split}) {
+    PulseOptions o;
+    o.duration = 6e-5;
+    o.record_interval = 1e-6;
+    o.dt = 2.03e-5 / 50 * 1.013;  // ~0.41 us: no integer number of steps per interval
+    o.sampling = sampling;
+    REQUIRE(std::abs(std::remainder(o.record_interval, o.dt)) > 0.1 * o.dt);
+    const PulseResult r = run_pulse(p, law, o);
+    REQUIRE(r.completed);
+    REQUIRE(r.n_samples == 61);
+    const double A = o.source.velocity / w1;
+    double err = 0.0, err_grid = 0.0;
+    for (std::size_t s = 0; s < r.n_samples; ++s) {
+      CHECK(r.time[s] == double(s) * o.record_interval);
+      const double t = r.time[s];
+      err = std::max(err, std::abs(r.at(r.u_z, s, 1) - A * std::sin(w1 * t)) / A);
+      // what a recorder that takes the nearest grid step would have compared with
+      const double tg = std::round(t / o.dt) * o.dt;
+      err_grid = std::max(err_grid, std::abs(r.at(r.u_z, s, 1) - A * std::sin(w1 * tg)) / A);
+    }
+    INFO((sampling == Sampling::split ? "split" : "interpolate") << ": max relative error at exact times " << err
+                                                                 << ", against grid times " << err_grid);
+    // Verlet's error for a harmonic oscillator started with a velocity: amplitude
+    // (w dt)^2/8 plus phase (w dt)^2/24 x w t (5.4e-3 of A at t = 60 us).
+    const double wdt = w1 * o.dt;
+    CHECK(err < wdt * wdt / 8 + wdt * wdt / 24 * w1 * o.duration);
+    CHECK(err_grid > 5 * err);
+    const long grid_steps = long(std::ceil(o.duration / o.dt - 1e-9));
+    if (sampling == Sampling::split) {
+      // every sample but t = 0 needed a split step except those falling on the grid
+      CHECK(r.steps == grid_steps);
+      CHECK(r.force_evaluations > r.steps);
+    } else {
+      // regular steps only, up to 3 past T for the last interpolation stencils
+      CHECK(r.force_evaluations == r.steps);
+      CHECK(r.steps >= grid_steps);
+      CHECK(r.steps <= grid_steps + 3);
+    }
   }
-  INFO("max relative error at exact times " << err << ", against grid times " << err_grid);
-  // Verlet's error for a harmonic oscillator started with a velocity: amplitude
-  // (w dt)^2/8 plus phase (w dt)^2/24 x w t (5.4e-3 of A at t = 60 us).
-  const double wdt = w1 * o.dt;
-  CHECK(err < wdt * wdt / 8 + wdt * wdt / 24 * w1 * o.duration);
-  CHECK(err_grid > 5 * err);
-  // every sample but t = 0 needed a split step except those falling on the grid
-  CHECK(r.steps == long(std::ceil(o.duration / o.dt - 1e-9)));
-  CHECK(r.force_evaluations > r.steps);
+}
+
+TEST_CASE("interpolated samples follow the closed-form Verlet trajectory of a harmonic layer", "[unit][dem]") {
+  // The same oscillator.  Velocity Verlet with a constant step, u_0 = 0 and
+  // v_0 = v, gives exactly u_n = v dt sin(n theta) / sin(theta) with
+  // cos(theta) = 1 - (w1 dt)^2 / 2: the regular-grid trajectory, defined at
+  // every t by t = n dt.  The interpolated samples must follow it to far below
+  // the integrator's own error (bound 2e-2 (w dt)^6 = 1e-8 here, dem.hpp); the
+  // split-step samples follow a different trajectory.  Small v, so that the
+  // geometric nonlinearity (u/r ~ 2.5e-8) stays out of the comparison.
+  FccSpec spec;
+  spec.nz = 1;
+  const Packing p = make_fcc(spec);
+  const ContactLaw law;
+  const Crystal c;
+  const double w1 = std::sqrt(4.0 * (c.k - c.fr()) / c.m());
+  double err_interp = 0.0, err_split = 0.0, err_exact = 0.0;
+  for (Sampling sampling : {Sampling::interpolate, Sampling::split}) {
+    PulseOptions o;
+    o.source.velocity = 1e-5;
+    o.duration = 6e-5;
+    o.dt = 2.03e-5 / 50 * 1.013;
+    o.sampling = sampling;
+    const PulseResult r = run_pulse(p, law, o);
+    REQUIRE(r.completed);
+    const double theta = std::acos(1.0 - 0.5 * (w1 * o.dt) * (w1 * o.dt));
+    const double Av = o.source.velocity * o.dt / std::sin(theta), A = o.source.velocity / w1;
+    double err = 0.0, errv = 0.0;
+    for (std::size_t s = 0; s < r.n_samples; ++s) {
+      const double t = r.time[s];
+      err = std::max(err, std::abs(r.at(r.u_z, s, 1) - Av * std::sin(theta * t / o.dt)) / A);
+      if (sampling == Sampling::interpolate)
+        errv = std::max(errv, std::abs(r.at(r.u_z, s, 1) - A * std::sin(w1 * t)) / A);
+    }
+    (sampling == Sampling::interpolate ? err_interp : err_split) = err;
+    if (sampling == Sampling::interpolate) err_exact = errv;
+  }
+  std::printf("harmonic layer, dt = %.3g s: max |u_z - Verlet closed form| / A = %.2e (interpolated), "
+              "%.2e (split steps); interpolated against the exact solution: %.2e\n",
+              2.03e-5 / 50 * 1.013, err_interp, err_split, err_exact);
+  CHECK(err_interp < 1e-7);
+  CHECK(err_split > 100 * err_interp);
+  CHECK(err_exact > 100 * err_interp);  // the integrator's own error dominates
 }
 
 TEST_CASE("a dt beyond the stability limit is refused; the estimate bounds the true w_max", "[unit][dem]") {

@@ -27,18 +27,49 @@
 // compute_forces itself.
 //
 // Sampling at exact times.  Samples are taken at t_s = s * record_interval
-// (s = 0, 1, ...) whatever dt is: a step of the regular grid t_n = n dt that
-// contains a sample time is split there into two Verlet steps (t_n -> t_s ->
-// t_n+1).  Every sample is then a true integrator state (positions, velocities,
-// forces, springs, energy all consistent at t_s) rather than an interpolation,
-// so stress, energy and clapping counts at a sample obey the same invariants
-// as at any step, and the grid of regular steps is not shifted by the
-// recording.  Cost: one extra force evaluation per sample that does not fall
-// on a grid time (none when dt divides the interval).  Interpolating between
-// grid steps would be cheaper but the stress needs forces at the sample time,
-// and a linear interpolation of it errs by (w dt)^2/8 at the band edge.  When
-// dt exceeds the interval every step is split, i.e. the effective step is at
-// most the interval.
+// (s = 0, 1, ...) whatever dt is.  Two ways (PulseOptions::sampling):
+//
+// - Sampling::interpolate (default).  The integrator runs on the regular grid
+//   t_n = n dt only; every recorded quantity (layer stress, mean displacement
+//   and velocity, energies, source work) is evaluated at the grid times and
+//   the sample at t_s is the Lagrange interpolant through the 6 grid values
+//   t_{n-2} .. t_{n+3} around it (n = floor(t_s / dt); one-sided near t = 0;
+//   the run continues up to 3 regular steps past T so that the last samples
+//   are centred too).  A sample that falls on a grid time (|t_s - t_n| <=
+//   1e-9 dt) is that grid value, uninterpolated.  Error bound: for a signal
+//   component of angular frequency w and amplitude A the interpolation errs by
+//   at most |prod_q (x - q)| / 6! (w dt)^6 A, i.e. 4.9e-3 (w dt)^6 A for the
+//   centred stencil and 2.1e-2 (w dt)^6 A for the one-sided ones; at the band
+//   edge of the paper's packing (49.2 kHz) and dt = tc/50 (w dt = 0.126) that
+//   is 2e-8 A (8e-8 A near t = 0), against the integrator's own phase error of
+//   (w dt)^2/24 = 6.6e-4 per radian of phase.  Quadratic quantities (energies)
+//   carry 2 w: 1.2e-6.  Clapping counts are integers: a sample counts the
+//   openings and closings detected at the grid evaluations up to t_s.  The
+//   signals are those of the regular-step trajectory; tests/test_dem.cpp
+//   compares them with the closed-form Verlet trajectory of a harmonic layer
+//   and with the split-step route below.
+// - Sampling::split (the earlier scheme, kept as an independent route for
+//   tests).  A step of the regular grid that contains a sample time is split
+//   there into two Verlet steps (t_n -> t_s -> t_n+1), so every sample is a
+//   true integrator state (positions, velocities, forces, springs, energy all
+//   consistent at t_s).  Cost: one extra force evaluation per sample that does
+//   not fall on a grid time (+41 % evaluations at dt = tc/50 and samples every
+//   1e-6 s), and the split steps change the trajectory (a different O(dt^2)
+//   phase error from the regular grid's).  When dt exceeds the interval every
+//   step is split, i.e. the effective step is at most the interval.
+// With record = false the run takes ceil(T/dt) regular steps, the last one
+// shortened to end at T.
+//
+// Bonded contacts (PulseOptions::unilateral = false).  The contact network of
+// the packing at t = 0 is frozen: the pairs touching at t = 0 stay in contact
+// whatever their overlap, no other pair ever exerts a force, and the linear
+// normal law f_n = k delta continues through delta <= 0 (tension).  This is
+// the linear(ised) system the modal superposition solves, i.e. an ablation
+// that removes clapping; opened/closed counts stay zero.  Hertz contacts are
+// refused (std::invalid_argument): their law has no continuation through zero
+// overlap.  Tangential springs behave as with unilateral contacts (the Coulomb
+// cap mu max(f_n, 0) releases them under tension).  The Verlet list is not
+// rebuilt (no new contact can form).
 //
 // Units SI throughout.  Layer arrays have n_layers = nz + 2 entries (layer 0 =
 // bottom wall, the source side; 1..nz mobile; nz+1 top wall).
@@ -75,6 +106,12 @@ struct SourceOptions {
   double cycles = 5.0;       ///< tone burst length in periods (Hann window length cycles / f), > 0
 };
 
+/// How samples at t_s = s * record_interval are obtained (see the header comment).
+enum class Sampling {
+  interpolate,  ///< regular steps only; 6-point Lagrange interpolation of the grid values (default)
+  split,        ///< the step containing t_s is split there (one extra force evaluation per sample)
+};
+
 struct PulseOptions {
   SourceOptions source;
   double dt = 0.0;              ///< time step [s]; 0 -> tc / dt_divisor (tc = pi sqrt(m/(2 k_n)), mean mobile mass and mean overlap)
@@ -90,6 +127,16 @@ struct PulseOptions {
   /// tangential springs, whose sliding dissipates, only a gain E - E0 - W > tolerance x injected stops the run.
   double energy_tolerance = 0.2;
   bool reference_forces = false;  ///< use compute_forces instead of the specialised loop (tests; slower)
+  Sampling sampling = Sampling::interpolate;  ///< how samples between grid times are obtained
+  /// true: contacts open and close (the paper's model).  false: bonded, the
+  /// contacts of t = 0 are frozen and the linear law continues through zero
+  /// overlap (no clapping; linear law only, see the header comment).
+  bool unilateral = true;
+  /// Called with (simulated time done, T) [s] from the integration loop about
+  /// every 2 % of T (at most 50 times) and once at the end (t_done = T, also
+  /// when the run stops early, then with the time reached).  Empty: not called.
+  /// Runs on the integrating thread; keep it cheap.
+  std::function<void(double t_done_s, double t_total_s)> progress;
 };
 
 /// Recorded signals.  Row-major arrays: [n_samples][n_layers] means
@@ -120,8 +167,8 @@ struct PulseResult {
   double omega_max_estimate = 0.0;  ///< Gershgorin upper bound of the highest angular frequency [rad/s]
   double injected_energy = 0.0; ///< kinetic energy given by the pulse, or the largest |source work| [J]
   double max_energy_error = 0.0;  ///< max over samples of |E - E0 - W| / injected energy
-  long steps = 0;               ///< regular steps of length dt
-  long force_evaluations = 0;   ///< including split steps at sample times
+  long steps = 0;               ///< regular steps of length dt (Sampling::interpolate: up to 3 past T for the last stencils)
+  long force_evaluations = 0;   ///< including split steps at sample times (Sampling::split)
   long rebuilds = 0;            ///< Verlet-list rebuilds during the run
   std::size_t particles = 0;
   bool completed = false;       ///< false: stopped early (blow-up); `message` says why, arrays hold what was recorded
@@ -183,6 +230,13 @@ class Dem {
   /// Prescribed displacement u(t) [m] of the given fixed particles (the
   /// others stay put); the function is called once per step.
   void drive(std::vector<std::uint32_t> particles, std::function<Vec3(double)> displacement);
+
+  /// Freeze the contact network (bonded contacts, PulseOptions::unilateral =
+  /// false): the pairs touching now stay in contact at any overlap, with the
+  /// linear law continued through zero overlap; no other pair exerts a force.
+  /// Throws std::invalid_argument for Hertz contacts or with reference_forces.
+  void bond_contacts();
+  bool bonded() const;
 
   /// One Verlet step of length tau (0 < tau <= dt).  With record, the force
   /// evaluation at the end also accumulates energy and layer stress.
