@@ -621,3 +621,30 @@ TEST_CASE("monodisperse P pulse with tangential springs: K_eff = 2 (k_n + k_t - 
   CHECK(r.max_energy_error < std::pow(w0 * r.dt / 2, 2));
   CHECK(r.clapping_contacts == 0);
 }
+
+TEST_CASE("progress callback: at most ~50 calls, increasing, the last at T", "[unit][dem]") {
+  FccSpec spec;
+  spec.nz = 20;
+  const Packing p = make_fcc(spec);
+  for (bool record : {true, false}) {
+    PulseOptions o;
+    o.duration = 2e-4;
+    o.record = record;
+    std::vector<double> done;
+    o.progress = [&](double t, double total) {
+      CHECK(total == o.duration);
+      done.push_back(t);
+    };
+    const PulseResult r = run_pulse(p, ContactLaw{}, o);
+    REQUIRE(r.completed);
+    INFO("record " << record << ", " << done.size() << " calls");
+    REQUIRE(done.size() >= 10);
+    CHECK(done.size() <= 52);
+    for (std::size_t k = 1; k < done.size(); ++k) CHECK(done[k] > done[k - 1]);
+    CHECK(done.back() == o.duration);
+    CHECK(done.front() >= 0.0);
+  }
+  PulseOptions o;  // empty: never called, nothing breaks
+  o.duration = 1e-5;
+  CHECK(run_pulse(p, ContactLaw{}, o).completed);
+}
