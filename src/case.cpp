@@ -239,6 +239,12 @@ Case parse_case(const std::string& text, const std::string& path) {
   po.dt = pu.number("dt_s", 0.0, 0.0, 1.0, ">= 0 s (0: tc / dt_divisor)");
   po.dt_divisor = pu.number("dt_divisor", po.dt_divisor, 2.0, 1e6, "in [2, 1e6] (dt = tc / dt_divisor)");
   po.energy_tolerance = pu.positive("energy_tolerance", po.energy_tolerance, "(fraction of the injected energy)");
+  po.unilateral = pu.string("contacts", "unilateral", {"unilateral", "bonded"}) == "unilateral";
+  if (!po.unilateral && c.contact.normal == NormalModel::hertz)
+    pu.fail("contacts", "bonded contacts continue the linear law through zero overlap; Hertz has no such "
+                        "continuation (use [contact] model = \"linear\")");
+  po.sampling = pu.string("sampling", "interpolate", {"interpolate", "split"}) == "interpolate" ? Sampling::interpolate
+                                                                                                 : Sampling::split;
   po.skin = c.skin;
   pu.finish();
 

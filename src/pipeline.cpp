@@ -8,6 +8,7 @@
 #include "grainwave/h5.hpp"
 #include "grainwave/lammps.hpp"
 #include "grainwave/packing_io.hpp"
+#include "grainwave/progress.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;
@@ -219,8 +220,15 @@ json analyse_pulse(const Case& c, const PulseResult& r, const fs::path& dir) {
 }
 
 json run_pulse_stage(const Case& c, const PreparedPacking& prep, const fs::path& dir, bool progress) {
-  if (progress) std::fprintf(stderr, "pulse: integrating %.3g s ...\n", c.pulse.duration);
-  const PulseResult r = run_pulse(prep.packing, c.contact, c.pulse, &prep.contacts);
+  Progress line("pulse", progress);
+  PulseOptions po = c.pulse;
+  if (progress)
+    po.progress = [&line](double t, double total) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.3g of %.3g ms simulated", 1e3 * t, 1e3 * total);
+      line.update(t / total, b);
+    };
+  const PulseResult r = run_pulse(prep.packing, c.contact, po, &prep.contacts);
   write_pulse_h5((dir / "pulse.h5").string(), r,
                  {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path}});
   json j;

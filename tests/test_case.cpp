@@ -128,3 +128,16 @@ TEST_CASE("a window solver that would compute every mode is refused with the KPM
   CHECK(error_of("[modes]\nspectrum = \"full\"\nsolver = \"dense\"\n").empty());
   CHECK(error_of("[modes]\nsolver = \"block\"\n").empty());
 }
+
+TEST_CASE("pulse contacts and sampling keys", "[unit][case]") {
+  const Case d = parse_case("", "t.toml");
+  CHECK(d.pulse.unilateral);
+  CHECK(d.pulse.sampling == Sampling::interpolate);
+  const Case b = parse_case("[pulse]\ncontacts = \"bonded\"\nsampling = \"split\"\n", "t.toml");
+  CHECK_FALSE(b.pulse.unilateral);
+  CHECK(b.pulse.sampling == Sampling::split);
+  const std::string e = error_of("[contact]\nmodel = \"hertz\"\n[pulse]\ncontacts = \"bonded\"\n");
+  CHECK(contains(e, "bad.toml:4"));
+  CHECK(contains(e, "Hertz"));
+  CHECK(contains(error_of("[pulse]\ncontacts = \"glued\"\n"), "unilateral"));
+}
