@@ -301,6 +301,8 @@ KpmResult kpm_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& 
   mu.col(0) = mu0;
   if (M > 1) mu.col(1) = mu1;
   RowMatrix X2(n, q);
+  const int steps = (M - 1) / 2;  // products A X1 in the loop below
+  const int every = std::max(1, (steps + 49) / 50);
   // X0 = T_{j-1}, X1 = T_j: mu_{2j} = 2 <T_j, T_j> - mu_0, mu_{2j+1} = 2 <T_{j+1}, T_j> - mu_1.
   for (int j = 1; 2 * j < M; ++j) {
     mu.col(2 * j) = 2.0 * X1.cwiseProduct(X1).colwise().sum().transpose() - mu0;
@@ -308,9 +310,11 @@ KpmResult kpm_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& 
     X2.noalias() = A * X1;
     X2 = 2.0 * X2 - X0;
     mu.col(2 * j + 1) = 2.0 * X2.cwiseProduct(X1).colwise().sum().transpose() - mu1;
+    if (o.progress && j % every == 0 && j < steps) o.progress(double(j) / steps);
     X0.swap(X1);
     X1.swap(X2);
   }
+  if (o.progress) o.progress(1.0);
   if (nk) r.spectral_moments = mu.topRows(nk);
   if (nr) r.dos_moments = mu.bottomRows(nr).colwise().mean().transpose();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -18,6 +18,7 @@
 // mode sum_n w_n <= 1 (its share in layer-uniform motion of that
 // polarisation) and, over a complete set of modes, sum_modes w_n = 1.
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -130,6 +131,10 @@ struct KpmOptions {
   bool dos = true;           ///< compute the DOS
   bool spectral = true;      ///< compute S(k, f) (nz deterministic plane-wave vectors)
   Polarisation polarisation = Polarisation::P;
+  /// Called with the fraction of the moment recursion done, in (0, 1],
+  /// at most ~50 times (every ~2 % of the matrix products), the last time
+  /// with 1.0; on the calling thread.  Empty: not called.
+  std::function<void(double fraction_done)> progress;
 };
 struct KpmResult {
   double a = 0.0, b = 0.0;         ///< scaling [rad^2/s^2]
