@@ -10,12 +10,16 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <memory>
 #include <numbers>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include <sys/mman.h>
+#include <time.h>
 
 extern "C" {
 void dsyevd_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w, double* work,
@@ -40,6 +44,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+/// Process CPU seconds (user + system), for the debug split of the block
+/// solver (steadier than wall time on a shared machine).
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 std::string fmt_window(const ModeRequest& r) {
   std::ostringstream s;
@@ -49,6 +60,30 @@ std::string fmt_window(const ModeRequest& r) {
     s << r.nev << " modes nearest " << r.target_hz << " Hz";
   return s.str();
 }
+
+/// Throttled ModeRequest::progress: nondecreasing fractions, at most ~50
+/// calls, 1.0 exactly once (by done()).
+class Progress {
+ public:
+  explicit Progress(const std::function<void(double)>& f) : f_(f) {}
+  void operator()(double x) {
+    if (!f_ || done_) return;
+    x = std::clamp(x, 0.0, 0.99);
+    if (last_ >= 0.0 && x < last_ + 0.02) return;
+    last_ = x;
+    f_(x);
+  }
+  void done() {
+    if (!f_ || done_) return;
+    done_ = true;
+    f_(1.0);
+  }
+
+ private:
+  const std::function<void(double)>& f_;
+  double last_ = -1.0;
+  bool done_ = false;
+};
 
 /// C = alpha op(A) op(B) + beta C with column-major Eigen matrices (BLAS dgemm).
 void gemm(char ta, char tb, int m, int n, int k, double alpha, const double* a, int lda, const double* b, int ldb,
@@ -222,15 +257,34 @@ int default_ncv(const ModeRequest& r, long n) {
   return int(std::min<long>(ncv, n));
 }
 
-Modes solve_spectra(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+/// CholmodShiftInvert for Spectra with a progress estimate: solves done
+/// against the ~1.5 ncv a window usually needs.
+struct ProgressShiftInvert {
+  using Scalar = double;
+  CholmodShiftInvert& op;
+  Progress& progress;
+  double expected;
+  mutable long ops = 0;
+  Eigen::Index rows() const { return op.rows(); }
+  Eigen::Index cols() const { return op.cols(); }
+  void set_shift(double sigma) { op.set_shift(sigma); }
+  void perform_op(const double* x, double* y) const {
+    op.perform_op(x, y);
+    progress(double(++ops) / expected);
+  }
+};
+
+Modes solve_spectra(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, Progress& progress) {
   const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
   const double sigma = shift_of(r, scaled(K, s));
   Modes out;
   out.solver = "spectra";
   out.sigma = sigma;
-  CholmodShiftInvert op(K, m, r.ordering);
+  CholmodShiftInvert cop(K, m, r.ordering);
+  const int ncv = default_ncv(r, K.rows());
+  ProgressShiftInvert op{cop, progress, 1.5 * ncv};
   const auto t0 = Clock::now();
-  Spectra::SymEigsShiftSolver<CholmodShiftInvert> eigs(op, r.nev, default_ncv(r, K.rows()), sigma);
+  Spectra::SymEigsShiftSolver<ProgressShiftInvert> eigs(op, r.nev, ncv, sigma);
   out.factor_seconds = since(t0);
   eigs.init();
   const int nconv = int(eigs.compute(Spectra::SortRule::LargestMagn, r.max_iterations, r.tolerance,
@@ -248,7 +302,7 @@ Modes solve_spectra(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeR
   return out;
 }
 
-Modes solve_arpack(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+Modes solve_arpack(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, Progress& progress) {
   const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
   const double sigma = shift_of(r, scaled(K, s));
   Modes out;
@@ -278,6 +332,7 @@ Modes solve_arpack(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRe
     if (ido == -1 || ido == 1) {
       op.perform_op(&workd[ipntr[0] - 1], &workd[ipntr[1] - 1]);
       ++ops;
+      progress(double(ops) / (1.5 * ncv));
     } else {
       break;
     }
@@ -498,29 +553,60 @@ Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m, 
     for (SparseMatrix::InnerIterator it(K, c); it; ++it) s += std::abs(it.value());
     knorm1 = std::max(knorm1, s);
   }
-  const Eigen::MatrixXd KV = K * vectors;
-  for (long i = 0; i < k; ++i) {
-    const double kn = KV.col(i).norm();
-    const double r = (KV.col(i) - omega2[i] * m.cwiseProduct(vectors.col(i))).norm();
-    res[i] = r / (kn > 0.0 ? kn : knorm1 * vectors.col(i).norm());
+  // K V in column blocks, with the block stored row-major so that each
+  // stored entry of K is one short axpy (one pass over K per block).
+  const long n = vectors.rows();
+  constexpr long cb = 16;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X, KX;
+  for (long j0 = 0; j0 < k; j0 += cb) {
+    const long w = std::min(cb, k - j0);
+    X = vectors.middleCols(j0, w);
+    KX.setZero(n, w);
+    for (int c = 0; c < K.outerSize(); ++c) {
+      const double* xc = X.data() + std::size_t(c) * w;
+      for (SparseMatrix::InnerIterator it(K, c); it; ++it) {
+        double* y = KX.data() + std::size_t(it.row()) * w;
+        const double v = it.value();
+        for (long q = 0; q < w; ++q) y[q] += v * xc[q];
+      }
+    }
+    for (long q = 0; q < w; ++q) {
+      const long i = j0 + q;
+      double kn2 = 0.0, r2 = 0.0, x2 = 0.0;
+      for (long row = 0; row < n; ++row) {
+        const double kx = KX(row, q), x = X(row, q);
+        const double d = kx - omega2[i] * m[row] * x;
+        kn2 += kx * kx;
+        r2 += d * d;
+        x2 += x * x;
+      }
+      const double kn = std::sqrt(kn2);
+      res[i] = std::sqrt(r2) / (kn > 0.0 ? kn : knorm1 * std::sqrt(x2));
+    }
   }
   return res;
 }
 
-Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r);
+namespace {
+Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, Progress& progress);
+}
 
 Modes solve_modes(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& request) {
   validate(K, m, request);
   const auto t0 = Clock::now();
   Modes out;
+  Progress progress(request.progress);
   switch (request.solver) {
     case ModeSolver::dense: out = solve_dense(K, m, request); break;
     case ModeSolver::banded: out = solve_banded(K, m, request); break;
-    case ModeSolver::spectra: out = solve_spectra(K, m, request); break;
-    case ModeSolver::arpack: out = solve_arpack(K, m, request); break;
-    case ModeSolver::block: out = solve_block_lanczos(K, m, request); break;
+    case ModeSolver::spectra: out = solve_spectra(K, m, request, progress); break;
+    case ModeSolver::arpack: out = solve_arpack(K, m, request, progress); break;
+    case ModeSolver::block: out = solve_block_lanczos(K, m, request, progress); break;
   }
+  const double tfin = cpu_now();
   finish(out, K, m);
+  if (std::getenv("GRAINWAVE_DEBUG_MODES")) std::fprintf(stderr, "finish (sort, residuals) %.2f s (CPU)\n", cpu_now() - tfin);
+  progress.done();
   out.seconds = since(t0);
   return out;
 }
@@ -539,19 +625,158 @@ std::vector<int> dof_layers(const Packing& p, const DofMap& dofs) {
 
 namespace {
 
-/// Y = (A - sigma I)^-1 X for blocks of right-hand sides.
+/// Y = (A - sigma I)^-1 X for blocks of p right-hand sides (column-major,
+/// n rows, leading dimensions ldx, ldy; X and Y do not overlap).
 struct BlockInverse {
   virtual ~BlockInverse() = default;
-  virtual void solve(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) = 0;
+  virtual void solve(const double* X, int ldx, int p, double* Y, int ldy) = 0;
 };
 
 struct CholmodBlockInverse : BlockInverse {
   CholmodShiftInvert op;
+  Eigen::MatrixXd x, y;
   CholmodBlockInverse(const SparseMatrix& K, const Eigen::VectorXd& m, Ordering o, double sigma) : op(K, m, o) {
     op.set_shift(sigma);
   }
-  void solve(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) override { op.solve_block(X, Y); }
+  void solve(const double* X, int ldx, int p, double* Y, int ldy) override {
+    const long n = op.rows();
+    x = Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>>(X, n, p, Eigen::OuterStride<>(ldx));
+    op.solve_block(x, y);
+    Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>(Y, n, p, Eigen::OuterStride<>(ldy)) = y;
+  }
 };
+
+/// Sparse block of A in compressed columns (rows and columns local to the
+/// two layers it joins).
+struct LocalSparse {
+  int rows = 0, cols = 0;
+  std::vector<int> ptr, idx;
+  std::vector<double> val;
+};
+
+// The kernels below are the inner loops of the layer factor and its solves;
+// they are compiled for AVX-512, AVX2 + FMA and the baseline, picked at run time.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define GRAINWAVE_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define GRAINWAVE_CLONES
+#endif
+
+/// Gather: Y(:, c) += alpha sum_k B(r_k, c) X(:, r_k) for every column c of B
+/// (columns of X and Y of length len, leading dimensions ldx, ldy).
+GRAINWAVE_CLONES void sparse_gather(const LocalSparse& B, const double* X, int ldx, double* Y, int ldy, int len,
+                                    double alpha) {
+  for (int c = 0; c < B.cols; ++c) {
+    double* __restrict y = Y + std::size_t(c) * ldy;
+    for (int k = B.ptr[c]; k < B.ptr[c + 1]; ++k) {
+      const double v = alpha * B.val[k];
+      const double* __restrict x = X + std::size_t(B.idx[k]) * ldx;
+      for (int i = 0; i < len; ++i) y[i] += v * x[i];
+    }
+  }
+}
+
+/// Scatter: Y(:, r_k) += alpha B(r_k, c) X(:, c) for every entry of B.
+GRAINWAVE_CLONES void sparse_scatter(const LocalSparse& B, const double* X, int ldx, double* Y, int ldy, int len,
+                                     double alpha) {
+  for (int c = 0; c < B.cols; ++c) {
+    const double* __restrict x = X + std::size_t(c) * ldx;
+    for (int k = B.ptr[c]; k < B.ptr[c + 1]; ++k) {
+      const double v = alpha * B.val[k];
+      double* __restrict y = Y + std::size_t(B.idx[k]) * ldy;
+      for (int i = 0; i < len; ++i) y[i] += v * x[i];
+    }
+  }
+}
+
+/// Yt = Zt S for a symmetric b x b S (column-major) and Zt of shape
+/// (p, b), p = 8 or 16: Yt(:, j) = sum_i Zt(:, i) S(i, j), each column of S
+/// read once, eight columns of Yt at a time in AVX-512 registers.  OpenBLAS
+/// 0.3.21 does not know this CPU (Zen 5) and runs its AVX2 kernels, which
+/// reach ~40 % of this on such skinny products.  Returns false (nothing
+/// done) when the CPU lacks AVX-512 or p is not 8 or 16.
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+template <int Q>
+__attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, const double* S, int b, double* Yt) {
+  constexpr int p = 8 * Q;
+  int j0 = 0;
+  for (; j0 + 8 <= b; j0 += 8) {
+    __m512d acc[Q][8];
+    for (int q = 0; q < Q; ++q)
+      for (int jj = 0; jj < 8; ++jj) acc[q][jj] = _mm512_setzero_pd();
+    const double* s0 = S + std::size_t(j0) * b;
+    for (int i = 0; i < b; ++i) {
+      __m512d z[Q];
+      for (int q = 0; q < Q; ++q) z[q] = _mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q);
+      for (int jj = 0; jj < 8; ++jj) {
+        const __m512d sv = _mm512_set1_pd(s0[std::size_t(jj) * b + i]);
+        for (int q = 0; q < Q; ++q) acc[q][jj] = _mm512_fmadd_pd(z[q], sv, acc[q][jj]);
+      }
+    }
+    for (int jj = 0; jj < 8; ++jj)
+      for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(j0 + jj) * p + 8 * q, acc[q][jj]);
+  }
+  for (; j0 < b; ++j0) {
+    __m512d acc[Q];
+    for (int q = 0; q < Q; ++q) acc[q] = _mm512_setzero_pd();
+    const double* sj = S + std::size_t(j0) * b;
+    for (int i = 0; i < b; ++i) {
+      const __m512d sv = _mm512_set1_pd(sj[i]);
+      for (int q = 0; q < Q; ++q) acc[q] = _mm512_fmadd_pd(_mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q), sv, acc[q]);
+    }
+    for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(j0) * p + 8 * q, acc[q]);
+  }
+}
+bool zt_times_s(const double* Zt, const double* S, int b, int p, double* Yt) {
+  static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
+  if (!avx512) return false;
+  if (p == 8) return zt_times_s_avx512<1>(Zt, S, b, Yt), true;
+  if (p == 16) return zt_times_s_avx512<2>(Zt, S, b, Yt), true;
+  return false;
+}
+#else
+bool zt_times_s(const double*, const double*, int, int, double*) { return false; }
+#endif
+
+/// Array of doubles for the solver's large buffers, allocated once, 2 MB
+/// aligned and advised for transparent huge pages: on the benchmark VM the
+/// first touch of fresh 4 KB pages costs ~5 ms per MB (1.2 s for the 236 MB
+/// of Schur inverses of 76,800 DOF), with huge pages 4-6x less.
+class BigArray {
+ public:
+  explicit BigArray(std::size_t count) {
+    constexpr std::size_t huge = std::size_t(2) << 20;
+    const std::size_t bytes = (std::max<std::size_t>(count, 1) * sizeof(double) + huge - 1) / huge * huge;
+    void* q = nullptr;
+    if (posix_memalign(&q, huge, bytes) != 0) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    madvise(q, bytes, MADV_HUGEPAGE);
+#endif
+    p_ = static_cast<double*>(q);
+  }
+  ~BigArray() { std::free(p_); }
+  BigArray(const BigArray&) = delete;
+  BigArray& operator=(const BigArray&) = delete;
+  double* data() const { return p_; }
+
+ private:
+  double* p_ = nullptr;
+};
+
+/// Advise the 2 MB-aligned interior of a fresh, untouched allocation for
+/// huge pages (see BigArray).
+void advise_huge(void* p, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
+  const std::uintptr_t a = (reinterpret_cast<std::uintptr_t>(p) + huge - 1) / huge * huge;
+  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) / huge * huge;
+  if (e > a) madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
 
 /// Dense block-tridiagonal factorisation of A - sigma I by layers: blocks
 /// t = 0..T-1 of rows [start_t, start_t + size_t), diagonal blocks D_t and
@@ -561,44 +786,68 @@ struct CholmodBlockInverse : BlockInverse {
 /// solve is two dense products per layer plus sparse ones:
 ///   forward  y_t = S_t^-1 z_t,  z_{t+1} = x_{t+1} - B_t^T y_t,
 ///   backward x_t = S_t^-1 (z_t - B_t x_{t+1}).
+/// The right-hand sides are held transposed per layer (p x size_t, each DOF's
+/// p values contiguous), so the sparse products are short axpys over p and
+/// the dense ones are Z^T S_t^-1 (S_t^-1 symmetric).
+/// The symmetric-indefinite alternative (dsytrf + dsytri2 or dsytri_3) was
+/// slower here: ~10 ms against ~6.5 ms for dgetrf + dgetri on a 384 x 384
+/// block with OpenBLAS 0.3.21, whose dgetrf/dgetri are its own blocked
+/// kernels while dsytrf/dsytri2 are reference LAPACK.
 struct LayerBlockInverse : BlockInverse {
   std::vector<int> start, size;
-  std::vector<Eigen::MatrixXd> Sinv;
-  std::vector<SparseMatrix> B;
+  std::vector<std::size_t> offset;  // of S_t^-1 in store
+  std::unique_ptr<BigArray> store;
+  std::vector<LocalSparse> B;
   int n = 0;
+  double t_assemble = 0, t_lu = 0, t_schur = 0;
+
+  double* Sinv(int t) const { return store->data() + offset[t]; }
 
   LayerBlockInverse(const SparseMatrix& A, double sigma, const std::vector<int>& blk_of_row) {
+    const double ta = cpu_now();
     n = int(A.rows());
     const int T = blk_of_row.back() + 1;
     start.assign(T, 0);
     size.assign(T, 0);
     for (int i = n - 1; i >= 0; --i) start[blk_of_row[i]] = i;
     for (int i = 0; i < n; ++i) ++size[blk_of_row[i]];
-    std::vector<Eigen::MatrixXd> D(T);
-    std::vector<std::vector<Eigen::Triplet<double, int>>> trip(T);
-    for (int t = 0; t < T; ++t) D[t] = -sigma * Eigen::MatrixXd::Identity(size[t], size[t]);
-    for (int c = 0; c < A.outerSize(); ++c) {
-      const int tc = blk_of_row[c];
-      for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
-        const int r = int(it.row()), tr = blk_of_row[r];
-        if (tr == tc)
-          D[tc](r - start[tr], c - start[tc]) += it.value();
-        else if (tr + 1 == tc)
-          trip[tr].emplace_back(r - start[tr], c - start[tc], it.value());
-      }
-    }
+    offset.assign(T + 1, 0);
+    for (int t = 0; t < T; ++t) offset[t + 1] = offset[t] + std::size_t(size[t]) * size[t];
+    store = std::make_unique<BigArray>(offset[T]);
+    // Diagonal blocks straight into the store (overwritten by the inverses);
+    // couplings B_t from the columns of layer t+1 (rows of layer t).
+    std::fill(store->data(), store->data() + offset[T], 0.0);
+    for (int t = 0; t < T; ++t)
+      for (int i = 0; i < size[t]; ++i) Sinv(t)[std::size_t(i) * size[t] + i] = -sigma;
     B.resize(T > 1 ? T - 1 : 0);
     for (int t = 0; t + 1 < T; ++t) {
-      B[t].resize(size[t], size[t + 1]);
-      B[t].setFromTriplets(trip[t].begin(), trip[t].end());
+      B[t].rows = size[t];
+      B[t].cols = size[t + 1];
+      B[t].ptr.assign(1, 0);
     }
-    Sinv.resize(T);
-    Eigen::MatrixXd S = std::move(D[0]);
-    double t_lu = 0, t_sp = 0;
+    for (int c = 0; c < A.outerSize(); ++c) {
+      const int tc = blk_of_row[c];
+      double* D = Sinv(tc) + std::size_t(c - start[tc]) * size[tc];
+      for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
+        const int r = int(it.row()), tr = blk_of_row[r];
+        if (tr == tc) {
+          D[r - start[tr]] += it.value();
+        } else if (tr + 1 == tc) {
+          B[tr].idx.push_back(r - start[tr]);
+          B[tr].val.push_back(it.value());
+        }
+      }
+      if (tc > 0) B[tc - 1].ptr.push_back(int(B[tc - 1].idx.size()));
+    }
+    t_assemble = cpu_now() - ta;
+    Eigen::MatrixXd Y, Yt;
+    std::vector<int> ipiv;
+    std::vector<double> work;
     for (int t = 0; t < T; ++t) {
       const int b = size[t];
-      const auto t0 = Clock::now();
-      std::vector<int> ipiv(b);
+      const double t0 = cpu_now();
+      Eigen::Map<Eigen::MatrixXd> S(Sinv(t), b, b);
+      ipiv.resize(b);
       int info = 0;
       dgetrf_(&b, &b, S.data(), &b, ipiv.data(), &info);
       if (info == 0) {
@@ -606,7 +855,7 @@ struct LayerBlockInverse : BlockInverse {
         double wq = 0;
         dgetri_(&b, S.data(), &b, ipiv.data(), &wq, &lwork, &info);
         lwork = std::max(1, int(wq));
-        std::vector<double> work(lwork);
+        work.resize(lwork);
         dgetri_(&b, S.data(), &b, ipiv.data(), work.data(), &lwork, &info);
       }
       if (info != 0) {
@@ -616,45 +865,50 @@ struct LayerBlockInverse : BlockInverse {
           << " slightly or use factor = cholmod";
         throw std::runtime_error(s.str());
       }
-      S = (0.5 * (S + S.transpose())).eval();
-      Sinv[t] = std::move(S);
-      t_lu += since(t0);
-      const auto t1 = Clock::now();
+      for (int j = 0; j < b; ++j)  // symmetrise
+        for (int i = j + 1; i < b; ++i) S(i, j) = S(j, i) = 0.5 * (S(i, j) + S(j, i));
+      t_lu += cpu_now() - t0;
+      const double t1 = cpu_now();
       if (t + 1 < T) {
-        const Eigen::MatrixXd X = Sinv[t] * B[t];
-        S = std::move(D[t + 1]);
-        S.noalias() -= B[t].transpose() * X;
+        // S_{t+1} -= B^T (S_t^-1 B): Y = S_t^-1 B column by column, then
+        // (B^T Y)(:, i) = sum_k B(r_k, i) Y^T(:, r_k) (B^T Y is symmetric).
+        const int b1 = size[t + 1];
+        Y.setZero(b, b1);
+        sparse_gather(B[t], S.data(), b, Y.data(), b, b, 1.0);
+        Yt = Y.transpose();
+        sparse_gather(B[t], Yt.data(), b1, Sinv(t + 1), b1, b1, -1.0);
       }
-      t_sp += since(t1);
+      t_schur += cpu_now() - t1;
     }
-    if (std::getenv("GRAINWAVE_DEBUG_MODES")) std::fprintf(stderr, "layer factor: lu+inverse %.2f s, sparse %.2f s\n", t_lu, t_sp);
+    if (std::getenv("GRAINWAVE_DEBUG_MODES"))
+      std::fprintf(stderr, "layer factor (CPU): assembly %.2f s, lu+inverse %.2f s, schur %.2f s\n", t_assemble, t_lu, t_schur);
   }
 
-  void solve(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) override {
-    // Work layer-major: each layer's rows of the p right-hand sides are one
-    // contiguous (size_t x p) block, so the sparse products see plain matrices.
-    const int p = int(X.cols()), T = int(start.size());
+  void solve(const double* X, int ldx, int p, double* Y, int ldy) override {
+    const int T = int(start.size());
     if (int(zs.size()) != T) {
       zs.resize(T);
       ys.resize(T);
     }
+    using CMap = Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
+    using MMap = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
     for (int t = 0; t < T; ++t) {
-      zs[t] = X.middleRows(start[t], size[t]);
-      ys[t].resize(size[t], p);
+      zs[t] = CMap(X + start[t], size[t], p, Eigen::OuterStride<>(ldx)).transpose();
+      ys[t].resize(p, size[t]);
     }
+    // Forward: y_t = S_t^-1 z_t (transposed: y^T = z^T S_t^-1), z_{t+1} -= B_t^T y_t.
     for (int t = 0; t < T; ++t) {
-      gemm('N', 'N', size[t], p, size[t], 1.0, Sinv[t].data(), size[t], zs[t].data(), size[t], 0.0, ys[t].data(),
-           size[t]);
-      if (t + 1 < T) zs[t + 1].noalias() -= B[t].transpose() * ys[t];
+      if (!zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data()))
+        gemm('N', 'N', p, size[t], size[t], 1.0, zs[t].data(), p, Sinv(t), size[t], 0.0, ys[t].data(), p);
+      if (t + 1 < T) sparse_gather(B[t], ys[t].data(), p, zs[t + 1].data(), p, p, -1.0);
     }
     // Backward: x_{T-1} = y_{T-1}; x_t = S_t^-1 (z_t - B_t x_{t+1}).
     for (int t = T - 2; t >= 0; --t) {
-      zs[t].noalias() -= B[t] * ys[t + 1];
-      gemm('N', 'N', size[t], p, size[t], 1.0, Sinv[t].data(), size[t], zs[t].data(), size[t], 0.0, ys[t].data(),
-           size[t]);
+      sparse_scatter(B[t], ys[t + 1].data(), p, zs[t].data(), p, p, -1.0);
+      if (!zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data()))
+        gemm('N', 'N', p, size[t], size[t], 1.0, zs[t].data(), p, Sinv(t), size[t], 0.0, ys[t].data(), p);
     }
-    Y.resize(n, p);
-    for (int t = 0; t < T; ++t) Y.middleRows(start[t], size[t]) = ys[t];
+    for (int t = 0; t < T; ++t) MMap(Y + start[t], size[t], p, Eigen::OuterStride<>(ldy)) = ys[t].transpose();
   }
   std::vector<Eigen::MatrixXd> zs, ys;
 };
@@ -687,17 +941,19 @@ std::vector<int> layer_blocks(const SparseMatrix& K, const std::vector<int>& giv
   return blk;
 }
 
-/// Thin orthonormal basis of the columns of W (Householder QR), R returned.
-void orthonormalise(Eigen::MatrixXd& W, Eigen::MatrixXd& R) {
-  const long p = W.cols();
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(W);
+/// Orthonormalise the n x p block W in place (Householder QR), W = Q R.
+void orthonormalise(double* W, int n, int p, Eigen::HouseholderQR<Eigen::MatrixXd>& qr, Eigen::MatrixXd& Q,
+                    Eigen::MatrixXd& R) {
+  Eigen::Map<Eigen::MatrixXd> w(W, n, p);
+  qr.compute(w);
   R = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
-  W = qr.householderQ() * Eigen::MatrixXd::Identity(W.rows(), p);
+  Q.setIdentity(n, p);
+  qr.householderQ().applyThisOnTheLeft(Q);
+  w = Q;
 }
 
-}  // namespace
-
-Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
+Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, Progress& progress) {
+  const bool debug = std::getenv("GRAINWAVE_DEBUG_MODES") != nullptr;
   const int n = int(K.rows());
   const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
   const SparseMatrix A = scaled(K, s);
@@ -705,9 +961,13 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   Modes out;
   out.sigma = sigma;
   const int nev = r.nev;
-  int p = r.block_size ? r.block_size : std::clamp(nev / 8, 4, 24);
+  // Block of 8 for 100 modes: smaller blocks converge in fewer solves
+  // (400 for 100 modes of 76,800 DOF against 512 with 16 and 696 with 24),
+  // and 8 right-hand sides already keep the layer solves near memory speed.
+  int p = r.block_size ? r.block_size : std::clamp(nev / 12, 4, 16);
   // Basis: at most mmax vectors plus one residual block; restarts keep
-  // nkeep Ritz vectors (thick restart, Krylov-Schur form).
+  // nkeep Ritz vectors (thick restart, Krylov-Schur form): the nev wanted
+  // and 45 % of the rest.
   int mmax = r.ncv ? r.ncv : std::max(2 * nev + 4 * p, nev + 8 * p);
   mmax = ((mmax + p - 1) / p) * p;
   if (mmax + p > n) {
@@ -716,7 +976,7 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   }
   if (mmax + p > n || mmax < nev + p)
     throw std::invalid_argument("solve_modes: block solver needs nev + 2 block_size <= ndof; lower nev or block_size");
-  const int nkeep = std::min(mmax - p, nev + (mmax - nev) / 2);
+  int nkeep = std::min(mmax - p, nev + (9 * (mmax - nev)) / 20);
 
   const auto tf = Clock::now();
   std::unique_ptr<BlockInverse> inv;
@@ -741,55 +1001,69 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     out.solver = "block/cholmod";
   }
   out.factor_seconds = since(tf);
+  progress(0.0);
 
   const int ldh = mmax + p;
-  Eigen::MatrixXd V(n, mmax + p), H = Eigen::MatrixXd::Zero(ldh, mmax);
+  BigArray vstore(std::size_t(n) * (mmax + p));
+  Eigen::Map<Eigen::MatrixXd> V(vstore.data(), n, mmax + p);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(ldh, mmax);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, p);
+  Eigen::MatrixXd Q, R;
   {
     std::mt19937_64 gen(r.seed);
     std::uniform_real_distribution<double> U(-1.0, 1.0);
-    Eigen::MatrixXd W(n, p), R;
-    for (long i = 0; i < W.size(); ++i) W.data()[i] = U(gen);
-    orthonormalise(W, R);
-    V.leftCols(p) = W;
+    for (long i = 0; i < long(n) * p; ++i) V.data()[i] = U(gen);
+    orthonormalise(V.data(), n, p, qr, Q, R);
   }
-  Eigen::MatrixXd W, C(ldh, p), C2(ldh, p), R, Vtmp;
+  Eigen::MatrixXd C(ldh, p), C2(ldh, p), tmp;
   Eigen::VectorXd theta;
   Eigen::MatrixXd S;
   std::vector<int> sel;
   bool converged = false;
   int kcur = 0, k = 0, nconv = 0, cycles = 0;
-  double t_solve = 0, t_orth = 0, t_rr = 0;
+  double t_solve = 0, t_orth = 0, t_qr = 0, t_rr = 0, t_restart = 0;
   int reorth = 0;
+  double done_before = 0.0;  // progress estimate at the start of the cycle
+  // The Krylov-Schur relation (A - sigma I)^-1 V_k = V_k H_k + V_{k+p} H_res
+  // holds after every block, so convergence is checked every few blocks
+  // (Rayleigh-Ritz of a k x k matrix, ~10 ms) as well as before a restart:
+  // the last cycle stops as soon as the last mode has converged.
+  const int check_every = 4 * p;
+  int kstart = 0;
   while (true) {
-    // Extend the basis to mmax vectors, one block at a time.
-    while (kcur + p <= mmax) {
-      const auto ts = Clock::now();
-      inv->solve(V.middleCols(kcur, p), W);
-      t_solve += since(ts);
-      const auto to = Clock::now();
-      out.operations += p;
-      k = kcur + p;
-      // Block classical Gram-Schmidt against the whole basis, repeated
-      // (DGKS) when a column lost more than half its norm.
-      const Eigen::VectorXd before = W.colwise().norm().transpose();
-      gemm('T', 'N', k, p, n, 1.0, V.data(), n, W.data(), n, 0.0, C.data(), ldh);
-      gemm('N', 'N', n, p, k, -1.0, V.data(), n, C.data(), ldh, 1.0, W.data(), n);
-      H.block(0, kcur, k, p) = C.topRows(k);
-      const Eigen::VectorXd after = W.colwise().norm().transpose();
-      if ((after.array() < 0.5 * before.array()).any()) {
-        gemm('T', 'N', k, p, n, 1.0, V.data(), n, W.data(), n, 0.0, C2.data(), ldh);
-        gemm('N', 'N', n, p, k, -1.0, V.data(), n, C2.data(), ldh, 1.0, W.data(), n);
-        H.block(0, kcur, k, p) += C2.topRows(k);
-        ++reorth;
-      }
-      orthonormalise(W, R);
-      H.block(k, kcur, p, p) = R;
-      V.middleCols(k, p) = W;
-      kcur = k;
-      t_orth += since(to);
+    // Extend the basis by one block.
+    k = kcur + p;
+    double* W = V.col(k).data();
+    const double ts = cpu_now();
+    inv->solve(V.col(kcur).data(), n, p, W, n);
+    t_solve += cpu_now() - ts;
+    const double to = cpu_now();
+    out.operations += p;
+    // Block classical Gram-Schmidt against the whole basis, repeated
+    // (DGKS) when a column lost more than half its norm.
+    Eigen::Map<Eigen::MatrixXd> w(W, n, p);
+    const Eigen::VectorXd before = w.colwise().norm().transpose();
+    gemm('T', 'N', k, p, n, 1.0, V.data(), n, W, n, 0.0, C.data(), ldh);
+    gemm('N', 'N', n, p, k, -1.0, V.data(), n, C.data(), ldh, 1.0, W, n);
+    H.block(0, kcur, k, p) = C.topRows(k);
+    const Eigen::VectorXd after = w.colwise().norm().transpose();
+    if ((after.array() < 0.5 * before.array()).any()) {
+      gemm('T', 'N', k, p, n, 1.0, V.data(), n, W, n, 0.0, C2.data(), ldh);
+      gemm('N', 'N', n, p, k, -1.0, V.data(), n, C2.data(), ldh, 1.0, W, n);
+      H.block(0, kcur, k, p) += C2.topRows(k);
+      ++reorth;
     }
-    ++cycles;
-    const auto tr = Clock::now();
+    const double tq = cpu_now();
+    t_orth += tq - to;
+    orthonormalise(W, n, p, qr, Q, R);
+    H.block(k, kcur, p, p) = R;
+    kcur = k;
+    t_qr += cpu_now() - tq;
+    // estimate: this cycle converges half of what is left
+    progress(done_before + 0.5 * (1.0 - done_before) * double(k - kstart) / double(std::max(1, mmax - kstart)));
+    const bool full = kcur + p > mmax;
+    if (!full && ((k - kstart) % check_every != 0 || k < nev + p)) continue;
+    const double tr = cpu_now();
     // Rayleigh-Ritz on the projected (symmetrised) matrix.
     const Eigen::MatrixXd T = 0.5 * (H.topLeftCorner(k, k) + H.topLeftCorner(k, k).transpose());
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(T);
@@ -804,50 +1078,70 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     for (int q = 0; q < nev; ++q) {
       const int i = sel[q];
       const double res = (Hres * S.block(k - p, i, p, 1)).norm();
-      worst = std::max(worst, res / std::abs(theta[sel[0]]));
-      if (res <= r.tolerance * std::abs(theta[sel[0]])) ++nconv;
+      worst = std::max(worst, res / std::abs(theta[i]));
+      if (res <= r.tolerance * std::abs(theta[i])) ++nconv;
     }
-    if (std::getenv("GRAINWAVE_DEBUG_MODES"))
-      std::fprintf(stderr, "solve %.2f s, orth %.2f s (%d second passes), rr %.2f s\n", t_solve, t_orth, reorth, t_rr += since(tr)),
-      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst %.2e, theta range %g..%g\n", cycles, k, nconv,
-                   nev, out.operations, worst, std::abs(theta[sel[0]]), std::abs(theta[sel[nev - 1]]));
+    t_rr += cpu_now() - tr;
+    if (debug && (full || nconv == nev))
+      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst %.2e; CPU: solve %.2f s, orth %.2f s (%d second passes), qr %.2f s, rr %.2f s, restart %.2f s\n",
+                   cycles + 1, k, nconv, nev, out.operations, worst, t_solve, t_orth, reorth, t_qr, t_rr, t_restart);
     if (nconv == nev) {
       converged = true;
+      ++cycles;
       break;
     }
+    if (!full) continue;
+    ++cycles;
+    done_before = std::max(done_before + 0.5 * (1.0 - done_before), double(nconv) / nev);
+    progress(done_before);
     if (cycles >= r.max_iterations) break;
-    // Thick restart: keep the nkeep Ritz vectors of largest |theta| and the residual block.
+    // Thick restart: keep the nkeep Ritz vectors of largest |theta| and the
+    // residual block; V(:, 0:nkeep) = V(:, 0:k) S_k in row panels.
+    const double tx = cpu_now();
     Eigen::MatrixXd Sk(k, nkeep);
     Eigen::VectorXd tk(nkeep);
     for (int q = 0; q < nkeep; ++q) {
       Sk.col(q) = S.col(sel[q]);
       tk[q] = theta[sel[q]];
     }
-    Vtmp.resize(n, nkeep);
-    gemm('N', 'N', n, nkeep, k, 1.0, V.data(), n, Sk.data(), k, 0.0, Vtmp.data(), n);
-    V.leftCols(nkeep) = Vtmp;
-    V.middleCols(nkeep, p) = V.middleCols(k, p).eval();
+    constexpr int panel = 2048;
+    tmp.resize(panel, nkeep);
+    for (int r0 = 0; r0 < n; r0 += panel) {
+      const int rows = std::min(panel, n - r0);
+      gemm('N', 'N', rows, nkeep, k, 1.0, V.data() + r0, n, Sk.data(), k, 0.0, tmp.data(), panel);
+      V.block(r0, 0, rows, nkeep) = tmp.topRows(rows);
+    }
+    std::copy_n(V.col(k).data(), std::size_t(n) * p, V.col(nkeep).data());
     const Eigen::MatrixXd coupling = Hres * Sk.bottomRows(p);
     H.setZero();
     H.topLeftCorner(nkeep, nkeep).diagonal() = tk;
     H.block(nkeep, 0, p, nkeep) = coupling;
-    kcur = nkeep;
+    kcur = kstart = nkeep;
+    t_restart += cpu_now() - tx;
   }
   out.iterations = cycles;
   if (!converged) {
     out.status = ModeStatus::not_converged;
     out.message = not_converged(r, "block", nconv, sigma);
   }
+  // The nev Ritz pairs in ascending w^2, phi = M^-1/2 V S.
+  const double tv = cpu_now();
+  std::vector<int> order(sel.begin(), sel.begin() + nev);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return 1.0 / theta[a] < 1.0 / theta[b]; });
   Eigen::MatrixXd Ssel(k, nev);
   out.omega2.resize(nev);
   for (int q = 0; q < nev; ++q) {
-    Ssel.col(q) = S.col(sel[q]);
-    out.omega2[q] = sigma + 1.0 / theta[sel[q]];
+    Ssel.col(q) = S.col(order[q]);
+    out.omega2[q] = sigma + 1.0 / theta[order[q]];
   }
-  Eigen::MatrixXd Y(n, nev);
-  gemm('N', 'N', n, nev, k, 1.0, V.data(), n, Ssel.data(), k, 0.0, Y.data(), n);
-  out.vectors = s.asDiagonal() * Y;
+  out.vectors.resize(n, nev);
+  advise_huge(out.vectors.data(), std::size_t(n) * nev * sizeof(double));
+  gemm('N', 'N', n, nev, k, 1.0, V.data(), n, Ssel.data(), k, 0.0, out.vectors.data(), n);
+  out.vectors.array().colwise() *= s.array();
+  if (debug) std::fprintf(stderr, "block solver: vectors %.2f s (CPU), total %.2f s (wall)\n", cpu_now() - tv, since(tf));
   return out;
 }
+
+}  // namespace
 
 }  // namespace grainwave

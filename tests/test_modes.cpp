@@ -317,3 +317,34 @@ TEST_CASE("invalid requests and failures explain themselves", "[unit][modes]") {
   const Modes ma = solve_modes(s.K, s.m, nc);
   CHECK(ma.status == ModeStatus::not_converged);
 }
+
+TEST_CASE("progress callbacks: nondecreasing, at most ~50 calls, ending at 1", "[unit][modes]") {
+  Sys s = make(4, 10, ContactLaw{});
+  auto check = [](const std::vector<double>& f) {
+    REQUIRE(!f.empty());
+    CHECK(f.size() <= 52);
+    CHECK(f.back() == 1.0);
+    for (std::size_t i = 1; i < f.size(); ++i) CHECK(f[i] >= f[i - 1]);
+    for (double x : f) CHECK((x >= 0.0 && x <= 1.0));
+  };
+  for (ModeSolver sv : {ModeSolver::dense, ModeSolver::banded, ModeSolver::spectra, ModeSolver::arpack, ModeSolver::block}) {
+    std::vector<double> f;
+    ModeRequest rq;
+    rq.solver = sv;
+    rq.nev = 30;
+    rq.target_hz = 20e3;
+    rq.dof_block = dof_layers(s.p, s.dofs);
+    rq.progress = [&](double x) { f.push_back(x); };
+    INFO(to_string(sv));
+    REQUIRE(solve_modes(s.K, s.m, rq).ok());
+    check(f);
+  }
+  std::vector<double> f;
+  KpmOptions ko;
+  ko.moments = 512;
+  ko.random_vectors = 2;
+  ko.progress = [&](double x) { f.push_back(x); };
+  kpm_moments(s.p, s.dofs, s.K, s.m, ko);
+  check(f);
+  CHECK(f.size() >= 10);
+}

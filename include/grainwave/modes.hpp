@@ -14,16 +14,20 @@
 //            LDL^T factorisation of A - sigma I (= M^(-1/2) (K - sigma M)
 //            M^(-1/2)), one solve per Krylov vector: the plain window solver.
 //   arpack   ARPACK-NG dsaupd/dseupd, mode 3 (shift-invert), same factor.
-//   block    block shift-invert Lanczos with full reorthogonalisation and
-//            blocked solves (many right-hand sides per pass through the
-//            factor, BLAS-3 orthogonalisation): the fast window solver.
-//            The factor is CHOLMOD's, or (default) a dense block-tridiagonal
-//            factorisation by layer: Schur complements S_t of A - sigma I
-//            inverted explicitly (LAPACK dgetrf + dgetri), one block per
-//            lattice layer when every coupling joins neighbouring layers.
+//   block    block shift-invert Lanczos (thick restart, Krylov-Schur form)
+//            with full reorthogonalisation and blocked solves (8 right-hand
+//            sides per pass through the factor for 100 modes, BLAS-3
+//            orthogonalisation), convergence checked every 4 blocks: the
+//            fast window solver.  The factor is CHOLMOD's, or (default) a
+//            dense block-tridiagonal factorisation by layer: Schur
+//            complements S_t of A - sigma I inverted explicitly (LAPACK
+//            dgetrf + dgetri), one block per lattice layer when every
+//            coupling joins neighbouring layers; its solves use an AVX-512
+//            kernel when the CPU has one (GRAINWAVE_NO_AVX512=1: BLAS only).
 // Window solvers return the nev eigenvalues w^2 nearest sigma = (2 pi
 // target)^2, or the nev lowest ones (sigma slightly below 0).
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,14 +60,14 @@ struct ModeRequest {
   double target_hz = 0.0;    ///< centre of the window [Hz] (>= 0); ignored when lowest
   bool lowest = false;       ///< the nev lowest modes instead of those nearest target_hz
   /// Krylov subspace size: spectra/arpack: 0 -> max(2 nev + 1, nev + 20);
-  /// block: the largest basis before giving up, 0 -> max(4 nev, nev + 8 block).
+  /// block: the basis size at which it restarts, 0 -> max(2 nev + 4 block, nev + 8 block).
   /// Larger converges in fewer restarts/steps and costs ncv * ndof * 8 bytes.
   int ncv = 0;
   /// Convergence of the shift-inverted Ritz values theta = 1/(w^2 - sigma): Ritz residual <= tolerance x
-  /// |theta| (spectra, arpack) or x max |theta| (block, whose blocked solves leave a ~1e-12 floor).
+  /// |theta| of the pair (all window solvers).
   double tolerance = 1e-11;
-  int max_iterations = 1000; ///< restarts (spectra, arpack) or block steps (block)
-  int block_size = 0;        ///< block solver: vectors per block, 0 -> auto (16..64)
+  int max_iterations = 1000; ///< restarts (spectra, arpack) or restart cycles (block)
+  int block_size = 0;        ///< block solver: vectors per block, 0 -> nev / 12 clamped to 4..16
   ShiftFactor factor = ShiftFactor::automatic;
   Ordering ordering = Ordering::amd;  ///< CHOLMOD ordering
   bool check_memory = true;  ///< dense/banded: refuse when the estimate exceeds 90 % of the memory limit
@@ -73,6 +77,14 @@ struct ModeRequest {
   /// dof_layers(); lets the layers factor use one block per layer.  Empty:
   /// blocks of the half-bandwidth (always block-tridiagonal, but larger).
   std::vector<int> dof_block;
+  /// Called with an estimate of the fraction of the solve done, in [0, 1],
+  /// nondecreasing, at most ~50 times, the last time with 1.0; on the calling
+  /// thread.  block: from the modes converged so far and the basis built in
+  /// the current cycle; spectra, arpack: from the shift-invert solves done
+  /// against the ~1.5 ncv a window usually needs (capped below 1 until done);
+  /// dense, banded: 1.0 when LAPACK returns (one call, no finer steps).
+  /// Empty: not called.
+  std::function<void(double fraction_done)> progress;
 };
 
 enum class ModeStatus { ok, not_converged };
