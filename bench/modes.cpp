@@ -4,6 +4,11 @@
 //         AMD ordering, one solve per vector) vs the block solver (block
 //         Lanczos, dense block-tridiagonal factor by layer, blocked solves)
 //         on 4x4x200 3-DOF, 8x8x200 3-DOF, 8x8x200 6-DOF (k_t = 0.2 k).
+//         Wall and process CPU seconds of each solve.  Environment:
+//         GRAINWAVE_BENCH_CASE=0|1|2 one system only, GRAINWAVE_BENCH_SKIP_PLAIN
+//         no plain solve, GRAINWAVE_BENCH_BLOCK=b block size,
+//         GRAINWAVE_DEBUG_MODES=1 the block solver's time split on stderr,
+//         GRAINWAVE_NO_AVX512=1 BLAS instead of the AVX-512 layer kernel.
 // full:   all eigenvalues of 4x4x200 3-DOF, banded dsbev vs dense dsyevd.
 // kpm:    DOS and spectral function by the kernel polynomial method vs the
 //         full diagonalisation with vectors, 4x4x200 3-DOF.
@@ -14,6 +19,7 @@
 #include <cstdlib>
 #include <algorithm>
 #include <string>
+#include <time.h>
 
 #include "grainwave/dynmat.hpp"
 #include "grainwave/modes.hpp"
@@ -58,13 +64,24 @@ double max_rel_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return d;
 }
 
+/// Process CPU seconds (user + system): steadier than wall time when other
+/// jobs share the machine.
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 void window() {
   std::printf("\n## window: 100 modes nearest 20 kHz, one core\n\n");
-  std::printf("| system | DOF | solver | factor s | total s | solves | max residual | speed-up | max |df|/f vs plain |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::printf("| system | DOF | solver | factor s | total s | CPU s | solves | max residual | speed-up (wall) | speed-up (CPU) | max |df|/f vs plain |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   const struct { int nxy; bool tan; const char* name; } cases[] = {
       {4, false, "4x4x200 3-DOF"}, {8, false, "8x8x200 3-DOF"}, {8, true, "8x8x200 6-DOF, k_t = 0.2 k"}};
-  for (const auto& c : cases) {
+  const char* only = std::getenv("GRAINWAVE_BENCH_CASE");  // 0, 1 or 2: one case only
+  for (int ci = 0; ci < 3; ++ci) {
+    if (only && std::atoi(only) != ci) continue;
+    const auto& c = cases[ci];
     System s = make_system(c.nxy, c.tan);
     ModeRequest rq;
     rq.nev = 100;
@@ -72,19 +89,27 @@ void window() {
     rq.solver = ModeSolver::spectra;
     rq.ordering = Ordering::amd;
     const bool skip_plain = std::getenv("GRAINWAVE_BENCH_SKIP_PLAIN") != nullptr;
+    // The fast solver first: run after the plain one (whose CHOLMOD factor
+    // of several GB has just been freed) it took 7.5 s instead of 5.6 s.
+    ModeRequest fq = rq;
+    fq.solver = ModeSolver::block;
+    fq.dof_block = dof_layers(s.p, s.dofs);
+    if (const char* b = std::getenv("GRAINWAVE_BENCH_BLOCK")) fq.block_size = std::atoi(b);
+    double c0 = cpu_seconds();
+    const Modes fast = solve_modes(s.K, s.m, fq);
+    const double fast_cpu = cpu_seconds() - c0;
     Modes plain;
+    c0 = cpu_seconds();
     if (!skip_plain) plain = solve_modes(s.K, s.m, rq);
-    std::printf("| %s | %zu | plain: Spectra + CHOLMOD LDL^T (AMD), ncv %d | %.2f | %.2f | %ld | %.1e | 1.0 | - |\n", c.name,
-                s.dofs.size(), 2 * rq.nev + 1, plain.factor_seconds, plain.seconds, plain.operations,
+    const double plain_cpu = cpu_seconds() - c0;
+    std::printf("| %s | %zu | plain: Spectra + CHOLMOD LDL^T (AMD), ncv %d | %.2f | %.2f | %.2f | %ld | %.1e | 1.0 | 1.0 | - |\n", c.name,
+                s.dofs.size(), 2 * rq.nev + 1, plain.factor_seconds, plain.seconds, plain_cpu, plain.operations,
                 plain.max_residual());
-    std::fflush(stdout);
-    rq.solver = ModeSolver::block;
-    rq.dof_block = dof_layers(s.p, s.dofs);
-    if (const char* b = std::getenv("GRAINWAVE_BENCH_BLOCK")) rq.block_size = std::atoi(b);
-    const Modes fast = solve_modes(s.K, s.m, rq);
-    std::printf("| %s | %zu | fast: %s, block %d | %.2f | %.2f | %ld | %.1e | %.1f | %.1e |\n", c.name,
-                s.dofs.size(), fast.solver.c_str(), std::clamp(rq.nev / 8, 4, 24), fast.factor_seconds, fast.seconds,
-                fast.operations, fast.max_residual(), plain.seconds / fast.seconds,
+    // block size: the request's, or the solver's default nev / 12 in 4..16
+    const int block = fq.block_size ? fq.block_size : std::clamp(fq.nev / 12, 4, 16);
+    std::printf("| %s | %zu | fast: %s, block %d | %.2f | %.2f | %.2f | %ld | %.1e | %.1f | %.1f | %.1e |\n", c.name,
+                s.dofs.size(), fast.solver.c_str(), block, fast.factor_seconds, fast.seconds, fast_cpu,
+                fast.operations, fast.max_residual(), plain.seconds / fast.seconds, plain_cpu / fast_cpu,
                 max_rel_diff(fast.frequency, plain.frequency));
     std::fflush(stdout);
     if (!plain.ok()) std::printf("plain: %s\n", plain.message.c_str());

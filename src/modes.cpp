@@ -543,6 +543,26 @@ int half_bandwidth(const SparseMatrix& K) {
   return kd;
 }
 
+namespace {
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
+/// Y += K X for row-major X, Y of w columns (each stored entry one axpy of length w).
+void sparse_times_rows(const SparseMatrix& K, const double* X, double* Y, int w) {
+  const int* ptr = K.outerIndexPtr();
+  const int* idx = K.innerIndexPtr();
+  const double* val = K.valuePtr();
+  for (int c = 0; c < K.outerSize(); ++c) {
+    const double* __restrict xc = X + std::size_t(c) * w;
+    for (int k = ptr[c]; k < ptr[c + 1]; ++k) {
+      double* __restrict y = Y + std::size_t(idx[k]) * w;
+      const double v = val[k];
+      for (int q = 0; q < w; ++q) y[q] += v * xc[q];
+    }
+  }
+}
+}  // namespace
+
 Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m, const Eigen::VectorXd& omega2,
                                const Eigen::MatrixXd& vectors) {
   const long k = vectors.cols();
@@ -556,20 +576,20 @@ Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m, 
   // K V in column blocks, with the block stored row-major so that each
   // stored entry of K is one short axpy (one pass over K per block).
   const long n = vectors.rows();
+  SparseMatrix compressed;
+  const SparseMatrix* Kc = &K;
+  if (!K.isCompressed()) {
+    compressed = K;
+    compressed.makeCompressed();
+    Kc = &compressed;
+  }
   constexpr long cb = 16;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X, KX;
   for (long j0 = 0; j0 < k; j0 += cb) {
     const long w = std::min(cb, k - j0);
     X = vectors.middleCols(j0, w);
     KX.setZero(n, w);
-    for (int c = 0; c < K.outerSize(); ++c) {
-      const double* xc = X.data() + std::size_t(c) * w;
-      for (SparseMatrix::InnerIterator it(K, c); it; ++it) {
-        double* y = KX.data() + std::size_t(it.row()) * w;
-        const double v = it.value();
-        for (long q = 0; q < w; ++q) y[q] += v * xc[q];
-      }
-    }
+    sparse_times_rows(*Kc, X.data(), KX.data(), int(w));
     for (long q = 0; q < w; ++q) {
       const long i = j0 + q;
       double kn2 = 0.0, r2 = 0.0, x2 = 0.0;
@@ -690,8 +710,8 @@ GRAINWAVE_CLONES void sparse_scatter(const LocalSparse& B, const double* X, int 
 }
 
 /// Yt = Zt S for a symmetric b x b S (column-major) and Zt of shape
-/// (p, b), p = 8 or 16: Yt(:, j) = sum_i Zt(:, i) S(i, j), each column of S
-/// read once, eight columns of Yt at a time in AVX-512 registers.  OpenBLAS
+/// (p, b), p = 8 or 16: Yt(:, j) = sum_i Zt(:, i) S(i, j), eight columns
+/// of Yt at a time in AVX-512 registers, only the lower triangle of S read.  OpenBLAS
 /// 0.3.21 does not know this CPU (Zen 5) and runs its AVX2 kernels, which
 /// reach ~40 % of this on such skinny products.  Returns false (nothing
 /// done) when the CPU lacks AVX-512 or p is not 8 or 16.
@@ -699,14 +719,22 @@ GRAINWAVE_CLONES void sparse_scatter(const LocalSparse& B, const double* X, int 
 #include <immintrin.h>
 template <int Q>
 __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, const double* S, int b, double* Yt) {
+  // Only the lower triangle of S is read (half the memory traffic; the
+  // products are memory-bound): panel J = columns j0..j0+7 takes
+  // Yt(:, J) += Zt(:, i) S(i, J) for i >= j0, and for i >= j0 + 8 also
+  // Yt(:, i) += Zt(:, J) S(i, J)^T, the upper-triangle half.
   constexpr int p = 8 * Q;
+  std::fill(Yt, Yt + std::size_t(p) * b, 0.0);
   int j0 = 0;
   for (; j0 + 8 <= b; j0 += 8) {
-    __m512d acc[Q][8];
-    for (int q = 0; q < Q; ++q)
-      for (int jj = 0; jj < 8; ++jj) acc[q][jj] = _mm512_setzero_pd();
+    __m512d acc[Q][8], zj[Q][8];
+    for (int jj = 0; jj < 8; ++jj)
+      for (int q = 0; q < Q; ++q) {
+        acc[q][jj] = _mm512_loadu_pd(Yt + std::size_t(j0 + jj) * p + 8 * q);
+        zj[q][jj] = _mm512_loadu_pd(Zt + std::size_t(j0 + jj) * p + 8 * q);
+      }
     const double* s0 = S + std::size_t(j0) * b;
-    for (int i = 0; i < b; ++i) {
+    for (int i = j0; i < j0 + 8; ++i) {  // diagonal 8 x 8 block, both triangles stored
       __m512d z[Q];
       for (int q = 0; q < Q; ++q) z[q] = _mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q);
       for (int jj = 0; jj < 8; ++jj) {
@@ -714,16 +742,36 @@ __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, cons
         for (int q = 0; q < Q; ++q) acc[q][jj] = _mm512_fmadd_pd(z[q], sv, acc[q][jj]);
       }
     }
+    for (int i = j0 + 8; i < b; ++i) {
+      __m512d z[Q], y[Q];
+      for (int q = 0; q < Q; ++q) {
+        z[q] = _mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q);
+        y[q] = _mm512_loadu_pd(Yt + std::size_t(i) * p + 8 * q);
+      }
+      for (int jj = 0; jj < 8; ++jj) {
+        const __m512d sv = _mm512_set1_pd(s0[std::size_t(jj) * b + i]);
+        for (int q = 0; q < Q; ++q) {
+          acc[q][jj] = _mm512_fmadd_pd(z[q], sv, acc[q][jj]);
+          y[q] = _mm512_fmadd_pd(zj[q][jj], sv, y[q]);
+        }
+      }
+      for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(i) * p + 8 * q, y[q]);
+    }
     for (int jj = 0; jj < 8; ++jj)
       for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(j0 + jj) * p + 8 * q, acc[q][jj]);
   }
-  for (; j0 < b; ++j0) {
+  for (; j0 < b; ++j0) {  // last b % 8 columns: rows i >= j0 of the full column (lower part)
     __m512d acc[Q];
-    for (int q = 0; q < Q; ++q) acc[q] = _mm512_setzero_pd();
+    for (int q = 0; q < Q; ++q) acc[q] = _mm512_loadu_pd(Yt + std::size_t(j0) * p + 8 * q);
     const double* sj = S + std::size_t(j0) * b;
-    for (int i = 0; i < b; ++i) {
+    for (int i = j0; i < b; ++i) {
       const __m512d sv = _mm512_set1_pd(sj[i]);
       for (int q = 0; q < Q; ++q) acc[q] = _mm512_fmadd_pd(_mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q), sv, acc[q]);
+      if (i > j0)
+        for (int q = 0; q < Q; ++q) {
+          double* y = Yt + std::size_t(i) * p + 8 * q;
+          _mm512_storeu_pd(y, _mm512_fmadd_pd(_mm512_loadu_pd(Zt + std::size_t(j0) * p + 8 * q), sv, _mm512_loadu_pd(y)));
+        }
     }
     for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(j0) * p + 8 * q, acc[q]);
   }
