@@ -12,6 +12,7 @@
 #include "grainwave/h5.hpp"
 #include "grainwave/modes.hpp"
 #include "grainwave/pipeline.hpp"
+#include "grainwave/progress.hpp"
 #include "grainwave/spectrum.hpp"
 #include "grainwave/version.hpp"
 
@@ -185,7 +186,11 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
     rq.solver = mc.solver == "auto" ? (dofs.size() <= 4000 ? ModeSolver::dense : ModeSolver::banded)
                                     : mode_solver_from_string(mc.solver);
     rq.vectors = true;
-    if (progress) std::fprintf(stderr, "modes: full spectrum of %zu DOFs (%s) ...\n", dofs.size(), std::string(to_string(rq.solver)).c_str());
+    Progress line("modes: full spectrum of " + std::to_string(dofs.size()) + " DOFs (" +
+                      std::string(to_string(rq.solver)) + ")",
+                  progress);
+    line.update(0.0);
+    rq.progress = line.callback();
     const Modes md = solve_modes(K, m, rq);
     md.throw_if_failed();
     const Eigen::MatrixXd wP = plane_wave_weights(p, dofs, m, md.vectors, Polarisation::P);
@@ -208,11 +213,15 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
     KpmOptions ko;
     ko.moments = mc.kpm_moments;
     ko.random_vectors = mc.kpm_vectors;
-    if (progress) std::fprintf(stderr, "modes: kernel polynomial method, %d moments on %zu DOFs ...\n", ko.moments, dofs.size());
+    if (progress) std::fprintf(stderr, "modes: kernel polynomial method, %d moments on %zu DOFs\n", ko.moments, dofs.size());
     ko.polarisation = Polarisation::P;
+    Progress line_p("modes: KPM, DOS and P spectral function", progress);
+    ko.progress = line_p.callback();
     const KpmResult rp = kpm_moments(p, dofs, K, m, ko);
     ko.dos = false;
     ko.polarisation = Polarisation::S;
+    Progress line_s("modes: KPM, S spectral function", progress);
+    ko.progress = line_s.callback();
     const KpmResult rs = kpm_moments(p, dofs, K, m, ko);
     dos = kpm_dos(rp, bins);
     sp = kpm_spectral_function(rp, k, bins);
@@ -243,7 +252,11 @@ json run_modes_stage(const Case& c, const PreparedPacking& prep, const fs::path&
     rq.target_hz = mc.target_hz;
     rq.lowest = mc.lowest;
     rq.dof_block = dof_layers(p, dofs);
-    if (progress) std::fprintf(stderr, "modes: window of %d modes near %.1f kHz ...\n", rq.nev, mc.target_hz / 1e3);
+    char label[96];
+    if (mc.lowest) std::snprintf(label, sizeof label, "modes: window of the %d lowest modes", rq.nev);
+    else std::snprintf(label, sizeof label, "modes: window of %d modes near %.1f kHz", rq.nev, mc.target_hz / 1e3);
+    Progress line(label, progress);
+    rq.progress = line.callback();
     const Modes w = solve_modes(K, m, rq);
     w.throw_if_failed();
     const Eigen::VectorXd pr = participation_ratio(dofs, m, w.vectors);
@@ -370,7 +383,9 @@ json run_crosscheck_stage(const Case& c, const PreparedPacking& prep, const json
     ModeRequest rq;
     rq.solver = ModeSolver::dense;
     rq.vectors = true;
-    if (progress) std::fprintf(stderr, "crosscheck: all %zu modes with vectors (dense) ...\n", dofs.size());
+    Progress line("crosscheck: all " + std::to_string(dofs.size()) + " modes with vectors (dense)", progress);
+    line.update(0.0);
+    rq.progress = line.callback();
     const Modes md = solve_modes(K, mass_diagonal(p, dofs), rq);
     md.throw_if_failed();
     const ModalResponse m = modal_pulse_response(p, c.contact, prep.contacts, dofs, md, c.pulse.source,

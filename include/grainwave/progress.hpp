@@ -1,8 +1,8 @@
 #pragma once
 // Progress lines for the long stages of a run (relaxation, spectra, pulse):
 //   pulse:  40 % (0.6 of 1.5 ms), 3.1 s elapsed, ~4.6 s left
-// printed to stderr at most every `interval` seconds and once at the end, so
-// a log stays short.  A disabled Progress prints nothing.
+// printed to stderr on the first update, then at most every `interval`
+// seconds, and once at the end, so a log stays short.  A disabled Progress prints nothing.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -23,8 +23,9 @@ class Progress {
     const auto now = std::chrono::steady_clock::now();
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const bool done = fraction >= 1.0;
-    if (!done && elapsed - last_ < interval_) return;
+    if (!done && started_ && elapsed - last_ < interval_) return;  // the first call always prints
     if (done && finished_) return;
+    started_ = true;
     last_ = elapsed;
     finished_ = done;
     std::string line = label_ + ": " + std::to_string(int(100 * std::min(fraction, 1.0))) + " %";
@@ -48,7 +49,7 @@ class Progress {
   bool enabled_;
   double interval_;
   double last_ = 0.0;
-  bool finished_ = false;
+  bool started_ = false, finished_ = false;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
