@@ -148,12 +148,14 @@ static void sqrt_and_inverse(double* __restrict r, double* __restrict inv, std::
 // The integrator state, structure of arrays.
 
 namespace {
-// Result of one pair: the force on j and 1/2 f^(j)_z r_z, in one 32-byte
-// record so that the sum per particle loads a pair with one vector load.
+// Result of one pair: the force on j and the z component of the separation,
+// in one 32-byte record, so that the sum per particle loads a pair with two
+// 16-byte loads and forms the virials 1/2 f_z r_z, 1/2 f_x r_z there.
 typedef double v2d __attribute__((vector_size(16)));
+typedef long long v2l __attribute__((vector_size(16)));
 struct alignas(32) PairOut {
-  v2d fxy;   // f_x, f_y [N]
-  v2d fz_w;  // f_z [N], 1/2 f_z r_z [N m]
+  v2d fxz;   // f_x, f_z [N]
+  v2d fy_rz;  // f_y [N], r_z [m]
 };
 
 }  // namespace
@@ -184,7 +186,6 @@ struct Dem::Impl {
   std::vector<std::size_t> runs;  // start of the pairs of each particle i (pairs sorted by i), plus the end
   // frictionless loop: pair forces without conflicts, then a sum per particle
   std::vector<PairOut> pout;             // per pair: force on j [N], 1/2 f^(j)_z r_z [N m]
-  std::vector<double> pwxz;              // 1/2 f^(j)_x r_z of each pair [N m]
   std::vector<double> now_d, told_d;     // touching flag of this / the last evaluation as 0.0 or 1.0
   bool told_valid = false;               // told_d mirrors touch
   std::vector<std::uint32_t> istart;     // pairs [istart[p], istart[p+1]) have i = p, [n + 1]
@@ -219,6 +220,12 @@ struct Dem::Impl {
   std::vector<double> lsum_uz, lsum_ux, lsum_vz, lsum_vx;
   double kin_rec = 0.0;
   bool rec_sums_valid = false;
+  bool lsums_valid = false;  // lsum_* hold the sums (false once run_pulse took them)
+  std::vector<std::uint32_t> layer_begin;  // particles of layer l: [layer_begin[l], layer_begin[l+1]) when sorted
+  bool layers_sorted = false;
+  bool want_totals = false;  // frictionless loop: also count contacts and sum f_n (dem_forces)
+  void setup_layers();
+  void record_sums();  // layer stress, layer sums and kinetic energy from virial_zz/xz and the state
   void reference_kernel(double tau, bool record);
   double kinetic() const;
 };
@@ -271,8 +278,9 @@ void Dem::Impl::load_pairs() {
     std::vector<std::uint32_t> fill(jstart.begin(), jstart.end() - 1);
     for (std::size_t c = 0; c < m; ++c) jlist[fill[pj[c]]++] = std::uint32_t(c);
   }
-  for (auto* a : {&pwxz, &now_d, &told_d}) a->assign(m, 0.0);
+  for (auto* a : {&now_d, &told_d}) a->assign(m, 0.0);
   pout.assign(m, PairOut{});
+  setup_layers();
   told_valid = false;
   bond.assign(m, 0.0);
 }
@@ -480,19 +488,18 @@ struct PairPass {
   const double* __restrict bond;
   const double* __restrict told;
   PairOut* __restrict out;
-  double* __restrict wxz;
   double* __restrict now;
   std::size_t begin, end;  // the pairs [begin, end)
   double k;
   // results
-  double energy = 0.0, force_sum = 0.0, contacts = 0.0, changes = 0.0;
+  double energy = 0.0, changes = 0.0;
 };
 
 // The loop vectorises because dem.cpp is compiled with -fno-math-errno (see
 // CMakeLists.txt): the square roots here are of non-negative numbers.
 template <NormalModel M, bool Rec, bool Bond>
 __attribute__((always_inline)) inline void pair_pass_body(PairPass& a) {
-  double e = 0.0, fs = 0.0, nc = 0.0, ch = 0.0;
+  double e = 0.0, ch = 0.0;
   const double k = a.k;
   const std::uint32_t* __restrict PI = a.pi;
   const std::uint32_t* __restrict PJ = a.pj;
@@ -506,9 +513,8 @@ __attribute__((always_inline)) inline void pair_pass_body(PairPass& a) {
   const double* __restrict Bd = a.bond;
   const double* __restrict Told = a.told;
   double* __restrict Out = reinterpret_cast<double*>(a.out);
-  double* __restrict Wxz = a.wxz;
   double* __restrict Now = a.now;
-#pragma omp simd reduction(+ : e, fs, nc, ch)
+#pragma omp simd reduction(+ : e, ch)
   for (std::size_t c = a.begin; c < a.end; ++c) {
     const std::uint32_t i = PI[c], j = PJ[c];
     const double dx = D0x[c] + (Ux[j] - Ux[i]);
@@ -540,21 +546,12 @@ __attribute__((always_inline)) inline void pair_pass_body(PairPass& a) {
     const double sc = fn * inv_r;
     const double fjx = sc * dx, fjy = sc * dy, fjz = sc * dz;
     Out[4 * c] = fjx;
-    Out[4 * c + 1] = fjy;
-    Out[4 * c + 2] = fjz;
-    if constexpr (Rec) {
-      e += en;
-      fs += fn;
-      nc += t;
-      Out[4 * c + 3] = 0.5 * fjz * dz;
-      Wxz[c] = 0.5 * fjx * dz;
-    } else {
-      Out[4 * c + 3] = 0.0;
-    }
+    Out[4 * c + 1] = fjz;
+    Out[4 * c + 2] = fjy;
+    Out[4 * c + 3] = dz;
+    if constexpr (Rec) e += en;
   }
   a.energy += e;
-  a.force_sum += fs;
-  a.contacts += nc;
   a.changes += ch;
 }
 
@@ -591,13 +588,12 @@ void Dem::Impl::kernel_frictionless(double kick) {
     told_valid = true;
   }
   PairPass a{pi.data(), pj.data(), ux.data(), uy.data(), uz.data(), d0x.data(), d0y.data(), d0z.data(),
-             rsum.data(), bond.data(), told_d.data(), aligned_out(), pwxz.data(), now_d.data(), 0, 0,
+             rsum.data(), bond.data(), told_d.data(), aligned_out(), now_d.data(), 0, 0,
              M == NormalModel::linear ? law.k : law.k_hertz};
   const std::uint32_t* __restrict IS = istart.data();
   const std::uint32_t* __restrict JS = jstart.data();
   const std::uint32_t* __restrict JL = jlist.data();
   const PairOut* __restrict PO = a.out;
-  const double* __restrict Qxz = pwxz.data();
   double* __restrict Fx = fx.data();
   double* __restrict Fy = fy.data();
   double* __restrict Fz = fz.data();
@@ -609,18 +605,11 @@ void Dem::Impl::kernel_frictionless(double kick) {
   const double* __restrict Mass = p.mass.data();
   const double* __restrict Inert = p.inertia.data();
   if constexpr (Rec) {
-    for (auto* v : {&szz, &sxz, &lsum_uz, &lsum_ux, &lsum_vz, &lsum_vx}) v->assign(n_layers, 0.0);
+    virial_zz.resize(n);
+    virial_xz.resize(n);
   }
-  int cur = n ? p.layer[0] : 0;
-  double lzz = 0.0, lxz = 0.0, luz = 0.0, lux = 0.0, lvz = 0.0, lvx = 0.0, kin = 0.0;
-  auto flush = [&]() {
-    if (cur >= 0 && cur < n_layers) {
-      szz[cur] += lzz * inv_volume;
-      sxz[cur] += lxz * inv_volume;
-      lsum_uz[cur] += luz; lsum_ux[cur] += lux; lsum_vz[cur] += lvz; lsum_vx[cur] += lvx;
-    }
-    lzz = lxz = luz = lux = lvz = lvx = 0.0;
-  };
+  double* __restrict VirZ = virial_zz.data();
+  double* __restrict VirX = virial_xz.data();
   // Blocks of particles, so that the pair results are still in cache when
   // they are summed: after pass 1 over the pairs with i < q1, every pair of a
   // particle q < q1 is done (j > i for every pair).
@@ -632,21 +621,24 @@ void Dem::Impl::kernel_frictionless(double kick) {
     pair_pass<M, Rec, Bond>(a);
     // Pass 2: forces (and virials) per particle.
     for (std::size_t q = q0; q < q1; ++q) {
-      v2d j01 = {0.0, 0.0}, j23 = {0.0, 0.0}, i01 = {0.0, 0.0}, i23 = {0.0, 0.0};
-      double vxz = 0.0;
+      // (f_x, f_z) and (f_y, r_z) summed over the pairs with j = q and with i = q;
+      // vir = sum of (f_x r_z, f_z r_z) over both, 2 x the virials
+      v2d jxz = {0.0, 0.0}, jy = {0.0, 0.0}, ixz = {0.0, 0.0}, iy = {0.0, 0.0}, vir = {0.0, 0.0};
       for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
         const std::uint32_t c = JL[k];
-        j01 += PO[c].fxy;
-        j23 += PO[c].fz_w;
-        if constexpr (Rec) vxz += Qxz[c];
+        const v2d a = PO[c].fxz, b = PO[c].fy_rz;
+        jxz += a;
+        jy += b;
+        if constexpr (Rec) vir += a * __builtin_shuffle(b, (v2l){1, 1});
       }
       for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
-        i01 += PO[c].fxy;
-        i23 += PO[c].fz_w;
-        if constexpr (Rec) vxz += Qxz[c];
+        const v2d a = PO[c].fxz, b = PO[c].fy_rz;
+        ixz += a;
+        iy += b;
+        if constexpr (Rec) vir += a * __builtin_shuffle(b, (v2l){1, 1});
       }
-      const double gx = j01[0] - i01[0], gy = j01[1] - i01[1], gz = j23[0] - i23[0];
-      const double vzz = j23[1] + i23[1];
+      const double gx = jxz[0] - ixz[0], gy = jy[0] - iy[0], gz = jxz[1] - ixz[1];
+      const double vxz = vir[0], vzz = vir[1];
       Fx[q] = gx; Fy[q] = gy; Fz[q] = gz;
       if (kick != 0.0) {  // the second half kick of the step
         Vx[q] += gx * IM[q] * kick;
@@ -654,19 +646,12 @@ void Dem::Impl::kernel_frictionless(double kick) {
         Vz[q] += gz * IM[q] * kick;
       }
       if constexpr (Rec) {
-        const int l = p.layer[q];
-        if (l != cur) {
-          flush();
-          cur = l;
-        }
-        lzz += vzz;
-        lxz += vxz;
-        luz += uz[q]; lux += ux[q]; lvz += Vz[q]; lvx += Vx[q];
-        kin += Mv[q] * (0.5 * Mass[q] * (Vx[q] * Vx[q] + Vy[q] * Vy[q] + Vz[q] * Vz[q]) +
-                        0.5 * Inert[q] * (wx[q] * wx[q] + wy[q] * wy[q] + wz[q] * wz[q]));
+        VirZ[q] = 0.5 * vzz;
+        VirX[q] = 0.5 * vxz;
       }
     }
   }
+  if constexpr (Rec) record_sums();
   if (!Bond && a.changes > 0.0) {
     // some pair opened or closed: the flags and counters, pair by pair
     for (std::size_t c = 0; c < m; ++c) {
@@ -679,14 +664,78 @@ void Dem::Impl::kernel_frictionless(double kick) {
     std::swap(now_d, told_d);
   }
   if constexpr (Rec) {
-    flush();
-    kin_rec = kin;
-    rec_sums_valid = true;
     energy = a.energy;
-    normal_force_sum = a.force_sum;
-    contacts = std::int64_t(a.contacts + 0.5);
     sliding = 0;
+    if (want_totals) {
+      // totals of the contacts (dem_forces), from the pair forces: |f^(j)| = f_n (bonded: |f_n|)
+      double fsum = 0.0;
+      std::int64_t nc = 0;
+      for (std::size_t c = 0; c < m; ++c) {
+        if (!(Bond ? bond[c] != 0.0 : touch[c] != 0)) continue;
+        ++nc;
+        const v2d a = pout[c].fxz, b = pout[c].fy_rz;
+        fsum += std::sqrt(a[0] * a[0] + b[0] * b[0] + a[1] * a[1]);
+      }
+      contacts = nc;
+      normal_force_sum = fsum;
+    }
   }
+}
+
+void Dem::Impl::setup_layers() {
+  layers_sorted = n > 0;
+  for (std::size_t q = 0; q < n && layers_sorted; ++q)
+    layers_sorted = p.layer[q] >= 0 && p.layer[q] < n_layers && (q == 0 || p.layer[q] >= p.layer[q - 1]);
+  layer_begin.assign(std::size_t(n_layers) + 1, 0);
+  if (layers_sorted) {
+    for (std::size_t q = 0; q < n; ++q) ++layer_begin[std::size_t(p.layer[q]) + 1];
+    for (int l = 0; l < n_layers; ++l) layer_begin[l + 1] += layer_begin[l];
+  }
+}
+
+void Dem::Impl::record_sums() {
+  for (auto* v : {&szz, &sxz, &lsum_uz, &lsum_ux, &lsum_vz, &lsum_vx}) v->assign(n_layers, 0.0);
+  const double* __restrict VirZ = virial_zz.data();
+  const double* __restrict VirX = virial_xz.data();
+  const double* __restrict Ux = ux.data();
+  const double* __restrict Uz = uz.data();
+  const double* __restrict Vx = vx.data();
+  const double* __restrict Vy = vy.data();
+  const double* __restrict Vz = vz.data();
+  const double* __restrict Wx = wx.data();
+  const double* __restrict Wy = wy.data();
+  const double* __restrict Wz = wz.data();
+  const double* __restrict Mv = move.data();
+  const double* __restrict Mass = p.mass.data();
+  const double* __restrict Inert = p.inertia.data();
+  if (layers_sorted) {
+    for (int l = 0; l < n_layers; ++l) {
+      double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
+#pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5)
+      for (std::size_t q = layer_begin[l]; q < layer_begin[l + 1]; ++q) {
+        a0 += VirZ[q]; a1 += VirX[q]; a2 += Uz[q]; a3 += Ux[q]; a4 += Vz[q]; a5 += Vx[q];
+      }
+      szz[l] = a0 * inv_volume;
+      sxz[l] = a1 * inv_volume;
+      lsum_uz[l] = a2; lsum_ux[l] = a3; lsum_vz[l] = a4; lsum_vx[l] = a5;
+    }
+  } else {
+    for (std::size_t q = 0; q < n; ++q) {
+      const int l = p.layer[q];
+      if (l < 0 || l >= n_layers) continue;
+      szz[l] += VirZ[q] * inv_volume;
+      sxz[l] += VirX[q] * inv_volume;
+      lsum_uz[l] += Uz[q]; lsum_ux[l] += Ux[q]; lsum_vz[l] += Vz[q]; lsum_vx[l] += Vx[q];
+    }
+  }
+  double kin = 0.0;
+#pragma omp simd reduction(+ : kin)
+  for (std::size_t q = 0; q < n; ++q)
+    kin += Mv[q] * (0.5 * Mass[q] * (Vx[q] * Vx[q] + Vy[q] * Vy[q] + Vz[q] * Vz[q]) +
+                    0.5 * Inert[q] * (Wx[q] * Wx[q] + Wy[q] * Wy[q] + Wz[q] * Wz[q]));
+  kin_rec = kin;
+  rec_sums_valid = true;
+  lsums_valid = true;
 }
 
 void Dem::Impl::reference_kernel(double tau, bool record) {
@@ -993,6 +1042,7 @@ void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, 
   s.load_pairs();
   s.touch.assign(s.pi.size(), 0);
   s.ever.assign(s.pi.size(), 0);
+  s.want_totals = true;
   s.evaluate(rates ? rates->dt : 0.0, true);
   out.force.assign(n, Vec3::Zero());
   out.torque.assign(n, Vec3::Zero());
@@ -1124,8 +1174,9 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   auto capture = [&](Frame& f) {
     f.szz = s.szz;
     f.sxz = s.sxz;
-    if (s.rec_sums_valid) {  // summed by the force loop
-      f.uz = s.lsum_uz; f.ux = s.lsum_ux; f.vz = s.lsum_vz; f.vx = s.lsum_vx;
+    if (s.rec_sums_valid && s.lsums_valid) {  // summed by the force loop: take them
+      f.uz.swap(s.lsum_uz); f.ux.swap(s.lsum_ux); f.vz.swap(s.lsum_vz); f.vx.swap(s.lsum_vx);
+      s.lsums_valid = false;
     } else {
     for (auto* a : {&f.uz, &f.ux, &f.vz, &f.vx}) a->assign(L, 0.0);
     // particles are stored layer by layer: sum runs of one layer in registers
@@ -1253,6 +1304,14 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
       out.closed = frame(st.floor).closed;
       return push(ts, out);
     };
+    // the grid frames some stencil uses (all of them unless the interval is long)
+    std::vector<std::uint8_t> needed;
+    for (long sidx = 0; sidx <= n_samples; ++sidx) {
+      const Stencil q = stencil(sidx);
+      if (std::size_t(q.last) >= needed.size()) needed.resize(std::size_t(q.last) + 1, 0);
+      for (long k = q.k0; k <= q.last; ++k) needed[std::size_t(k)] = 1;
+      needed[std::size_t(q.floor)] = 1;
+    }
     capture(frame(0));
     long next = 0;
     Stencil st = stencil(0);
@@ -1265,10 +1324,17 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
     emit_ready(0);
     for (long step = 0; ok && (next <= n_samples || step < n_steps); ++step) {
       report_progress(step);
-      dem.advance(dt, true);
+      const std::size_t k = std::size_t(step + 1);
+      const bool need = k < needed.size() && needed[k];
+      const bool chk = !need && o.check_steps > 0 && (step + 1) % o.check_steps == 0;
+      dem.advance(dt, need || chk);
       ++res.steps;
-      capture(frame(step + 1));
-      emit_ready(step + 1);
+      if (need) {
+        capture(frame(step + 1));
+        emit_ready(step + 1);
+      } else if (chk) {
+        ok = check(dem.time(), dem.kinetic_energy(), dem.potential_energy(), dem.source_work());
+      }
     }
   } else {
     if (o.record) ok = record(0.0);

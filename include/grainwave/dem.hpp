@@ -119,7 +119,7 @@ struct PulseOptions {
   double duration = 1.5e-3;     ///< simulated time T [s] (paper: 1.5e-3)
   double record_interval = 1e-6;  ///< sampling interval [s] (paper: 1e-6); samples at s * interval, s = 0..floor(T/interval)
   bool record = true;           ///< false: no samples (benchmarks); blow-up still checked every check_steps steps
-  long check_steps = 1000;      ///< without recording: energy/NaN check every this many steps
+  long check_steps = 1000;      ///< energy/NaN check every this many steps without recording, or between recorded steps
   double skin = 0.05e-3;        ///< Verlet-list skin [m] (rebuild when a particle moved more than skin/2)
   double stability_margin = 0.9;  ///< refuse dt >= margin * 2 / w_max_estimate; in (0, 1]
   bool check_stability = true;  ///< false: skip the refusal (only for tests that provoke a blow-up)
