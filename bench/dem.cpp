@@ -7,9 +7,12 @@
 // Throughput = particles x regular steps / time: wall time of the
 // integration (run_pulse's own timer, setup excluded) and this thread's CPU
 // time of the whole run_pulse call (setup included; less sensitive to other
-// processes on a shared machine).  Best of the repeats.  With recording and dt = tc/50 the
-// recorder splits the step that contains a sample time, so a recorded run does
-// ~1.4 force evaluations per regular step; the table gives both counts.
+// processes on a shared machine).  Best of the repeats.  Recorded runs use the
+// default sampling (interpolation of the regular grid, one force evaluation
+// per step, up to 3 steps past T); the "split" rows use the earlier scheme
+// (Sampling::split: the step containing a sample time is split there, ~1.4
+// force evaluations per regular step at dt = tc/50).  The table gives both
+// counts.
 //
 // Usage: bench_dem [repeats (default 3)] [--quick]
 #include <algorithm>
@@ -40,7 +43,7 @@ double cpu_time() {
 }
 
 Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
-            double dt = 0.0) {
+            double dt = 0.0, Sampling sampling = Sampling::interpolate) {
   FccSpec spec;
   spec.nx = spec.ny = nxy;
   const Packing p = make_fcc(spec);
@@ -48,6 +51,7 @@ Row measure(const std::string& name, int nxy, double duration, const ContactLaw&
   o.duration = duration;
   o.record = record;
   o.dt = dt;  // 0: tc / 50
+  o.sampling = sampling;
   std::vector<double> t, c;
   PulseResult r;
   for (int k = 0; k < repeats; ++k) {
@@ -92,8 +96,10 @@ int main(int argc, char** argv) {
   print(measure("4x4x200 linear, no recording", 4, T, linear, false, repeats));
   print(measure("4x4x200 Hertz, no recording", 4, T, hertz, false, repeats));
   print(measure("4x4x200 frictional, no recording", 4, T, friction, false, repeats));
-  // dt = 1e-6/3 (tc/61): divides the interval, so no split steps
+  // dt = 1e-6/3 (tc/61): divides the interval, samples on grid times
   print(measure("4x4x200 linear, recording, dt = 1e-6/3 s", 4, T, linear, true, repeats, 1e-6 / 3.0));
+  print(measure("4x4x200 linear, recording, split sampling", 4, T, linear, true, repeats, 0.0, Sampling::split));
+  print(measure("4x4x200 Hertz, recording, split sampling", 4, T, hertz, true, repeats, 0.0, Sampling::split));
   if (!quick)
     for (int nxy : {8, 16, 32}) {
       const double Tn = T * 16.0 / double(nxy * nxy) * (nxy >= 16 ? 4.0 : 1.0);
@@ -102,6 +108,8 @@ int main(int argc, char** argv) {
       print(measure(name, nxy, Tn, linear, true, std::min(repeats, 2)));
       std::snprintf(name, sizeof name, "%dx%dx200 linear, no recording, T = %.3g s", nxy, nxy, Tn);
       print(measure(name, nxy, Tn, linear, false, std::min(repeats, 2)));
+      std::snprintf(name, sizeof name, "%dx%dx200 Hertz, recording, T = %.3g s", nxy, nxy, Tn);
+      print(measure(name, nxy, Tn, hertz, true, std::min(repeats, 2)));
     }
   return 0;
 }

@@ -153,6 +153,7 @@ namespace {
 // 16-byte loads and forms the virials 1/2 f_z r_z, 1/2 f_x r_z there.
 typedef double v2d __attribute__((vector_size(16)));
 typedef long long v2l __attribute__((vector_size(16)));
+constexpr v2l kHigh = {1, 1};  // shuffle mask: the second lane in both
 struct alignas(32) PairOut {
   v2d fxz;   // f_x, f_z [N]
   v2d fy_rz;  // f_y [N], r_z [m]
@@ -601,9 +602,6 @@ void Dem::Impl::kernel_frictionless(double kick) {
   double* __restrict Vy = vy.data();
   double* __restrict Vz = vz.data();
   const double* __restrict IM = inv_m.data();
-  const double* __restrict Mv = move.data();
-  const double* __restrict Mass = p.mass.data();
-  const double* __restrict Inert = p.inertia.data();
   if constexpr (Rec) {
     virial_zz.resize(n);
     virial_xz.resize(n);
@@ -629,13 +627,13 @@ void Dem::Impl::kernel_frictionless(double kick) {
         const v2d a = PO[c].fxz, b = PO[c].fy_rz;
         jxz += a;
         jy += b;
-        if constexpr (Rec) vir += a * __builtin_shuffle(b, (v2l){1, 1});
+        if constexpr (Rec) vir += a * __builtin_shuffle(b, kHigh);
       }
       for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
         const v2d a = PO[c].fxz, b = PO[c].fy_rz;
         ixz += a;
         iy += b;
-        if constexpr (Rec) vir += a * __builtin_shuffle(b, (v2l){1, 1});
+        if constexpr (Rec) vir += a * __builtin_shuffle(b, kHigh);
       }
       const double gx = jxz[0] - ixz[0], gy = jy[0] - iy[0], gz = jxz[1] - ixz[1];
       const double vxz = vir[0], vzz = vir[1];

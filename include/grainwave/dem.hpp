@@ -15,14 +15,27 @@
 // (ContactList::build when a particle moved more than skin/2), so contacts
 // may open and close (clapping: a touching flag per pair; every change
 // between two force evaluations counts as one opening or closing).  The force
-// loop is a specialised copy of compute_forces: structure of arrays, the
+// loops are specialised copies of compute_forces: structure of arrays, the
 // constant minimum-image reference separation of each pair precomputed (the
 // same split r_j - r_i = (ref_j - ref_i) + (u_j - u_i) as
-// Packing::separation), the contact model a template parameter, the same
-// inline ContactLaw kernels (normal_response, tangential_response,
-// rotate_spring); three passes over the pairs (squared distances; r and 1/r,
-// vectorised; contact law and forces, the force on particle i summed over its
-// pairs in registers).  `dem_forces` exposes it so a test can compare it with
+// Packing::separation), the contact model a template parameter.
+// - Frictionless (the paper's runs): two passes without write conflicts, over
+//   blocks of 64 particles so that the pair results are still in cache.
+//   Pass 1, over the pairs (i, j) with i in the block: separation, overlap,
+//   normal force, stored per pair as (f_x, f_z | f_y, r_z) with no store to a
+//   particle, so the loop vectorises (compiled twice, x86-64 baseline and
+//   AVX2 without FMA, the latter chosen at run time; the pair results are the
+//   same bit for bit).  Pass 2, over the particles of the
+//   block: the force is the sum over the pairs with j = p (a list per
+//   particle) minus the sum over those with i = p (a contiguous run, pairs
+//   being sorted by i); the virials of the layer stress and the second half
+//   kick are formed there.  Touching flags are kept as 0.0/1.0 per pair; only
+//   an evaluation in which some pair opened or closed updates the counters
+//   pair by pair.
+// - Tangential springs: one loop over the pairs with the inline ContactLaw
+//   kernels (normal_response, tangential_response, rotate_spring), the force
+//   on particle i summed over its pairs in registers.
+// `dem_forces` exposes the loops so a test can compare them with
 // compute_forces; Dem(..., reference_forces = true) runs the integrator on
 // compute_forces itself.
 //
