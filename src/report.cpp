@@ -194,6 +194,28 @@ std::string settings(const Case& c) {
   return s.str();
 }
 
+/// The gaps of a run as text: the pulse's (no coefficient above the cut-off,
+/// below the cut-off's frequency range) and the modes' (plane-wave dominance
+/// below the threshold), in kHz.
+std::string gaps_text(const Case& c, const json& s) {
+  auto list = [](const json& gaps) {
+    std::string t;
+    for (const auto& g : gaps) {
+      if (!t.empty()) t += ", ";
+      t += fmt(g["lo_khz"].get<double>(), "%.1f") + "-" + fmt(g["hi_khz"].get<double>(), "%.1f");
+    }
+    return t.empty() ? std::string("none") : t;
+  };
+  const std::string pol = c.pulse.source.polarisation == Polarisation::P ? "P" : "S";
+  std::string t;
+  if (s.contains("pulse") && s["pulse"].contains("analysis") && s["pulse"]["analysis"].contains("gaps"))
+    t += "Gaps of the pulse (no coefficient above the cut-off): " + list(s["pulse"]["analysis"]["gaps"]) + " kHz. ";
+  if (s.contains("modes") && s["modes"].contains(pol) && s["modes"][pol].contains("transmission_gaps"))
+    t += "Gaps of the modes (" + pol + " plane-wave dominance below " + fmt(c.modes.gap_threshold, "%g") +
+         "): " + list(s["modes"][pol]["transmission_gaps"]) + " kHz.";
+  return t;
+}
+
 json null_or(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
 
 }  // namespace
@@ -214,7 +236,8 @@ json write_report(const Case& c, const json& s, const fs::path& dir, const std::
                       s.value("command", std::string()) +
                       "`.\n\nColumns: the paper's value; this run's from the pulse (or the packing) and from the modes; "
                       "the difference of the pulse's value (the modes' where the pulse has none) to the paper's.",
-                  {"quantity", "paper", "pulse", "modes", "difference to the paper", "verdict"}, cells, settings(c),
+                  {"quantity", "paper", "pulse", "modes", "difference to the paper", "verdict"}, cells,
+                  gaps_text(c, s) + "\n\n" + settings(c),
                   figures);
   return table;
 }
@@ -256,7 +279,10 @@ json write_ensemble_report(const Case& c, const json& s, const std::vector<json>
           "the verdict on it.",
       {"quantity", "paper", "pulse (mean ± sd)", "modes (mean ± sd)", "pulse, coherent average",
        "modes, averaged S(k, f)", "difference to the paper", "verdict"},
-      cells, settings(c) + " The figures are drawn from the ensemble averages.", figures);
+      cells,
+      "On the ensemble averages: " + gaps_text(c, s) + "\n\n" + settings(c) +
+          " The figures are drawn from the ensemble averages; each realisation's gaps are in its own report.",
+      figures);
   return table;
 }
 

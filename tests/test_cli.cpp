@@ -108,6 +108,10 @@ TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embe
   // C = 12 agrees; a deliberately wrong paper frequency (1 kHz) is flagged.
   CHECK(text.find("| coordination number C | 12 | 12 | - | +0.0 % | agrees") != std::string::npos);
   CHECK(text.find("differs (tolerance 3 %)") != std::string::npos);
+  // The crystal transmits everything up to its band edge: no gap of the modes below it.
+  const json sm = read_json(dir / "out" / "summary.json");
+  for (const auto& g : sm["modes"]["P"]["transmission_gaps"]) CHECK(g["lo_khz"].get<double>() > 45.0);
+  CHECK(text.find("Gaps of the modes (P plane-wave dominance below 0.1): ") != std::string::npos);
   std::ifstream html(dir / "out" / "report.html");
   const std::string page((std::istreambuf_iterator<char>(html)), {});
   CHECK(page.find("data:image/png;base64,iVBORw0KGgo") != std::string::npos);  // a PNG, inline
