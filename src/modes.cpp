@@ -590,18 +590,20 @@ Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m, 
     X = vectors.middleCols(j0, w);
     KX.setZero(n, w);
     sparse_times_rows(*Kc, X.data(), KX.data(), int(w));
-    for (long q = 0; q < w; ++q) {
-      const long i = j0 + q;
-      double kn2 = 0.0, r2 = 0.0, x2 = 0.0;
-      for (long row = 0; row < n; ++row) {
-        const double kx = KX(row, q), x = X(row, q);
-        const double d = kx - omega2[i] * m[row] * x;
-        kn2 += kx * kx;
-        r2 += d * d;
-        x2 += x * x;
+    double kn2[cb] = {}, r2[cb] = {}, x2[cb] = {};
+    for (long row = 0; row < n; ++row) {
+      const double* kx = KX.data() + row * w;
+      const double* x = X.data() + row * w;
+      for (long q = 0; q < w; ++q) {
+        const double d = kx[q] - omega2[j0 + q] * m[row] * x[q];
+        kn2[q] += kx[q] * kx[q];
+        r2[q] += d * d;
+        x2[q] += x[q] * x[q];
       }
-      const double kn = std::sqrt(kn2);
-      res[i] = std::sqrt(r2) / (kn > 0.0 ? kn : knorm1 * std::sqrt(x2));
+    }
+    for (long q = 0; q < w; ++q) {
+      const double kn = std::sqrt(kn2[q]);
+      res[j0 + q] = std::sqrt(r2[q]) / (kn > 0.0 ? kn : knorm1 * std::sqrt(x2[q]));
     }
   }
   return res;
