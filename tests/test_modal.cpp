@@ -155,6 +155,14 @@ TEST_CASE("bonded contacts: refused for Hertz, no clapping, contacts continue in
   const PulseResult u = run_pulse(x.p, ContactLaw{}, o, &x.cl);
   REQUIRE(u.completed);
   CHECK(u.clapping_contacts > 0);
+  // with tangential springs (the Coulomb cap releases them in tension)
+  ContactLaw friction;
+  friction.tangential = true;
+  o.unilateral = false;
+  const PulseResult f = run_pulse(x.p, friction, o, &x.cl);
+  REQUIRE(f.completed);
+  CHECK(f.clapping_contacts == 0);
+  CHECK(f.contacts_final == f.contacts_initial);
 }
 
 TEST_CASE("interpolated and split-step sampling against the modal superposition", "[physics][modal]") {
