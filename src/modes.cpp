@@ -711,20 +711,66 @@ GRAINWAVE_CLONES void sparse_scatter(const LocalSparse& B, const double* X, int 
   }
 }
 
-/// Yt = Zt S for a symmetric b x b S (column-major) and Zt of shape
-/// (p, b), p = 8 or 16: Yt(:, j) = sum_i Zt(:, i) S(i, j), eight columns
-/// of Yt at a time in AVX-512 registers, only the lower triangle of S read.  OpenBLAS
-/// 0.3.21 does not know this CPU (Zen 5) and runs its AVX2 kernels, which
-/// reach ~40 % of this on such skinny products.  Returns false (nothing
-/// done) when the CPU lacks AVX-512 or p is not 8 or 16.
+/// Lower triangle of a symmetric b x b matrix S in panels of 8 columns:
+/// panel j0 = 0, 8, 16, ... holds rows i = j0..b-1 of columns j0..j0+w-1
+/// (w = min(8, b - j0)), row by row, w values each (S(i, j0..j0+w-1)
+/// contiguous, one cache line), so the diagonal w x w block is stored
+/// whole.  (b^2 + 8 b) / 2 doubles instead of b^2.
+std::size_t packed_size(int b) {
+  std::size_t s = 0;
+  for (int j0 = 0; j0 < b; j0 += 8) s += std::size_t(b - j0) * std::min(8, b - j0);
+  return s;
+}
+
+/// Pack the lower triangle of the symmetric column-major b x b S (read by
+/// symmetry along its columns: S(i, j0 + jj) = S(j0 + jj, i)).
+void pack_lower(const double* S, int b, double* P) {
+  for (int j0 = 0; j0 < b; j0 += 8) {
+    const int w = std::min(8, b - j0);
+    for (int i = j0; i < b; ++i) {
+      const double* col = S + std::size_t(i) * b + j0;
+      for (int jj = 0; jj < w; ++jj) P[jj] = col[jj];
+      P += w;
+    }
+  }
+}
+
+/// Yt = Zt S for a symmetric b x b S packed by pack_lower and Zt of shape
+/// (p, b), column-major: Yt(:, j) = sum_i Zt(:, i) S(i, j).  Panel J of S
+/// gives Yt(:, J) += Zt(:, i) S(i, J) for every stored row i and, for the
+/// rows below the diagonal block, Yt(:, i) += Zt(:, J) S(i, J)^T (the
+/// upper-triangle half).  Portable version, any p.
+GRAINWAVE_CLONES void zt_times_packed(const double* Zt, const double* P, int b, int p, double* Yt) {
+  std::fill(Yt, Yt + std::size_t(p) * b, 0.0);
+  for (int j0 = 0; j0 < b; j0 += 8) {
+    const int w = std::min(8, b - j0);
+    for (int i = j0; i < b; ++i, P += w) {
+      const double* zi = Zt + std::size_t(i) * p;
+      double* yi = Yt + std::size_t(i) * p;
+      for (int jj = 0; jj < w; ++jj) {
+        const double sv = P[jj];
+        double* __restrict yj = Yt + std::size_t(j0 + jj) * p;
+        for (int q = 0; q < p; ++q) yj[q] += zi[q] * sv;
+      }
+      if (i >= j0 + w)
+        for (int jj = 0; jj < w; ++jj) {
+          const double sv = P[jj];
+          const double* __restrict zj = Zt + std::size_t(j0 + jj) * p;
+          for (int q = 0; q < p; ++q) yi[q] += zj[q] * sv;
+        }
+    }
+  }
+}
+
+/// The same for p = 8 or 16 in AVX-512 registers, eight columns of Yt at a
+/// time.  OpenBLAS 0.3.21 does not know this CPU (Zen 5) and runs its AVX2
+/// kernels, which reach ~40 % of this on such skinny products (and need the
+/// full matrix).  Returns false (nothing done) when the CPU lacks AVX-512
+/// or p is not 8 or 16.
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
 template <int Q>
-__attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, const double* S, int b, double* Yt) {
-  // Only the lower triangle of S is read (half the memory traffic; the
-  // products are memory-bound): panel J = columns j0..j0+7 takes
-  // Yt(:, J) += Zt(:, i) S(i, J) for i >= j0, and for i >= j0 + 8 also
-  // Yt(:, i) += Zt(:, J) S(i, J)^T, the upper-triangle half.
+__attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, const double* P, int b, double* Yt) {
   constexpr int p = 8 * Q;
   std::fill(Yt, Yt + std::size_t(p) * b, 0.0);
   int j0 = 0;
@@ -735,23 +781,22 @@ __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, cons
         acc[q][jj] = _mm512_loadu_pd(Yt + std::size_t(j0 + jj) * p + 8 * q);
         zj[q][jj] = _mm512_loadu_pd(Zt + std::size_t(j0 + jj) * p + 8 * q);
       }
-    const double* s0 = S + std::size_t(j0) * b;
-    for (int i = j0; i < j0 + 8; ++i) {  // diagonal 8 x 8 block, both triangles stored
+    for (int i = j0; i < j0 + 8; ++i, P += 8) {  // diagonal 8 x 8 block, both triangles stored
       __m512d z[Q];
       for (int q = 0; q < Q; ++q) z[q] = _mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q);
       for (int jj = 0; jj < 8; ++jj) {
-        const __m512d sv = _mm512_set1_pd(s0[std::size_t(jj) * b + i]);
+        const __m512d sv = _mm512_set1_pd(P[jj]);
         for (int q = 0; q < Q; ++q) acc[q][jj] = _mm512_fmadd_pd(z[q], sv, acc[q][jj]);
       }
     }
-    for (int i = j0 + 8; i < b; ++i) {
+    for (int i = j0 + 8; i < b; ++i, P += 8) {
       __m512d z[Q], y[Q];
       for (int q = 0; q < Q; ++q) {
         z[q] = _mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q);
         y[q] = _mm512_loadu_pd(Yt + std::size_t(i) * p + 8 * q);
       }
       for (int jj = 0; jj < 8; ++jj) {
-        const __m512d sv = _mm512_set1_pd(s0[std::size_t(jj) * b + i]);
+        const __m512d sv = _mm512_set1_pd(P[jj]);
         for (int q = 0; q < Q; ++q) {
           acc[q][jj] = _mm512_fmadd_pd(z[q], sv, acc[q][jj]);
           y[q] = _mm512_fmadd_pd(zj[q][jj], sv, y[q]);
@@ -762,31 +807,29 @@ __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, cons
     for (int jj = 0; jj < 8; ++jj)
       for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(j0 + jj) * p + 8 * q, acc[q][jj]);
   }
-  for (; j0 < b; ++j0) {  // last b % 8 columns: rows i >= j0 of the full column (lower part)
-    __m512d acc[Q];
-    for (int q = 0; q < Q; ++q) acc[q] = _mm512_loadu_pd(Yt + std::size_t(j0) * p + 8 * q);
-    const double* sj = S + std::size_t(j0) * b;
-    for (int i = j0; i < b; ++i) {
-      const __m512d sv = _mm512_set1_pd(sj[i]);
-      for (int q = 0; q < Q; ++q) acc[q] = _mm512_fmadd_pd(_mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q), sv, acc[q]);
-      if (i > j0)
+  if (j0 < b) {  // last panel, w = b - j0 < 8 columns: only its w x w diagonal block
+    const int w = b - j0;
+    for (int i = j0; i < b; ++i, P += w) {
+      __m512d z[Q];
+      for (int q = 0; q < Q; ++q) z[q] = _mm512_loadu_pd(Zt + std::size_t(i) * p + 8 * q);
+      for (int jj = 0; jj < w; ++jj) {
+        const __m512d sv = _mm512_set1_pd(P[jj]);
         for (int q = 0; q < Q; ++q) {
-          double* y = Yt + std::size_t(i) * p + 8 * q;
-          _mm512_storeu_pd(y, _mm512_fmadd_pd(_mm512_loadu_pd(Zt + std::size_t(j0) * p + 8 * q), sv, _mm512_loadu_pd(y)));
+          double* y = Yt + std::size_t(j0 + jj) * p + 8 * q;
+          _mm512_storeu_pd(y, _mm512_fmadd_pd(z[q], sv, _mm512_loadu_pd(y)));
         }
+      }
     }
-    for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Yt + std::size_t(j0) * p + 8 * q, acc[q]);
   }
 }
-bool zt_times_s(const double* Zt, const double* S, int b, int p, double* Yt) {
+void zt_times_s(const double* Zt, const double* P, int b, int p, double* Yt) {
   static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
-  if (!avx512) return false;
-  if (p == 8) return zt_times_s_avx512<1>(Zt, S, b, Yt), true;
-  if (p == 16) return zt_times_s_avx512<2>(Zt, S, b, Yt), true;
-  return false;
+  if (avx512 && p == 8) return zt_times_s_avx512<1>(Zt, P, b, Yt);
+  if (avx512 && p == 16) return zt_times_s_avx512<2>(Zt, P, b, Yt);
+  zt_times_packed(Zt, P, b, p, Yt);
 }
 #else
-bool zt_times_s(const double*, const double*, int, int, double*) { return false; }
+void zt_times_s(const double* Zt, const double* P, int b, int p, double* Yt) { zt_times_packed(Zt, P, b, p, Yt); }
 #endif
 
 /// Array of doubles for the solver's large buffers, allocated once, 2 MB
@@ -832,8 +875,11 @@ void advise_huge(void* p, std::size_t bytes) {
 /// t = 0..T-1 of rows [start_t, start_t + size_t), diagonal blocks D_t and
 /// sparse couplings B_t (rows of t, columns of t+1).  Schur complements
 /// S_0 = D_0, S_{t+1} = D_{t+1} - B_t^T S_t^-1 B_t; each S_t is inverted
-/// explicitly (LAPACK dgetrf + dgetri, LU with partial pivoting, BLAS-3), so a
-/// solve is two dense products per layer plus sparse ones:
+/// explicitly (LAPACK dgetrf + dgetri, LU with partial pivoting, BLAS-3) in
+/// a full scratch block, and only the lower triangle of the (symmetrised)
+/// inverse is kept, packed by pack_lower (half the memory and half the
+/// first-touch page faults of full blocks).  A solve is two dense products
+/// per layer plus sparse ones:
 ///   forward  y_t = S_t^-1 z_t,  z_{t+1} = x_{t+1} - B_t^T y_t,
 ///   backward x_t = S_t^-1 (z_t - B_t x_{t+1}).
 /// The right-hand sides are held transposed per layer (p x size_t, each DOF's
@@ -845,13 +891,26 @@ void advise_huge(void* p, std::size_t bytes) {
 /// kernels while dsytrf/dsytri2 are reference LAPACK.
 struct LayerBlockInverse : BlockInverse {
   std::vector<int> start, size;
-  std::vector<std::size_t> offset;  // of S_t^-1 in store
+  std::vector<std::size_t> offset;  // of the packed S_t^-1 in store
   std::unique_ptr<BigArray> store;
   std::vector<LocalSparse> B;
   int n = 0;
-  double t_assemble = 0, t_lu = 0, t_schur = 0;
+  double t_assemble = 0, t_lu = 0, t_pack = 0, t_schur = 0;
 
-  double* Sinv(int t) const { return store->data() + offset[t]; }
+  const double* Sinv(int t) const { return store->data() + offset[t]; }
+
+  /// D_t = diagonal block of A - sigma I (full, column-major, size_t^2).
+  void diagonal_block(const SparseMatrix& A, double sigma, const std::vector<int>& blk_of_row, int t,
+                      double* D) const {
+    const int b = size[t];
+    std::fill(D, D + std::size_t(b) * b, 0.0);
+    for (int j = 0; j < b; ++j) {
+      double* d = D + std::size_t(j) * b;
+      d[j] = -sigma;
+      for (SparseMatrix::InnerIterator it(A, start[t] + j); it; ++it)
+        if (blk_of_row[it.row()] == t) d[it.row() - start[t]] += it.value();
+    }
+  }
 
   LayerBlockInverse(const SparseMatrix& A, double sigma, const std::vector<int>& blk_of_row) {
     const double ta = cpu_now();
@@ -862,13 +921,13 @@ struct LayerBlockInverse : BlockInverse {
     for (int i = n - 1; i >= 0; --i) start[blk_of_row[i]] = i;
     for (int i = 0; i < n; ++i) ++size[blk_of_row[i]];
     offset.assign(T + 1, 0);
-    for (int t = 0; t < T; ++t) offset[t + 1] = offset[t] + std::size_t(size[t]) * size[t];
+    int bmax = 0;
+    for (int t = 0; t < T; ++t) {
+      offset[t + 1] = offset[t] + packed_size(size[t]);
+      bmax = std::max(bmax, size[t]);
+    }
     store = std::make_unique<BigArray>(offset[T]);
-    // Diagonal blocks straight into the store (overwritten by the inverses);
-    // couplings B_t from the columns of layer t+1 (rows of layer t).
-    std::fill(store->data(), store->data() + offset[T], 0.0);
-    for (int t = 0; t < T; ++t)
-      for (int i = 0; i < size[t]; ++i) Sinv(t)[std::size_t(i) * size[t] + i] = -sigma;
+    // Couplings B_t from the columns of layer t+1 (rows of layer t).
     B.resize(T > 1 ? T - 1 : 0);
     for (int t = 0; t + 1 < T; ++t) {
       B[t].rows = size[t];
@@ -877,18 +936,18 @@ struct LayerBlockInverse : BlockInverse {
     }
     for (int c = 0; c < A.outerSize(); ++c) {
       const int tc = blk_of_row[c];
-      double* D = Sinv(tc) + std::size_t(c - start[tc]) * size[tc];
       for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
         const int r = int(it.row()), tr = blk_of_row[r];
-        if (tr == tc) {
-          D[r - start[tr]] += it.value();
-        } else if (tr + 1 == tc) {
+        if (tr + 1 == tc) {
           B[tr].idx.push_back(r - start[tr]);
           B[tr].val.push_back(it.value());
         }
       }
       if (tc > 0) B[tc - 1].ptr.push_back(int(B[tc - 1].idx.size()));
     }
+    // Two full scratch blocks: S_t (inverted in place) and S_{t+1}.
+    std::vector<double> cur(std::size_t(bmax) * bmax), next(std::size_t(bmax) * bmax);
+    diagonal_block(A, sigma, blk_of_row, 0, cur.data());
     t_assemble = cpu_now() - ta;
     Eigen::MatrixXd Y, Yt;
     std::vector<int> ipiv;
@@ -896,7 +955,7 @@ struct LayerBlockInverse : BlockInverse {
     for (int t = 0; t < T; ++t) {
       const int b = size[t];
       const double t0 = cpu_now();
-      Eigen::Map<Eigen::MatrixXd> S(Sinv(t), b, b);
+      Eigen::Map<Eigen::MatrixXd> S(cur.data(), b, b);
       ipiv.resize(b);
       int info = 0;
       dgetrf_(&b, &b, S.data(), &b, ipiv.data(), &info);
@@ -917,21 +976,27 @@ struct LayerBlockInverse : BlockInverse {
       }
       for (int j = 0; j < b; ++j)  // symmetrise
         for (int i = j + 1; i < b; ++i) S(i, j) = S(j, i) = 0.5 * (S(i, j) + S(j, i));
-      t_lu += cpu_now() - t0;
       const double t1 = cpu_now();
+      t_lu += t1 - t0;
+      pack_lower(S.data(), b, store->data() + offset[t]);
+      const double t2 = cpu_now();
+      t_pack += t2 - t1;
       if (t + 1 < T) {
-        // S_{t+1} -= B^T (S_t^-1 B): Y = S_t^-1 B column by column, then
-        // (B^T Y)(:, i) = sum_k B(r_k, i) Y^T(:, r_k) (B^T Y is symmetric).
+        // S_{t+1} = D_{t+1} - B^T (S_t^-1 B): Y = S_t^-1 B column by column,
+        // then (B^T Y)(:, i) = sum_k B(r_k, i) Y^T(:, r_k) (B^T Y is symmetric).
         const int b1 = size[t + 1];
+        diagonal_block(A, sigma, blk_of_row, t + 1, next.data());
         Y.setZero(b, b1);
         sparse_gather(B[t], S.data(), b, Y.data(), b, b, 1.0);
         Yt = Y.transpose();
-        sparse_gather(B[t], Yt.data(), b1, Sinv(t + 1), b1, b1, -1.0);
+        sparse_gather(B[t], Yt.data(), b1, next.data(), b1, b1, -1.0);
+        cur.swap(next);
       }
-      t_schur += cpu_now() - t1;
+      t_schur += cpu_now() - t2;
     }
     if (std::getenv("GRAINWAVE_DEBUG_MODES"))
-      std::fprintf(stderr, "layer factor (CPU): assembly %.2f s, lu+inverse %.2f s, schur %.2f s\n", t_assemble, t_lu, t_schur);
+      std::fprintf(stderr, "layer factor (CPU): assembly %.2f s, lu+inverse %.2f s, pack (first touch) %.2f s, schur %.2f s\n",
+                   t_assemble, t_lu, t_pack, t_schur);
   }
 
   void solve(const double* X, int ldx, int p, double* Y, int ldy) override {
@@ -948,15 +1013,13 @@ struct LayerBlockInverse : BlockInverse {
     }
     // Forward: y_t = S_t^-1 z_t (transposed: y^T = z^T S_t^-1), z_{t+1} -= B_t^T y_t.
     for (int t = 0; t < T; ++t) {
-      if (!zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data()))
-        gemm('N', 'N', p, size[t], size[t], 1.0, zs[t].data(), p, Sinv(t), size[t], 0.0, ys[t].data(), p);
+      zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data());
       if (t + 1 < T) sparse_gather(B[t], ys[t].data(), p, zs[t + 1].data(), p, p, -1.0);
     }
     // Backward: x_{T-1} = y_{T-1}; x_t = S_t^-1 (z_t - B_t x_{t+1}).
     for (int t = T - 2; t >= 0; --t) {
       sparse_scatter(B[t], ys[t + 1].data(), p, zs[t].data(), p, p, -1.0);
-      if (!zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data()))
-        gemm('N', 'N', p, size[t], size[t], 1.0, zs[t].data(), p, Sinv(t), size[t], 0.0, ys[t].data(), p);
+      zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data());
     }
     for (int t = 0; t < T; ++t) MMap(Y + start[t], size[t], p, Eigen::OuterStride<>(ldy)) = ys[t].transpose();
   }
