@@ -1,5 +1,6 @@
 #pragma once
 // Small shared fixtures for the tests.
+#include "grainwave/contact.hpp"
 #include "grainwave/contacts.hpp"
 #include "grainwave/packing.hpp"
 
@@ -19,6 +20,21 @@ inline Packing pair_packing(const Vec3& d, double a_i = 1e-3, double a_j = 1e-3)
   p.layer_spacing = 1.0;
   p.update_masses();
   return p;
+}
+
+/// The paper's tangential law: linear normal contacts plus k_t = 0.2 k.
+inline ContactLaw frictional() {
+  ContactLaw l;
+  l.tangential = true;
+  l.k_t = 0.2 * l.k;
+  return l;
+}
+
+/// Hertz normal contacts (the default k_H).
+inline ContactLaw hertz() {
+  ContactLaw l;
+  l.normal = NormalModel::hertz;
+  return l;
 }
 
 }  // namespace grainwave::test

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <random>
 
+#include "helpers.hpp"
 #include "grainwave/bloch.hpp"
 #include "grainwave/dynmat.hpp"
 #include "grainwave/modes.hpp"
@@ -16,17 +17,8 @@ using namespace grainwave;
 
 namespace {
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
-ContactLaw frictional() {
-  ContactLaw l;
-  l.tangential = true;
-  l.k_t = 0.2 * l.k;
-  return l;
-}
-ContactLaw hertz() {
-  ContactLaw l;
-  l.normal = NormalModel::hertz;
-  return l;
-}
+using test::frictional;
+using test::hertz;
 /// Is there an eigenvalue of w2 within tol (relative) of x?
 bool has(const Eigen::VectorXd& w2, double x, double tol) {
   for (long i = 0; i < w2.size(); ++i)

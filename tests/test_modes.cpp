@@ -6,6 +6,7 @@
 #include <numbers>
 #include <random>
 
+#include "helpers.hpp"
 #include "grainwave/bloch.hpp"
 #include "grainwave/dynmat.hpp"
 #include "grainwave/modes.hpp"
@@ -85,18 +86,8 @@ void check_fd(const Sys& s, bool rotations_only, bool translations_only) {
   CHECK((Kx - fd).norm() <= 1e-6 * Kx.norm());
 }
 
-ContactLaw frictional() {
-  ContactLaw l;
-  l.tangential = true;
-  l.k_t = 0.2 * l.k;
-  return l;
-}
-
-ContactLaw hertz() {
-  ContactLaw l;
-  l.normal = NormalModel::hertz;
-  return l;
-}
+using test::frictional;
+using test::hertz;
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
