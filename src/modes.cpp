@@ -127,16 +127,16 @@ void validate(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest
                                 " must satisfy nev < ncv <= ndof (nev = " + std::to_string(r.nev) + ")");
 }
 
-/// Gershgorin bound of the largest eigenvalue of A = M^-1/2 K M^-1/2.
-double gershgorin(const SparseMatrix& A) {
-  Eigen::VectorXd row = Eigen::VectorXd::Zero(A.rows());
-  for (int c = 0; c < A.outerSize(); ++c)
-    for (SparseMatrix::InnerIterator it(A, c); it; ++it) row[it.row()] += std::abs(it.value());
+/// Gershgorin bound of the largest eigenvalue of A = S K S, S = diag(sc) = M^-1/2.
+double gershgorin(const SparseMatrix& K, const Eigen::VectorXd& sc) {
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(K.rows());
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(K, c); it; ++it) row[it.row()] += std::abs(it.value() * (sc[it.row()] * sc[c]));
   return row.maxCoeff();
 }
 
-double shift_of(const ModeRequest& r, const SparseMatrix& A) {
-  if (r.lowest) return -1e-8 * gershgorin(A);
+double shift_of(const ModeRequest& r, const SparseMatrix& K, const Eigen::VectorXd& sc) {
+  if (r.lowest) return -1e-8 * gershgorin(K, sc);
   const double w = 2.0 * std::numbers::pi * r.target_hz;
   return w * w;
 }
@@ -276,7 +276,7 @@ struct ProgressShiftInvert {
 
 Modes solve_spectra(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, Progress& progress) {
   const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  const double sigma = shift_of(r, scaled(K, s));
+  const double sigma = shift_of(r, K, s);
   Modes out;
   out.solver = "spectra";
   out.sigma = sigma;
@@ -304,7 +304,7 @@ Modes solve_spectra(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeR
 
 Modes solve_arpack(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, Progress& progress) {
   const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  const double sigma = shift_of(r, scaled(K, s));
+  const double sigma = shift_of(r, K, s);
   Modes out;
   out.solver = "arpack";
   out.sigma = sigma;
@@ -899,22 +899,24 @@ struct LayerBlockInverse : BlockInverse {
 
   const double* Sinv(int t) const { return store->data() + offset[t]; }
 
-  /// D_t = diagonal block of A - sigma I (full, column-major, size_t^2).
-  void diagonal_block(const SparseMatrix& A, double sigma, const std::vector<int>& blk_of_row, int t,
-                      double* D) const {
+  /// D_t = diagonal block of A - sigma I (full, column-major, size_t^2),
+  /// A = S K S with S = diag(sc) = M^-1/2 (scaled on the fly: no copy of K).
+  void diagonal_block(const SparseMatrix& K, const Eigen::VectorXd& sc, double sigma,
+                      const std::vector<int>& blk_of_row, int t, double* D) const {
     const int b = size[t];
     std::fill(D, D + std::size_t(b) * b, 0.0);
     for (int j = 0; j < b; ++j) {
       double* d = D + std::size_t(j) * b;
       d[j] = -sigma;
-      for (SparseMatrix::InnerIterator it(A, start[t] + j); it; ++it)
-        if (blk_of_row[it.row()] == t) d[it.row() - start[t]] += it.value();
+      const int c = start[t] + j;
+      for (SparseMatrix::InnerIterator it(K, c); it; ++it)
+        if (blk_of_row[it.row()] == t) d[it.row() - start[t]] += it.value() * (sc[it.row()] * sc[c]);
     }
   }
 
-  LayerBlockInverse(const SparseMatrix& A, double sigma, const std::vector<int>& blk_of_row) {
+  LayerBlockInverse(const SparseMatrix& K, const Eigen::VectorXd& sc, double sigma, const std::vector<int>& blk_of_row) {
     const double ta = cpu_now();
-    n = int(A.rows());
+    n = int(K.rows());
     const int T = blk_of_row.back() + 1;
     start.assign(T, 0);
     size.assign(T, 0);
@@ -934,20 +936,20 @@ struct LayerBlockInverse : BlockInverse {
       B[t].cols = size[t + 1];
       B[t].ptr.assign(1, 0);
     }
-    for (int c = 0; c < A.outerSize(); ++c) {
+    for (int c = 0; c < K.outerSize(); ++c) {
       const int tc = blk_of_row[c];
-      for (SparseMatrix::InnerIterator it(A, c); it; ++it) {
+      for (SparseMatrix::InnerIterator it(K, c); it; ++it) {
         const int r = int(it.row()), tr = blk_of_row[r];
         if (tr + 1 == tc) {
           B[tr].idx.push_back(r - start[tr]);
-          B[tr].val.push_back(it.value());
+          B[tr].val.push_back(it.value() * (sc[r] * sc[c]));
         }
       }
       if (tc > 0) B[tc - 1].ptr.push_back(int(B[tc - 1].idx.size()));
     }
     // Two full scratch blocks: S_t (inverted in place) and S_{t+1}.
     std::vector<double> cur(std::size_t(bmax) * bmax), next(std::size_t(bmax) * bmax);
-    diagonal_block(A, sigma, blk_of_row, 0, cur.data());
+    diagonal_block(K, sc, sigma, blk_of_row, 0, cur.data());
     t_assemble = cpu_now() - ta;
     Eigen::MatrixXd Y, Yt;
     std::vector<int> ipiv;
@@ -985,7 +987,7 @@ struct LayerBlockInverse : BlockInverse {
         // S_{t+1} = D_{t+1} - B^T (S_t^-1 B): Y = S_t^-1 B column by column,
         // then (B^T Y)(:, i) = sum_k B(r_k, i) Y^T(:, r_k) (B^T Y is symmetric).
         const int b1 = size[t + 1];
-        diagonal_block(A, sigma, blk_of_row, t + 1, next.data());
+        diagonal_block(K, sc, sigma, blk_of_row, t + 1, next.data());
         Y.setZero(b, b1);
         sparse_gather(B[t], S.data(), b, Y.data(), b, b, 1.0);
         Yt = Y.transpose();
@@ -1069,8 +1071,10 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   const bool debug = std::getenv("GRAINWAVE_DEBUG_MODES") != nullptr;
   const int n = int(K.rows());
   const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  const SparseMatrix A = scaled(K, s);
-  const double sigma = shift_of(r, A);
+  // A = M^-1/2 K M^-1/2 is never formed: the factor scales the entries of
+  // K as it reads them (a scaled copy of the 6e6 entries of 76,800 DOF cost
+  // ~0.27 s, mostly the first touch of its 72 MB).
+  const double sigma = shift_of(r, K, s);
   Modes out;
   out.sigma = sigma;
   const int nev = r.nev;
@@ -1107,7 +1111,7 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     }
   }
   if (f == ShiftFactor::layers) {
-    inv = std::make_unique<LayerBlockInverse>(A, sigma, blk);
+    inv = std::make_unique<LayerBlockInverse>(K, s, sigma, blk);
     out.solver = "block/layers";
   } else {
     inv = std::make_unique<CholmodBlockInverse>(K, m, r.ordering, sigma);
