@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -1138,13 +1139,95 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   std::vector<int> sel;
   bool converged = false;
   int kcur = 0, k = 0, nconv = 0, cycles = 0;
-  double t_solve = 0, t_orth = 0, t_qr = 0, t_rr = 0, t_restart = 0;
-  int reorth = 0;
+  double t_solve = 0, t_orth = 0, t_qr = 0, t_rr = 0, t_restart = 0, t_test = 0, t_vec = 0;
+  int reorth = 0, residual_checks = 0, vector_checks = 0;
   double done_before = 0.0;  // progress estimate at the start of the cycle
+  // Mass-weighted squared norm |M^1/2 v_j|^2 of every basis column, for the
+  // convergence estimate below (one pass over each new block).
+  std::vector<double> vmass(std::size_t(mmax + p), 0.0);
+  auto mass_norms = [&](const double* X, int j0) {
+    for (int q = 0; q < p; ++q) {
+      const double* x = X + std::size_t(q) * n;
+      double a = 0.0;
+      for (int i = 0; i < n; ++i) a += m[i] * x[i] * x[i];
+      vmass[j0 + q] = a;
+    }
+  };
+  mass_norms(V.data(), 0);
+  // Row-major scratch of the residual check: X = M^-1/2 V_res and K X.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Xr, KXr;
+  SparseMatrix Kcompressed;
+  const SparseMatrix* Kc = &K;
+  if (!K.isCompressed()) {
+    Kcompressed = K;
+    Kcompressed.makeCompressed();
+    Kc = &Kcompressed;
+  }
+  // The nev wanted Ritz pairs (indices into theta), ascending in w^2.
+  std::vector<int> order;
+  auto wanted_ascending = [&]() {
+    order.assign(sel.begin(), sel.begin() + nev);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return 1.0 / theta[a] < 1.0 / theta[b]; });
+  };
+  // The Ritz vectors of `order` into out.vectors, phi = M^-1/2 V S; returns
+  // |M^1/2 y| of each (y = V s, unit norm), exactly.
+  bool vectors_allocated = false;
+  auto ritz_vectors = [&]() {
+    const double tv = cpu_now();
+    Eigen::MatrixXd Ssel(k, nev);
+    out.omega2.resize(nev);
+    for (int q = 0; q < nev; ++q) {
+      Ssel.col(q) = S.col(order[q]);
+      out.omega2[q] = sigma + 1.0 / theta[order[q]];
+    }
+    if (!vectors_allocated) {
+      out.vectors.resize(n, nev);
+      advise_huge(out.vectors.data(), std::size_t(n) * nev * sizeof(double));
+      vectors_allocated = true;
+    }
+    gemm('N', 'N', n, nev, k, 1.0, V.data(), n, Ssel.data(), k, 0.0, out.vectors.data(), n);
+    Eigen::VectorXd mu(nev);
+    for (int q = 0; q < nev; ++q) {
+      double* y = out.vectors.col(q).data();
+      double a = 0.0;
+      for (int i = 0; i < n; ++i) {
+        a += m[i] * y[i] * y[i];
+        y[i] *= s[i];
+      }
+      mu[q] = std::sqrt(a);
+    }
+    t_vec += cpu_now() - tv;
+    return mu;
+  };
   // The Krylov-Schur relation (A - sigma I)^-1 V_k = V_k H_k + V_{k+p} H_res
   // holds after every block, so convergence is checked every few blocks
   // (Rayleigh-Ritz of a k x k matrix, ~10 ms) as well as before a restart:
   // the last cycle stops as soon as the last mode has converged.
+  //
+  // Convergence test: the residual the solver returns, estimated from that
+  // relation (docs/theory.md, "Block Lanczos").  For a Ritz pair (theta,
+  // y = V_k s) the shift-inverted residual is r = V_res c, c = H_res s_(last p),
+  // and with w^2 = sigma + 1/theta, phi = M^-1/2 y,
+  //   K phi - w^2 M phi = M^1/2 (A y - w^2 y) = -M^1/2 (A - sigma I) r / theta
+  //                     = -(K X - sigma M X) c / theta,   X = M^-1/2 V_res,
+  //   |K phi| >= |w^2| |M^1/2 y| - |K phi - w^2 M phi|,
+  // so with Z = K X - sigma M X (one sparse product with p columns) and
+  // G = Z^T Z (p x p), every pair's residual |K phi - w^2 M phi| / |K phi|
+  // is at most sqrt(c^T G c) / (|theta| (|w^2| mu - sqrt(c^T G c) / |theta|))
+  // with mu = |M^1/2 y| (exact in exact arithmetic; the returned residuals
+  // differ from it by round-off, ~1e-14).  mu is first estimated from the
+  // mass norms of the basis columns (sum_j s_j^2 |M^1/2 v_j|^2); when every
+  // pair passes, the Ritz vectors are formed, mu is computed from them and
+  // the test repeated: the solve stops only when it holds with the exact mu.
+  // The shift-inverted residual |c| / |theta| only screens the checks: the
+  // product with K is formed once it is <= 1e3 x tolerance for every pair
+  // (the factor between the two was 0.1-300 on the window benchmark).
+  // Computing K phi in floating point leaves a relative residual of about
+  // eps |A| / |w^2|, so a pair with |w^2| < eps |A| / tolerance (|A| by
+  // Gershgorin) cannot meet the test: such numerically zero modes (e.g. the
+  // free motions of a rattler) are converged when the shift-inverted residual
+  // is <= tolerance x |theta|, the test of the other window solvers.
+  double zero_level = -1.0;
   const int check_every = 4 * p;
   int kstart = 0;
   while (true) {
@@ -1174,6 +1257,7 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     t_orth += tq - to;
     orthonormalise(W, n, p, qr, Q, R);
     H.block(k, kcur, p, p) = R;
+    mass_norms(W, k);
     kcur = k;
     t_qr += cpu_now() - tq;
     // estimate: this cycle converges half of what is left
@@ -1190,19 +1274,70 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     for (int i = 0; i < k; ++i) sel[i] = i;
     std::sort(sel.begin(), sel.end(), [&](int a, int b) { return std::abs(theta[a]) > std::abs(theta[b]); });
     const Eigen::MatrixXd Hres = H.block(k, k - p, p, p);
+    wanted_ascending();
+    Eigen::MatrixXd Cres(p, nev);  // c of each wanted pair
+    Eigen::VectorXd rshift(nev);
+    double worst_shift = 0.0;
     nconv = 0;
-    double worst = 0.0;
     for (int q = 0; q < nev; ++q) {
-      const int i = sel[q];
-      const double res = (Hres * S.block(k - p, i, p, 1)).norm();
-      worst = std::max(worst, res / std::abs(theta[i]));
-      if (res <= r.tolerance * std::abs(theta[i])) ++nconv;
+      const int i = order[q];
+      Cres.col(q) = Hres * S.block(k - p, i, p, 1);
+      rshift[q] = Cres.col(q).norm() / std::abs(theta[i]);
+      worst_shift = std::max(worst_shift, rshift[q]);
+      if (rshift[q] <= r.tolerance) ++nconv;  // progress only, until the residual estimate is formed
     }
     t_rr += cpu_now() - tr;
-    if (debug && (full || nconv == nev))
-      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst %.2e; CPU: solve %.2f s, orth %.2f s (%d second passes), qr %.2f s, rr %.2f s, restart %.2f s\n",
-                   cycles + 1, k, nconv, nev, out.operations, worst, t_solve, t_orth, reorth, t_qr, t_rr, t_restart);
-    if (nconv == nev) {
+    double worst = -1.0;  // worst estimated residual |K phi - w^2 M phi| / |K phi|, when formed
+    bool accept = false;
+    if (worst_shift <= 1e3 * r.tolerance) {
+      const double tt = cpu_now();
+      ++residual_checks;
+      if (zero_level < 0.0) zero_level = std::numeric_limits<double>::epsilon() * gershgorin(*Kc, s) / r.tolerance;
+      Xr.resize(n, p);
+      KXr.setZero(n, p);
+      for (int i = 0; i < n; ++i)
+        for (int q = 0; q < p; ++q) Xr(i, q) = s[i] * V(i, k + q);
+      sparse_times_rows(*Kc, Xr.data(), KXr.data(), p);
+      for (int i = 0; i < n; ++i)
+        for (int q = 0; q < p; ++q) KXr(i, q) -= sigma * m[i] * Xr(i, q);
+      const Eigen::MatrixXd G = KXr.transpose() * KXr;
+      Eigen::VectorXd num(nev);
+      for (int q = 0; q < nev; ++q)
+        num[q] = std::sqrt(std::max(0.0, Cres.col(q).dot(G * Cres.col(q)))) / std::abs(theta[order[q]]);
+      auto test = [&](const Eigen::VectorXd& mu) {
+        nconv = 0;
+        worst = 0.0;
+        for (int q = 0; q < nev; ++q) {
+          const double lam = std::abs(sigma + 1.0 / theta[order[q]]);
+          if (lam < zero_level) {  // numerically zero mode: the shift-inverted test
+            nconv += rshift[q] <= r.tolerance;
+            continue;
+          }
+          const double den = lam * mu[q] - num[q];
+          const double est = den > 0.0 ? num[q] / den : 1e300;
+          worst = std::max(worst, est);
+          if (est <= r.tolerance) ++nconv;
+        }
+      };
+      Eigen::VectorXd mu(nev);
+      for (int q = 0; q < nev; ++q) {
+        double a = 0.0;
+        for (int j = 0; j < k; ++j) a += S(j, order[q]) * S(j, order[q]) * vmass[j];
+        mu[q] = std::sqrt(a);
+      }
+      test(mu);
+      t_test += cpu_now() - tt;
+      if (nconv == nev) {
+        ++vector_checks;
+        test(ritz_vectors());
+        accept = nconv == nev;
+      }
+    }
+    if (debug && (full || accept))
+      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst shift-inverted %.2e, residual %.2e; CPU: solve %.2f s, orth %.2f s (%d second passes), qr %.2f s, rr %.2f s, restart %.2f s, test %.2f s (%d), vectors %.2f s (%d)\n",
+                   cycles + 1, k, nconv, nev, out.operations, worst_shift, worst, t_solve, t_orth, reorth, t_qr, t_rr,
+                   t_restart, t_test, residual_checks, t_vec, vector_checks);
+    if (accept) {
       converged = true;
       ++cycles;
       break;
@@ -1223,12 +1358,21 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     }
     constexpr int panel = 2048;
     tmp.resize(panel, nkeep);
+    std::vector<double> kept_mass(nkeep, 0.0);
     for (int r0 = 0; r0 < n; r0 += panel) {
       const int rows = std::min(panel, n - r0);
       gemm('N', 'N', rows, nkeep, k, 1.0, V.data() + r0, n, Sk.data(), k, 0.0, tmp.data(), panel);
       V.block(r0, 0, rows, nkeep) = tmp.topRows(rows);
+      for (int q = 0; q < nkeep; ++q) {
+        const double* x = tmp.col(q).data();
+        double a = 0.0;
+        for (int i = 0; i < rows; ++i) a += m[r0 + i] * x[i] * x[i];
+        kept_mass[q] += a;
+      }
     }
     std::copy_n(V.col(k).data(), std::size_t(n) * p, V.col(nkeep).data());
+    std::copy_n(vmass.begin() + k, p, vmass.begin() + nkeep);
+    std::copy(kept_mass.begin(), kept_mass.end(), vmass.begin());
     const Eigen::MatrixXd coupling = Hres * Sk.bottomRows(p);
     H.setZero();
     H.topLeftCorner(nkeep, nkeep).diagonal() = tk;
@@ -1240,22 +1384,11 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   if (!converged) {
     out.status = ModeStatus::not_converged;
     out.message = not_converged(r, "block", nconv, sigma);
+    // the nev Ritz pairs of the last check, ascending in w^2
+    wanted_ascending();
+    ritz_vectors();
   }
-  // The nev Ritz pairs in ascending w^2, phi = M^-1/2 V S.
-  const double tv = cpu_now();
-  std::vector<int> order(sel.begin(), sel.begin() + nev);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return 1.0 / theta[a] < 1.0 / theta[b]; });
-  Eigen::MatrixXd Ssel(k, nev);
-  out.omega2.resize(nev);
-  for (int q = 0; q < nev; ++q) {
-    Ssel.col(q) = S.col(order[q]);
-    out.omega2[q] = sigma + 1.0 / theta[order[q]];
-  }
-  out.vectors.resize(n, nev);
-  advise_huge(out.vectors.data(), std::size_t(n) * nev * sizeof(double));
-  gemm('N', 'N', n, nev, k, 1.0, V.data(), n, Ssel.data(), k, 0.0, out.vectors.data(), n);
-  out.vectors.array().colwise() *= s.array();
-  if (debug) std::fprintf(stderr, "block solver: vectors %.2f s (CPU), total %.2f s (wall)\n", cpu_now() - tv, since(tf));
+  if (debug) std::fprintf(stderr, "block solver: vectors %.2f s (CPU), total %.2f s (wall)\n", t_vec, since(tf));
   return out;
 }
 

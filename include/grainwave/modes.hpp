@@ -63,8 +63,14 @@ struct ModeRequest {
   /// block: the basis size at which it restarts, 0 -> max(2 nev + 4 block, nev + 8 block).
   /// Larger converges in fewer restarts/steps and costs ncv * ndof * 8 bytes.
   int ncv = 0;
-  /// Convergence of the shift-inverted Ritz values theta = 1/(w^2 - sigma): Ritz residual <= tolerance x
-  /// |theta| of the pair (all window solvers).
+  /// Convergence.  spectra, arpack: Ritz residual of the shift-inverted
+  /// problem (theta = 1/(w^2 - sigma)) <= tolerance x |theta| of the pair.
+  /// block: the residual it returns, |K phi - w^2 M phi| / |K phi| of every
+  /// mode, <= tolerance, estimated from the Krylov relation (docs/theory.md);
+  /// the factor's round-off comes on top (Modes::residual shows it).  The
+  /// default 1e-11 keeps the block solver's residuals below those of the
+  /// spectra route with the same number (2.4e-11 on the 76,800-DOF window
+  /// benchmark, docs/performance.md).
   double tolerance = 1e-11;
   int max_iterations = 1000; ///< restarts (spectra, arpack) or restart cycles (block)
   int block_size = 0;        ///< block solver: vectors per block, 0 -> nev / 12 clamped to 4..16
