@@ -1140,7 +1140,7 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   bool converged = false;
   int kcur = 0, k = 0, nconv = 0, cycles = 0;
   double t_solve = 0, t_orth = 0, t_qr = 0, t_rr = 0, t_restart = 0, t_test = 0, t_vec = 0;
-  int reorth = 0, residual_checks = 0, vector_checks = 0;
+  int reorth = 0, householder = 0, residual_checks = 0, vector_checks = 0;
   double done_before = 0.0;  // progress estimate at the start of the cycle
   // Mass-weighted squared norm |M^1/2 v_j|^2 of every basis column, for the
   // convergence estimate below (one pass over each new block).
@@ -1239,27 +1239,75 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     t_solve += cpu_now() - ts;
     const double to = cpu_now();
     out.operations += p;
-    // Block classical Gram-Schmidt against the whole basis, repeated
-    // (DGKS) when a column lost more than half its norm.
+    // Block classical Gram-Schmidt against the whole basis with the QR of
+    // the block folded in (Cholesky QR on the Pythagorean Gram matrix):
+    // one product [V_k W]^T W gives C = V_k^T W and W^T W, so that
+    // (W - V_k C)^T (W - V_k C) = W^T W - C^T C = R^T R, and
+    // W <- (W - V_k C) R^-1 = W R^-1 - V_k (C R^-1) is the second product.
+    // A Cholesky QR of the result (one pass over the n x p block) restores
+    // orthonormality to round-off.  When a column lost more than half its
+    // norm (cancellation spoils the Pythagorean Gram) or R is far from
+    // well conditioned, the block takes the previous path instead: a second
+    // Gram-Schmidt pass (DGKS) and a Householder QR.
     Eigen::Map<Eigen::MatrixXd> w(W, n, p);
-    const Eigen::VectorXd before = w.colwise().norm().transpose();
-    gemm('T', 'N', k, p, n, 1.0, V.data(), n, W, n, 0.0, C.data(), ldh);
-    gemm('N', 'N', n, p, k, -1.0, V.data(), n, C.data(), ldh, 1.0, W, n);
-    H.block(0, kcur, k, p) = C.topRows(k);
-    const Eigen::VectorXd after = w.colwise().norm().transpose();
-    if ((after.array() < 0.5 * before.array()).any()) {
-      gemm('T', 'N', k, p, n, 1.0, V.data(), n, W, n, 0.0, C2.data(), ldh);
-      gemm('N', 'N', n, p, k, -1.0, V.data(), n, C2.data(), ldh, 1.0, W, n);
-      H.block(0, kcur, k, p) += C2.topRows(k);
-      ++reorth;
+    gemm('T', 'N', k + p, p, n, 1.0, V.data(), n, W, n, 0.0, C.data(), ldh);
+    const Eigen::MatrixXd G0 = C.block(k, 0, p, p);
+    Eigen::MatrixXd G1 = G0;
+    G1.noalias() -= C.topRows(k).transpose() * C.topRows(k);
+    bool lost = false;
+    for (int q = 0; q < p; ++q) lost = lost || !(G1(q, q) >= 0.25 * G0(q, q));
+    bool fused = !lost;
+    Eigen::LLT<Eigen::MatrixXd> llt;
+    if (fused) {
+      llt.compute(0.5 * (G1 + G1.transpose()));
+      R = llt.matrixU();
+      const Eigen::ArrayXd d = R.diagonal().array().abs();
+      fused = llt.info() == Eigen::Success && d.minCoeff() > 1e-4 * d.maxCoeff();
     }
-    const double tq = cpu_now();
-    t_orth += tq - to;
-    orthonormalise(W, n, p, qr, Q, R);
-    H.block(k, kcur, p, p) = R;
-    mass_norms(W, k);
+    H.block(0, kcur, k, p) = C.topRows(k);
+    if (fused) {
+      auto Ru = R.triangularView<Eigen::Upper>();
+      Ru.solveInPlace<Eigen::OnTheRight>(w);
+      C2.topRows(k) = C.topRows(k);
+      Eigen::Block<Eigen::MatrixXd> c2 = C2.topRows(k);
+      Ru.solveInPlace<Eigen::OnTheRight>(c2);
+      gemm('N', 'N', n, p, k, -1.0, V.data(), n, C2.data(), ldh, 1.0, W, n);
+      const double tq = cpu_now();
+      t_orth += tq - to;
+      // Cholesky QR of the result: W = W2 R2, R <- R2 R.
+      Eigen::MatrixXd G2(p, p);
+      gemm('T', 'N', p, p, n, 1.0, W, n, W, n, 0.0, G2.data(), p);
+      llt.compute(G2);
+      if (llt.info() == Eigen::Success) {
+        const Eigen::MatrixXd R2 = llt.matrixU();
+        R2.triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(w);
+        R = (R2 * R).eval();
+        R.triangularView<Eigen::StrictlyLower>().setZero();
+      } else {
+        Eigen::MatrixXd R1 = R;
+        orthonormalise(W, n, p, qr, Q, R);
+        R = (R * R1).eval();
+      }
+      H.block(k, kcur, p, p) = R;
+      mass_norms(W, k);
+      t_qr += cpu_now() - tq;
+    } else {
+      gemm('N', 'N', n, p, k, -1.0, V.data(), n, C.data(), ldh, 1.0, W, n);
+      if (lost) {
+        gemm('T', 'N', k, p, n, 1.0, V.data(), n, W, n, 0.0, C2.data(), ldh);
+        gemm('N', 'N', n, p, k, -1.0, V.data(), n, C2.data(), ldh, 1.0, W, n);
+        H.block(0, kcur, k, p) += C2.topRows(k);
+        ++reorth;
+      }
+      const double tq = cpu_now();
+      t_orth += tq - to;
+      orthonormalise(W, n, p, qr, Q, R);
+      H.block(k, kcur, p, p) = R;
+      mass_norms(W, k);
+      t_qr += cpu_now() - tq;
+      ++householder;
+    }
     kcur = k;
-    t_qr += cpu_now() - tq;
     // estimate: this cycle converges half of what is left
     progress(done_before + 0.5 * (1.0 - done_before) * double(k - kstart) / double(std::max(1, mmax - kstart)));
     const bool full = kcur + p > mmax;
@@ -1334,8 +1382,8 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
       }
     }
     if (debug && (full || accept))
-      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst shift-inverted %.2e, residual %.2e; CPU: solve %.2f s, orth %.2f s (%d second passes), qr %.2f s, rr %.2f s, restart %.2f s, test %.2f s (%d), vectors %.2f s (%d)\n",
-                   cycles + 1, k, nconv, nev, out.operations, worst_shift, worst, t_solve, t_orth, reorth, t_qr, t_rr,
+      std::fprintf(stderr, "block cycle %d: k %d, converged %d/%d, solves %ld, worst shift-inverted %.2e, residual %.2e; CPU: solve %.2f s, orth %.2f s (%d second passes, %d Householder), qr %.2f s, rr %.2f s, restart %.2f s, test %.2f s (%d), vectors %.2f s (%d)\n",
+                   cycles + 1, k, nconv, nev, out.operations, worst_shift, worst, t_solve, t_orth, reorth, householder, t_qr, t_rr,
                    t_restart, t_test, residual_checks, t_vec, vector_checks);
     if (accept) {
       converged = true;
