@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -15,6 +16,7 @@
 #endif
 
 #include "grainwave/h5.hpp"
+#include "grainwave/memory.hpp"
 
 namespace grainwave {
 
@@ -216,6 +218,16 @@ struct Dem::Impl {
   template <NormalModel M, bool Rec, bool Bond>
   void kernel_frictionless(double kick);
   PairOut* aligned_out() { return pout.data(); }
+  std::vector<double> u4_store;
+  const double* pack_u4() {  // rows (u_x, u_y, u_z, 0), 32-byte aligned
+    u4_store.resize(4 * n + 4);
+    double* u4 = u4_store.data();
+    u4 += (4 - (reinterpret_cast<std::uintptr_t>(u4) / sizeof(double)) % 4) % 4;
+    for (std::size_t q = 0; q < n; ++q) {
+      u4[4 * q] = ux[q]; u4[4 * q + 1] = uy[q]; u4[4 * q + 2] = uz[q]; u4[4 * q + 3] = 0.0;
+    }
+    return u4;
+  }
   // layer sums of u_z, u_x, v_z, v_x [n_layers] and the kinetic energy, from
   // the last recorded frictionless evaluation (valid while rec_sums_valid)
   std::vector<double> lsum_uz, lsum_ux, lsum_vz, lsum_vx;
@@ -488,11 +500,12 @@ struct PairPass {
   const double* __restrict rsum;
   const double* __restrict bond;
   const double* __restrict told;
+  const double* __restrict u4;      // rows (u_x, u_y, u_z, 0) per particle, 32-byte aligned [m]
   PairOut* __restrict out;
   double* __restrict now;
   std::size_t begin, end;  // the pairs [begin, end)
   double k;
-  // results
+  // results of the last pass
   double energy = 0.0, changes = 0.0;
 };
 
@@ -552,34 +565,226 @@ __attribute__((always_inline)) inline void pair_pass_body(PairPass& a) {
     Out[4 * c + 3] = dz;
     if constexpr (Rec) e += en;
   }
-  a.energy += e;
-  a.changes += ch;
+  a.energy = e;
+  a.changes = ch;
 }
 
 template <NormalModel M, bool Rec, bool Bond>
 void pair_pass_generic(PairPass& a) {
   pair_pass_body<M, Rec, Bond>(a);
 }
-#if defined(__x86_64__) && !defined(__AVX2__)
-// The same loop compiled for AVX2 (without FMA, so that every operation
-// rounds as in the generic version), chosen at run time.
+#if defined(__x86_64__)
+// The same loop written for AVX2, four pairs at a time, chosen at run time.
+// The displacements are read as one 32-byte row (u_x, u_y, u_z, 0) per
+// particle (a.u4) and transposed in registers, and the pair records are
+// transposed back and stored as whole rows: the compiler's version of the
+// loop above moves every lane through scalar loads and stores.  Every
+// operation is the one of the generic loop, in the same order and without
+// FMA, so the forces are the same to the bit; only the energy is summed in
+// another order.
+// (u_j - u_i, 0) from the rows of particles i and j
+__attribute__((target("avx2"), always_inline)) inline __m256d row_difference(const double* __restrict u4,
+                                                                              std::uint32_t i, std::uint32_t j) {
+  return _mm256_sub_pd(_mm256_load_pd(u4 + 4 * std::size_t(j)), _mm256_load_pd(u4 + 4 * std::size_t(i)));
+}
+
 template <NormalModel M, bool Rec, bool Bond>
 __attribute__((target("avx2"))) void pair_pass_avx2(PairPass& a) {
-  pair_pass_body<M, Rec, Bond>(a);
+  const std::size_t c4 = a.begin + (a.end - a.begin) / 4 * 4;
+  const double* __restrict U4 = a.u4;
+  const std::uint32_t* __restrict PI = a.pi;
+  const std::uint32_t* __restrict PJ = a.pj;
+  const double* __restrict D0x = a.d0x;
+  const double* __restrict D0y = a.d0y;
+  const double* __restrict D0z = a.d0z;
+  const double* __restrict Rs = a.rsum;
+  const double* __restrict Bd = a.bond;
+  const double* __restrict Told = a.told;
+  double* __restrict Out = reinterpret_cast<double*>(a.out);
+  double* __restrict Now = a.now;
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), k = _mm256_set1_pd(a.k);
+  const __m256d ek = _mm256_set1_pd((M == NormalModel::linear ? 0.5 : 0.4) * a.k);
+  __m256d e = zero, ch = zero;
+  for (std::size_t c = a.begin; c < c4; c += 4) {
+    const __m256d u0 = row_difference(U4, PI[c], PJ[c]), u1 = row_difference(U4, PI[c + 1], PJ[c + 1]);
+    const __m256d u2 = row_difference(U4, PI[c + 2], PJ[c + 2]), u3 = row_difference(U4, PI[c + 3], PJ[c + 3]);
+    const __m256d t0 = _mm256_unpacklo_pd(u0, u1), t1 = _mm256_unpackhi_pd(u0, u1);  // (x0 x1 z0 z1), (y0 y1 0 0)
+    const __m256d t2 = _mm256_unpacklo_pd(u2, u3), t3 = _mm256_unpackhi_pd(u2, u3);
+    const __m256d dx = _mm256_add_pd(_mm256_loadu_pd(D0x + c), _mm256_permute2f128_pd(t0, t2, 0x20));
+    const __m256d dy = _mm256_add_pd(_mm256_loadu_pd(D0y + c), _mm256_permute2f128_pd(t1, t3, 0x20));
+    const __m256d dz = _mm256_add_pd(_mm256_loadu_pd(D0z + c), _mm256_permute2f128_pd(t0, t2, 0x31));
+    const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const __m256d r = _mm256_sqrt_pd(r2);
+    const __m256d inv_r = _mm256_div_pd(one, r);
+    const __m256d delta = _mm256_sub_pd(_mm256_loadu_pd(Rs + c), r);
+    __m256d fn, en;
+    if constexpr (Bond) {
+      const __m256d t = _mm256_loadu_pd(Bd + c);
+      fn = _mm256_mul_pd(t, _mm256_mul_pd(k, delta));
+      en = _mm256_mul_pd(t, _mm256_mul_pd(_mm256_mul_pd(ek, delta), delta));
+    } else {
+      const __m256d on = _mm256_cmp_pd(delta, zero, _CMP_GT_OQ);
+      const __m256d t = _mm256_and_pd(on, one), dp = _mm256_and_pd(on, delta);
+      if constexpr (M == NormalModel::linear) {
+        fn = _mm256_mul_pd(k, dp);
+        en = _mm256_mul_pd(_mm256_mul_pd(ek, dp), dp);
+      } else {
+        const __m256d sq = _mm256_sqrt_pd(dp);
+        fn = _mm256_mul_pd(_mm256_mul_pd(k, dp), sq);
+        en = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(ek, dp), dp), sq);
+      }
+      const __m256d dt = _mm256_sub_pd(t, _mm256_loadu_pd(Told + c));
+      ch = _mm256_add_pd(ch, _mm256_mul_pd(dt, dt));
+      _mm256_storeu_pd(Now + c, t);
+    }
+    const __m256d sc = _mm256_mul_pd(fn, inv_r);
+    const __m256d fx = _mm256_mul_pd(sc, dx), fy = _mm256_mul_pd(sc, dy), fz = _mm256_mul_pd(sc, dz);
+    // rows (f_x, f_z, f_y, r_z) of the four pairs
+    const __m256d w0 = _mm256_unpacklo_pd(fx, fz), w1 = _mm256_unpackhi_pd(fx, fz);  // (x0 z0 x2 z2), (x1 z1 x3 z3)
+    const __m256d w2 = _mm256_unpacklo_pd(fy, dz), w3 = _mm256_unpackhi_pd(fy, dz);
+    _mm256_store_pd(Out + 4 * c, _mm256_permute2f128_pd(w0, w2, 0x20));
+    _mm256_store_pd(Out + 4 * c + 4, _mm256_permute2f128_pd(w1, w3, 0x20));
+    _mm256_store_pd(Out + 4 * c + 8, _mm256_permute2f128_pd(w0, w2, 0x31));
+    _mm256_store_pd(Out + 4 * c + 12, _mm256_permute2f128_pd(w1, w3, 0x31));
+    if constexpr (Rec) e = _mm256_add_pd(e, en);
+  }
+  alignas(32) double he[4], hc[4];
+  _mm256_store_pd(he, e);
+  _mm256_store_pd(hc, ch);
+  PairPass tail = a;  // the last 0..3 pairs
+  tail.begin = c4;
+  pair_pass_body<M, Rec, Bond>(tail);
+  a.energy = tail.energy + ((he[0] + he[1]) + (he[2] + he[3]));
+  a.changes = tail.changes + ((hc[0] + hc[1]) + (hc[2] + hc[3]));
 }
 #define GRAINWAVE_DEM_AVX2_DISPATCH 1
 #endif
 
+std::atomic<bool> simd_allowed{true};
+
+bool use_avx2() {
+#ifdef GRAINWAVE_DEM_AVX2_DISPATCH
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2 && simd_allowed.load(std::memory_order_relaxed);
+#else
+  return false;
+#endif
+}
+
 template <NormalModel M, bool Rec, bool Bond>
 void pair_pass(PairPass& a) {
 #ifdef GRAINWAVE_DEM_AVX2_DISPATCH
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return pair_pass_avx2<M, Rec, Bond>(a);
+  if (use_avx2()) return pair_pass_avx2<M, Rec, Bond>(a);
 #endif
   pair_pass_generic<M, Rec, Bond>(a);
 }
 
+// Pass 2 over the particles [q0, q1): the force on q is the sum of the pair
+// records with j = q minus those with i = q; with Rec also twice the
+// virials, the sums of (f_x r_z, f_z r_z); kick != 0 applies the second half
+// kick v += F/m kick.
+struct ParticlePass {
+  const std::uint32_t* __restrict is;  // pairs [is[q], is[q+1]) have i = q
+  const std::uint32_t* __restrict js;  // pairs jl[js[q] .. js[q+1]) have j = q
+  const std::uint32_t* __restrict jl;
+  const PairOut* __restrict out;
+  double* __restrict fx;
+  double* __restrict fy;
+  double* __restrict fz;
+  double* __restrict vx;
+  double* __restrict vy;
+  double* __restrict vz;
+  const double* __restrict inv_m;
+  double* __restrict vir_zz;
+  double* __restrict vir_xz;
+  std::size_t q0, q1;
+  double kick;
+};
+
+template <bool Rec>
+__attribute__((always_inline)) inline void finish_particle(const ParticlePass& a, std::size_t q, double gx, double gy,
+                                                           double gz, double vxz, double vzz) {
+  a.fx[q] = gx; a.fy[q] = gy; a.fz[q] = gz;
+  if (a.kick != 0.0) {  // the second half kick of the step
+    a.vx[q] += gx * a.inv_m[q] * a.kick;
+    a.vy[q] += gy * a.inv_m[q] * a.kick;
+    a.vz[q] += gz * a.inv_m[q] * a.kick;
+  }
+  if constexpr (Rec) {
+    a.vir_zz[q] = 0.5 * vzz;
+    a.vir_xz[q] = 0.5 * vxz;
+  }
+}
+
+template <bool Rec>
+void particle_pass_generic(const ParticlePass& a) {
+  const std::uint32_t* __restrict IS = a.is;
+  const std::uint32_t* __restrict JS = a.js;
+  const std::uint32_t* __restrict JL = a.jl;
+  const PairOut* __restrict PO = a.out;
+  for (std::size_t q = a.q0; q < a.q1; ++q) {
+    // (f_x, f_z) and (f_y, r_z) summed over the pairs with j = q and with i = q;
+    // vir = sum of (f_x r_z, f_z r_z) over both, 2 x the virials
+    v2d jxz = {0.0, 0.0}, jy = {0.0, 0.0}, ixz = {0.0, 0.0}, iy = {0.0, 0.0}, vj = {0.0, 0.0}, vi = {0.0, 0.0};
+    for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
+      const std::uint32_t c = JL[k];
+      const v2d f = PO[c].fxz, b = PO[c].fy_rz;
+      jxz += f;
+      jy += b;
+      if constexpr (Rec) vj += f * __builtin_shuffle(b, kHigh);
+    }
+    for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
+      const v2d f = PO[c].fxz, b = PO[c].fy_rz;
+      ixz += f;
+      iy += b;
+      if constexpr (Rec) vi += f * __builtin_shuffle(b, kHigh);
+    }
+    const v2d vir = vj + vi;
+    finish_particle<Rec>(a, q, jxz[0] - ixz[0], jy[0] - iy[0], jxz[1] - ixz[1], vir[0], vir[1]);
+  }
+}
+
+#if defined(__x86_64__)
+// The same sums with one 32-byte record (f_x, f_z, f_y, r_z) per load; the
+// same additions in the same order, so the same results to the bit.
+template <bool Rec>
+__attribute__((target("avx2"))) void particle_pass_avx2(const ParticlePass& a) {
+  const std::uint32_t* __restrict IS = a.is;
+  const std::uint32_t* __restrict JS = a.js;
+  const std::uint32_t* __restrict JL = a.jl;
+  const double* __restrict PO = reinterpret_cast<const double*>(a.out);
+  for (std::size_t q = a.q0; q < a.q1; ++q) {
+    __m256d J = _mm256_setzero_pd(), I = _mm256_setzero_pd(), VJ = _mm256_setzero_pd(), VI = _mm256_setzero_pd();
+    for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
+      const __m256d r = _mm256_load_pd(PO + 4 * std::size_t(JL[k]));
+      J = _mm256_add_pd(J, r);
+      if constexpr (Rec) VJ = _mm256_add_pd(VJ, _mm256_mul_pd(r, _mm256_permute4x64_pd(r, 0xFF)));
+    }
+    for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
+      const __m256d r = _mm256_load_pd(PO + 4 * std::size_t(c));
+      I = _mm256_add_pd(I, r);
+      if constexpr (Rec) VI = _mm256_add_pd(VI, _mm256_mul_pd(r, _mm256_permute4x64_pd(r, 0xFF)));
+    }
+    alignas(32) double g[4], v[4];
+    _mm256_store_pd(g, _mm256_sub_pd(J, I));
+    if constexpr (Rec) _mm256_store_pd(v, _mm256_add_pd(VJ, VI));
+    finish_particle<Rec>(a, q, g[0], g[2], g[1], Rec ? v[0] : 0.0, Rec ? v[1] : 0.0);
+  }
+}
+#endif
+
+template <bool Rec>
+void particle_pass(const ParticlePass& a) {
+#ifdef GRAINWAVE_DEM_AVX2_DISPATCH
+  if (use_avx2()) return particle_pass_avx2<Rec>(a);
+#endif
+  particle_pass_generic<Rec>(a);
+}
+
 }  // namespace
+
+bool set_dem_simd(bool allowed) { return simd_allowed.exchange(allowed); }
+bool dem_simd_active() { return use_avx2(); }
 
 template <NormalModel M, bool Rec, bool Bond>
 void Dem::Impl::kernel_frictionless(double kick) {
@@ -589,12 +794,12 @@ void Dem::Impl::kernel_frictionless(double kick) {
     told_valid = true;
   }
   PairPass a{pi.data(), pj.data(), ux.data(), uy.data(), uz.data(), d0x.data(), d0y.data(), d0z.data(),
-             rsum.data(), bond.data(), told_d.data(), aligned_out(), now_d.data(), 0, 0,
+             rsum.data(), bond.data(), told_d.data(), pack_u4(), aligned_out(), now_d.data(), 0, 0,
              M == NormalModel::linear ? law.k : law.k_hertz};
+  double energy_sum = 0.0, changes = 0.0;
   const std::uint32_t* __restrict IS = istart.data();
   const std::uint32_t* __restrict JS = jstart.data();
   const std::uint32_t* __restrict JL = jlist.data();
-  const PairOut* __restrict PO = a.out;
   double* __restrict Fx = fx.data();
   double* __restrict Fy = fy.data();
   double* __restrict Fz = fz.data();
@@ -617,40 +822,13 @@ void Dem::Impl::kernel_frictionless(double kick) {
     a.begin = IS[q0];
     a.end = IS[q1];
     pair_pass<M, Rec, Bond>(a);
+    energy_sum += a.energy;
+    changes += a.changes;
     // Pass 2: forces (and virials) per particle.
-    for (std::size_t q = q0; q < q1; ++q) {
-      // (f_x, f_z) and (f_y, r_z) summed over the pairs with j = q and with i = q;
-      // vir = sum of (f_x r_z, f_z r_z) over both, 2 x the virials
-      v2d jxz = {0.0, 0.0}, jy = {0.0, 0.0}, ixz = {0.0, 0.0}, iy = {0.0, 0.0}, vir = {0.0, 0.0};
-      for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
-        const std::uint32_t c = JL[k];
-        const v2d a = PO[c].fxz, b = PO[c].fy_rz;
-        jxz += a;
-        jy += b;
-        if constexpr (Rec) vir += a * __builtin_shuffle(b, kHigh);
-      }
-      for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
-        const v2d a = PO[c].fxz, b = PO[c].fy_rz;
-        ixz += a;
-        iy += b;
-        if constexpr (Rec) vir += a * __builtin_shuffle(b, kHigh);
-      }
-      const double gx = jxz[0] - ixz[0], gy = jy[0] - iy[0], gz = jxz[1] - ixz[1];
-      const double vxz = vir[0], vzz = vir[1];
-      Fx[q] = gx; Fy[q] = gy; Fz[q] = gz;
-      if (kick != 0.0) {  // the second half kick of the step
-        Vx[q] += gx * IM[q] * kick;
-        Vy[q] += gy * IM[q] * kick;
-        Vz[q] += gz * IM[q] * kick;
-      }
-      if constexpr (Rec) {
-        VirZ[q] = 0.5 * vzz;
-        VirX[q] = 0.5 * vxz;
-      }
-    }
+    particle_pass<Rec>(ParticlePass{IS, JS, JL, a.out, Fx, Fy, Fz, Vx, Vy, Vz, IM, VirZ, VirX, q0, q1, kick});
   }
   if constexpr (Rec) record_sums();
-  if (!Bond && a.changes > 0.0) {
+  if (!Bond && changes > 0.0) {
     // some pair opened or closed: the flags and counters, pair by pair
     for (std::size_t c = 0; c < m; ++c) {
       const std::uint8_t now = now_d[c] > 0.5, before = touch[c];
@@ -662,7 +840,7 @@ void Dem::Impl::kernel_frictionless(double kick) {
     std::swap(now_d, told_d);
   }
   if constexpr (Rec) {
-    energy = a.energy;
+    energy = energy_sum;
     sliding = 0;
     if (want_totals) {
       // totals of the contacts (dem_forces), from the pair forces: |f^(j)| = f_n (bonded: |f_n|)
@@ -1103,8 +1281,8 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   Dem dem(packing, law, res.dt, o.skin, o.reference_forces, contacts ? contacts : nullptr);
   if (!o.unilateral) dem.bond_contacts();
   Dem::Impl& s = *dem.impl_;
-  res.sigma_zz_static = s.szz;
-  res.sigma_xz_static = s.sxz;
+  res.sigma_zz_static.assign(s.szz.begin(), s.szz.end());
+  res.sigma_xz_static.assign(s.sxz.begin(), s.sxz.end());
   res.contacts_initial = dem.touching();
 
   const Vec3 dir = src.polarisation == Polarisation::P ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
@@ -1231,7 +1409,9 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
 
   if (o.record) {
     const std::size_t ns = std::size_t(std::floor(o.duration / o.record_interval + 1e-9)) + 1;
-    for (auto* a : {&res.sigma_zz, &res.sigma_xz, &res.u_z, &res.u_x, &res.v_z, &res.v_x}) a->reserve(ns * L);
+    for (auto* a : {&res.sigma_zz, &res.sigma_xz, &res.u_z, &res.u_x, &res.v_z, &res.v_x}) {
+      a->reserve(ns * L);
+    }
     for (auto* a : {&res.time, &res.kinetic, &res.potential, &res.source_work}) a->reserve(ns);
   }
   const auto start = std::chrono::steady_clock::now();

@@ -42,7 +42,7 @@ void write_string_attribute(hid_t obj, const std::string& key, const std::string
 }
 
 template <class T>
-void write_dataset(hid_t file, const std::string& path, const std::string& name, const std::vector<T>& data,
+void write_dataset(hid_t file, const std::string& path, const std::string& name, std::span<const T> data,
                    const std::vector<std::size_t>& shape, const std::string& unit, hid_t type) {
   std::size_t count = 1;
   for (auto s : shape) count *= s;
@@ -133,18 +133,18 @@ H5File::~H5File() {
   if (writing_ && !tmp_path_.empty()) std::remove(tmp_path_.c_str());  // never committed
 }
 
-void H5File::write(const std::string& name, const std::vector<double>& data, const std::vector<std::size_t>& shape,
+void H5File::write(const std::string& name, std::span<const double> data, const std::vector<std::size_t>& shape,
                    const std::string& unit) {
   write_dataset(hid_t(id_), path_, name, data, shape, unit, H5T_NATIVE_DOUBLE);
 }
 
-void H5File::write(const std::string& name, const std::vector<std::int64_t>& data,
+void H5File::write(const std::string& name, std::span<const std::int64_t> data,
                    const std::vector<std::size_t>& shape, const std::string& unit) {
   write_dataset(hid_t(id_), path_, name, data, shape, unit, H5T_NATIVE_INT64);
 }
 
 void H5File::write_scalar(const std::string& name, double value, const std::string& unit) {
-  write_dataset(hid_t(id_), path_, name, std::vector<double>{value}, {}, unit, H5T_NATIVE_DOUBLE);
+  write_dataset(hid_t(id_), path_, name, std::span<const double>(&value, 1), {}, unit, H5T_NATIVE_DOUBLE);
 }
 
 void H5File::set_attribute(const std::string& key, const std::string& value, const std::string& object) {

@@ -102,7 +102,7 @@ ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, cons
   return out;
 }
 
-double relative_l2_difference(const std::vector<double>& a, const std::vector<double>& b, std::size_t n_samples,
+double relative_l2_difference(std::span<const double> a, std::span<const double> b, std::size_t n_samples,
                               int n_layers, int layer, double b_static) {
   double num = 0.0, den = 0.0;
   for (std::size_t s = 0; s < n_samples; ++s) {

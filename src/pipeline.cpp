@@ -110,21 +110,25 @@ PulseResult read_pulse_h5(const std::string& path) {
   H5File f = H5File::open(path);
   PulseResult r;
   std::vector<std::size_t> shape;
-  r.sigma_zz = f.read_doubles("sigma_zz", &shape);
+  auto read = [&f](PulseResult::Samples& dst, const char* name, std::vector<std::size_t>* shp = nullptr) {
+    const std::vector<double> v = f.read_doubles(name, shp);
+    dst.assign(v.begin(), v.end());
+  };
+  read(r.sigma_zz, "sigma_zz", &shape);
   if (shape.size() != 2) throw std::runtime_error(path + ": sigma_zz must be [n_samples][n_layers]");
   r.n_samples = shape[0];
   r.n_layers = int(shape[1]);
-  r.time = f.read_doubles("time");
-  r.sigma_xz = f.read_doubles("sigma_xz");
-  r.u_z = f.read_doubles("u_z");
-  r.u_x = f.read_doubles("u_x");
-  r.v_z = f.read_doubles("v_z");
-  r.v_x = f.read_doubles("v_x");
-  r.sigma_zz_static = f.read_doubles("sigma_zz_static");
-  r.sigma_xz_static = f.read_doubles("sigma_xz_static");
-  r.kinetic = f.read_doubles("kinetic");
-  r.potential = f.read_doubles("potential");
-  r.source_work = f.read_doubles("source_work");
+  read(r.time, "time");
+  read(r.sigma_xz, "sigma_xz");
+  read(r.u_z, "u_z");
+  read(r.u_x, "u_x");
+  read(r.v_z, "v_z");
+  read(r.v_x, "v_x");
+  read(r.sigma_zz_static, "sigma_zz_static");
+  read(r.sigma_xz_static, "sigma_xz_static");
+  read(r.kinetic, "kinetic");
+  read(r.potential, "potential");
+  read(r.source_work, "source_work");
   r.opened = f.read_ints("opened");
   r.closed = f.read_ints("closed");
   r.dt = f.read_scalar("dt");
@@ -266,7 +270,7 @@ PulseResult average_pulses(const std::vector<PulseResult>& runs) {
                                std::to_string(r.n_samples) + " samples of " + std::to_string(r.n_layers) +
                                " layers, the first " + std::to_string(a.n_samples) + " of " +
                                std::to_string(a.n_layers) + ": an ensemble needs the same duration and lattice");
-    auto add = [](std::vector<double>& acc, const std::vector<double>& v) {
+    auto add = [](PulseResult::Samples& acc, const PulseResult::Samples& v) {
       for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += v[k];
     };
     for (auto m : {&PulseResult::sigma_zz, &PulseResult::sigma_xz, &PulseResult::u_z, &PulseResult::u_x,

@@ -54,12 +54,14 @@ LayerSignal layer_signal(const PulseResult& r, Quantity q) {
   s.interval = r.record_interval;
   s.layer_spacing = r.layer_spacing;
   switch (q) {
-    case Quantity::sigma_zz: s.values = r.sigma_zz; s.static_value = r.sigma_zz_static; break;
-    case Quantity::sigma_xz: s.values = r.sigma_xz; s.static_value = r.sigma_xz_static; break;
-    case Quantity::u_z: s.values = r.u_z; break;
-    case Quantity::u_x: s.values = r.u_x; break;
-    case Quantity::v_z: s.values = r.v_z; break;
-    case Quantity::v_x: s.values = r.v_x; break;
+    case Quantity::sigma_zz: s.values.assign(r.sigma_zz.begin(), r.sigma_zz.end());
+      s.static_value.assign(r.sigma_zz_static.begin(), r.sigma_zz_static.end()); break;
+    case Quantity::sigma_xz: s.values.assign(r.sigma_xz.begin(), r.sigma_xz.end());
+      s.static_value.assign(r.sigma_xz_static.begin(), r.sigma_xz_static.end()); break;
+    case Quantity::u_z: s.values.assign(r.u_z.begin(), r.u_z.end()); break;
+    case Quantity::u_x: s.values.assign(r.u_x.begin(), r.u_x.end()); break;
+    case Quantity::v_z: s.values.assign(r.v_z.begin(), r.v_z.end()); break;
+    case Quantity::v_x: s.values.assign(r.v_x.begin(), r.v_x.end()); break;
   }
   return s;
 }

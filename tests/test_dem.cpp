@@ -3,6 +3,7 @@
 // monodisperse crystal (PHYSICS.md section 4).
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -465,7 +466,7 @@ TEST_CASE("pulse result written to HDF5 with shapes and units", "[unit][dem]") {
     REQUIRE(shape.size() == 2);
     CHECK(shape[0] == r.n_samples);
     CHECK(shape[1] == std::size_t(r.n_layers));
-    CHECK(szz == r.sigma_zz);
+    CHECK(std::ranges::equal(szz, r.sigma_zz));
     CHECK(f.unit("sigma_zz") == "Pa");
     CHECK(f.read_scalar("dt") == r.dt);
     CHECK(f.read_string_attribute("case") == "unit test");
@@ -529,6 +530,49 @@ TEST_CASE("integrator with the specialised loop follows the reference loop", "[u
   CHECK(dw <= 1e-9 * wmax);
   CHECK(fast.potential_energy() == Approx(ref.potential_energy()).epsilon(1e-9));
   for (int l = 0; l < p.nz + 2; ++l) CHECK(fast.sigma_zz()[l] == Approx(ref.sigma_zz()[l]).epsilon(1e-9).margin(1e-6));
+}
+
+TEST_CASE("the AVX2 and the generic frictionless loops record the same signals to the bit", "[unit][dem]") {
+  // A packing out of equilibrium (contacts open and close every few steps)
+  // with the linear and Hertz laws, and bonded contacts: every recorded array
+  // but the potential energy (summed in another order) must be identical.
+  if (!dem_simd_active()) WARN("this CPU runs the generic loops only: the comparison is generic against generic");
+  struct Run {
+    NormalModel model;
+    bool unilateral;
+  };
+  for (const Run run : {Run{NormalModel::linear, true}, Run{NormalModel::hertz, true}, Run{NormalModel::linear, false}}) {
+    const Packing p = disordered(23, 8);
+    ContactLaw law;
+    law.normal = run.model;
+    PulseOptions o;
+    o.duration = 1e-4;
+    o.record_interval = 1e-6;
+    o.unilateral = run.unilateral;
+    o.check_stability = false;  // the packing is not relaxed: its w_max bound is not the point here
+    o.energy_tolerance = 1e9;   // nor its energy balance
+    PulseResult r[2];
+    for (int simd : {0, 1}) {
+      const bool before = set_dem_simd(simd == 1);
+      r[simd] = run_pulse(p, law, o);
+      set_dem_simd(before);
+    }
+    INFO("model " << int(run.model) << ", unilateral " << run.unilateral << ": " << r[1].clapping_contacts
+                  << " clapping contacts");
+    REQUIRE(r[0].n_samples == r[1].n_samples);
+    if (run.unilateral) CHECK(r[1].clapping_contacts > 0);
+    CHECK(r[0].sigma_zz == r[1].sigma_zz);
+    CHECK(r[0].sigma_xz == r[1].sigma_xz);
+    CHECK(r[0].u_z == r[1].u_z);
+    CHECK(r[0].u_x == r[1].u_x);
+    CHECK(r[0].v_z == r[1].v_z);
+    CHECK(r[0].v_x == r[1].v_x);
+    CHECK(r[0].kinetic == r[1].kinetic);
+    CHECK(r[0].opened == r[1].opened);
+    CHECK(r[0].closed == r[1].closed);
+    for (std::size_t s = 0; s < r[0].n_samples; ++s)
+      CHECK(r[0].potential[s] == Approx(r[1].potential[s]).epsilon(1e-13));
+  }
 }
 
 TEST_CASE("clapping contacts in a relaxed polydisperse packing", "[physics][dem]") {

@@ -22,16 +22,21 @@
 // - Frictionless (the paper's runs): two passes without write conflicts, over
 //   blocks of 64 particles so that the pair results are still in cache.
 //   Pass 1, over the pairs (i, j) with i in the block: separation, overlap,
-//   normal force, stored per pair as (f_x, f_z | f_y, r_z) with no store to a
-//   particle, so the loop vectorises (compiled twice, x86-64 baseline and
-//   AVX2 without FMA, the latter chosen at run time; the pair results are the
-//   same bit for bit).  Pass 2, over the particles of the
-//   block: the force is the sum over the pairs with j = p (a list per
-//   particle) minus the sum over those with i = p (a contiguous run, pairs
-//   being sorted by i); the virials of the layer stress and the second half
-//   kick are formed there.  Touching flags are kept as 0.0/1.0 per pair; only
-//   an evaluation in which some pair opened or closed updates the counters
-//   pair by pair.
+//   normal force, stored per pair as one 32-byte record (f_x, f_z, f_y, r_z)
+//   with no store to a particle.  Pass 2, over the particles of the block:
+//   the force is the sum over the pairs with j = p (a list per particle)
+//   minus the sum over those with i = p (a contiguous run, pairs being sorted
+//   by i); the virials of the layer stress and the second half kick are
+//   formed there.  Both passes exist twice: a generic loop (x86-64 baseline,
+//   vectorised by the compiler) and an AVX2 version chosen at run time, which
+//   handles four pairs at a time with the displacements read as one row
+//   (u_x, u_y, u_z, 0) per particle and the records transposed in registers,
+//   and one whole record per load in pass 2.  Both do the same floating-point
+//   operations in the same order without FMA, so forces, velocities and the
+//   recorded signals are the same bit for bit (only the potential energy is
+//   summed in another order); set_dem_simd(false) selects the generic loops.
+//   Touching flags are kept as 0.0/1.0 per pair; only an evaluation in which
+//   some pair opened or closed updates the counters pair by pair.
 // - Tangential springs: one loop over the pairs with the inline ContactLaw
 //   kernels (normal_response, tangential_response, rotate_spring), the force
 //   on particle i summed over its pairs in registers.
@@ -93,6 +98,7 @@
 #include <vector>
 
 #include "grainwave/contacts.hpp"
+#include "grainwave/memory.hpp"
 #include "grainwave/polarisation.hpp"
 
 namespace grainwave {
@@ -155,19 +161,22 @@ struct PulseOptions {
 /// Recorded signals.  Row-major arrays: [n_samples][n_layers] means
 /// value(s, l) = array[s * n_layers + l].
 struct PulseResult {
+  /// Recorded arrays: std::vector on huge pages (see memory.hpp), so that
+  /// filling the ~15 MB of a long run does not cost a page fault per 4 KB.
+  using Samples = HugeVector<double>;
   std::size_t n_samples = 0;
   int n_layers = 0;                  ///< nz + 2
   double record_interval = 0.0;      ///< [s]
   double layer_spacing = 0.0;        ///< h [m]
-  std::vector<double> time;          ///< sample times s * interval [s], [n_samples]
-  std::vector<double> sigma_zz;      ///< layer stress [Pa], compression > 0, [n_samples][n_layers]
-  std::vector<double> sigma_xz;      ///< [Pa], [n_samples][n_layers]
-  std::vector<double> u_z, u_x;      ///< mean displacement of the layer [m], [n_samples][n_layers]
-  std::vector<double> v_z, v_x;      ///< mean velocity of the layer [m/s], [n_samples][n_layers]
-  std::vector<double> sigma_zz_static, sigma_xz_static;  ///< stress before the source acts [Pa], [n_layers]
-  std::vector<double> kinetic;       ///< translational + rotational kinetic energy of mobile particles [J], [n_samples]
-  std::vector<double> potential;     ///< elastic energy of all contacts [J], [n_samples]
-  std::vector<double> source_work;   ///< work done by the driven wall since t = 0 [J], [n_samples]
+  Samples time;  ///< sample times s * interval [s], [n_samples]
+  Samples sigma_zz;  ///< layer stress [Pa], compression > 0, [n_samples][n_layers]
+  Samples sigma_xz;  ///< [Pa], [n_samples][n_layers]
+  Samples u_z, u_x;  ///< mean displacement of the layer [m], [n_samples][n_layers]
+  Samples v_z, v_x;  ///< mean velocity of the layer [m/s], [n_samples][n_layers]
+  Samples sigma_zz_static, sigma_xz_static;  ///< stress before the source acts [Pa], [n_layers]
+  Samples kinetic;  ///< translational + rotational kinetic energy of mobile particles [J], [n_samples]
+  Samples potential;  ///< elastic energy of all contacts [J], [n_samples]
+  Samples source_work;  ///< work done by the driven wall since t = 0 [J], [n_samples]
   std::vector<std::int64_t> opened;  ///< contacts that opened since the previous sample, [n_samples]
   std::vector<std::int64_t> closed;  ///< contacts that closed since the previous sample, [n_samples]
   std::int64_t clapping_contacts = 0;  ///< distinct pairs that opened or closed at least once
@@ -188,7 +197,7 @@ struct PulseResult {
   std::string message;
   double seconds = 0.0;         ///< wall time of the integration
 
-  double at(const std::vector<double>& a, std::size_t s, int l) const { return a[s * n_layers + l]; }
+  double at(const Samples& a, std::size_t s, int l) const { return a[s * n_layers + l]; }
 };
 
 /// Run the source on a copy of the packing (the packing should be in static
@@ -224,6 +233,13 @@ void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, 
 
 /// The integrator on its own (run_pulse uses it).  Holds a copy of the
 /// packing; positions, velocities and springs live in arrays inside.
+/// Allow (default) or forbid the AVX2 versions of the frictionless force
+/// loops (see above); returns the previous setting.  For tests and
+/// benchmarks: the results are the same either way.
+bool set_dem_simd(bool allowed);
+/// True when the AVX2 loops run (allowed and supported by this CPU).
+bool dem_simd_active();
+
 class Dem {
  public:
   /// dt [s] > 0.  Builds the contact list (skin [m]) and the initial forces

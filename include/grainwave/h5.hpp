@@ -4,6 +4,7 @@
 // writes to PATH.tmp-XXXX and commit() renames it to PATH; a file never
 // committed is removed by the destructor, so nothing half-written remains.
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -22,9 +23,9 @@ class H5File {
 
   /// Row-major dataset with the given shape (product == data.size()); groups
   /// in `name` ("a/b/c") are created as needed.
-  void write(const std::string& name, const std::vector<double>& data, const std::vector<std::size_t>& shape,
+  void write(const std::string& name, std::span<const double> data, const std::vector<std::size_t>& shape,
              const std::string& unit);
-  void write(const std::string& name, const std::vector<std::int64_t>& data, const std::vector<std::size_t>& shape,
+  void write(const std::string& name, std::span<const std::int64_t> data, const std::vector<std::size_t>& shape,
              const std::string& unit = "1");
   void write_scalar(const std::string& name, double value, const std::string& unit);
   /// String attribute on the root group (or on an existing object `object`).

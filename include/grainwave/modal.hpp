@@ -14,6 +14,7 @@
 //   df = -k_n (n.du) n + (f_n / r) P du   (the force on j, to first order).
 // Frictionless contacts (3 DOFs per particle) only: with tangential springs
 // the response needs the rotations and the spring forces in J.
+#include <span>
 #include <vector>
 
 #include "grainwave/dem.hpp"
@@ -42,7 +43,7 @@ ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, cons
 
 /// Relative L2 difference of one layer's signal, static value removed:
 /// |a - b| / |b - b_static| over the samples both have ([n_samples][n_layers] arrays).
-double relative_l2_difference(const std::vector<double>& a, const std::vector<double>& b, std::size_t n_samples,
+double relative_l2_difference(std::span<const double> a, std::span<const double> b, std::size_t n_samples,
                               int n_layers, int layer, double b_static);
 
 }  // namespace grainwave

@@ -1,0 +1,42 @@
+#pragma once
+#include <cstddef>
+#include <new>
+#include <vector>
+
+namespace grainwave {
+
+/// Ask the kernel to back the 2 MB-aligned interior of [p, p + bytes) with
+/// transparent huge pages, before it is first written.  On a virtual machine
+/// the first touch of a 4 KB page can cost ~10-20 us, so filling a large
+/// result array page by page can cost more than computing it; with huge pages
+/// it costs one fault per 2 MB.  A hint only: without THP support it does
+/// nothing.
+void advise_huge(void* p, std::size_t bytes);
+
+/// Storage of at least `bytes`, 2 MB-aligned and advised for huge pages when
+/// bytes >= 1 MB, else plain operator new.  Free with release_huge(p, bytes).
+void* allocate_huge(std::size_t bytes);
+void release_huge(void* p, std::size_t bytes) noexcept;
+
+/// std::allocator for large arrays that are filled once (recorded signals):
+/// huge-page backed from 1 MB up (see allocate_huge).
+template <class T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() noexcept = default;
+  template <class U>
+  HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(allocate_huge(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept { release_huge(p, n * sizeof(T)); }
+  template <class U>
+  bool operator==(const HugePageAllocator<U>&) const noexcept { return true; }
+};
+
+/// A std::vector on HugePageAllocator.
+template <class T>
+using HugeVector = std::vector<T, HugePageAllocator<T>>;
+
+}  // namespace grainwave
