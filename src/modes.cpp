@@ -829,8 +829,61 @@ void zt_times_s(const double* Zt, const double* P, int b, int p, double* Yt) {
   if (avx512 && p == 16) return zt_times_s_avx512<2>(Zt, P, b, Yt);
   zt_times_packed(Zt, P, b, p, Yt);
 }
+
+/// sparse_gather and sparse_scatter of the solves (len = ldx = ldy = p = 8
+/// or 16 right-hand sides, each DOF's p values one or two registers): the
+/// generic loops over a run-time length of 8 cost ~0.5 s of the 76,800-DOF
+/// window solve.  Same operations in the same order.
+template <int Q>
+__attribute__((target("avx512f"))) void sparse_gather_avx512(const LocalSparse& B, const double* X, double* Y,
+                                                             double alpha) {
+  constexpr int p = 8 * Q;
+  for (int c = 0; c < B.cols; ++c) {
+    __m512d y[Q];
+    for (int q = 0; q < Q; ++q) y[q] = _mm512_loadu_pd(Y + std::size_t(c) * p + 8 * q);
+    for (int k = B.ptr[c]; k < B.ptr[c + 1]; ++k) {
+      const __m512d v = _mm512_set1_pd(alpha * B.val[k]);
+      const double* x = X + std::size_t(B.idx[k]) * p;
+      for (int q = 0; q < Q; ++q) y[q] = _mm512_fmadd_pd(v, _mm512_loadu_pd(x + 8 * q), y[q]);
+    }
+    for (int q = 0; q < Q; ++q) _mm512_storeu_pd(Y + std::size_t(c) * p + 8 * q, y[q]);
+  }
+}
+template <int Q>
+__attribute__((target("avx512f"))) void sparse_scatter_avx512(const LocalSparse& B, const double* X, double* Y,
+                                                              double alpha) {
+  constexpr int p = 8 * Q;
+  for (int c = 0; c < B.cols; ++c) {
+    __m512d x[Q];
+    for (int q = 0; q < Q; ++q) x[q] = _mm512_loadu_pd(X + std::size_t(c) * p + 8 * q);
+    for (int k = B.ptr[c]; k < B.ptr[c + 1]; ++k) {
+      const __m512d v = _mm512_set1_pd(alpha * B.val[k]);
+      double* y = Y + std::size_t(B.idx[k]) * p;
+      for (int q = 0; q < Q; ++q) _mm512_storeu_pd(y + 8 * q, _mm512_fmadd_pd(v, x[q], _mm512_loadu_pd(y + 8 * q)));
+    }
+  }
+}
+/// Y(:, c) += alpha sum_k B(r_k, c) X(:, r_k) and Y(:, r_k) += alpha B(r_k, c) X(:, c) for p-row X, Y.
+void solve_gather(const LocalSparse& B, const double* X, double* Y, int p, double alpha) {
+  static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
+  if (avx512 && p == 8) return sparse_gather_avx512<1>(B, X, Y, alpha);
+  if (avx512 && p == 16) return sparse_gather_avx512<2>(B, X, Y, alpha);
+  sparse_gather(B, X, p, Y, p, p, alpha);
+}
+void solve_scatter(const LocalSparse& B, const double* X, double* Y, int p, double alpha) {
+  static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
+  if (avx512 && p == 8) return sparse_scatter_avx512<1>(B, X, Y, alpha);
+  if (avx512 && p == 16) return sparse_scatter_avx512<2>(B, X, Y, alpha);
+  sparse_scatter(B, X, p, Y, p, p, alpha);
+}
 #else
 void zt_times_s(const double* Zt, const double* P, int b, int p, double* Yt) { zt_times_packed(Zt, P, b, p, Yt); }
+void solve_gather(const LocalSparse& B, const double* X, double* Y, int p, double alpha) {
+  sparse_gather(B, X, p, Y, p, p, alpha);
+}
+void solve_scatter(const LocalSparse& B, const double* X, double* Y, int p, double alpha) {
+  sparse_scatter(B, X, p, Y, p, p, alpha);
+}
 #endif
 
 /// Array of doubles for the solver's large buffers, allocated once, 2 MB
@@ -1017,11 +1070,11 @@ struct LayerBlockInverse : BlockInverse {
     // Forward: y_t = S_t^-1 z_t (transposed: y^T = z^T S_t^-1), z_{t+1} -= B_t^T y_t.
     for (int t = 0; t < T; ++t) {
       zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data());
-      if (t + 1 < T) sparse_gather(B[t], ys[t].data(), p, zs[t + 1].data(), p, p, -1.0);
+      if (t + 1 < T) solve_gather(B[t], ys[t].data(), zs[t + 1].data(), p, -1.0);
     }
     // Backward: x_{T-1} = y_{T-1}; x_t = S_t^-1 (z_t - B_t x_{t+1}).
     for (int t = T - 2; t >= 0; --t) {
-      sparse_scatter(B[t], ys[t + 1].data(), p, zs[t].data(), p, p, -1.0);
+      solve_scatter(B[t], ys[t + 1].data(), zs[t].data(), p, -1.0);
       zt_times_s(zs[t].data(), Sinv(t), size[t], p, ys[t].data());
     }
     for (int t = 0; t < T; ++t) MMap(Y + start[t], size[t], p, Eigen::OuterStride<>(ldy)) = ys[t].transpose();
