@@ -1175,7 +1175,11 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   progress(0.0);
 
   const int ldh = mmax + p;
-  BigArray vstore(std::size_t(n) * (mmax + p));
+  // The basis is an Eigen matrix so that the Ritz vectors, formed in place
+  // in its first nev columns, become out.vectors without a fresh 61 MB
+  // (76,800 DOF) to touch: conservativeResize shrinks it by realloc.
+  Eigen::MatrixXd vstore(n, mmax + p);
+  advise_huge(vstore.data(), std::size_t(n) * (mmax + p) * sizeof(double));
   Eigen::Map<Eigen::MatrixXd> V(vstore.data(), n, mmax + p);
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(ldh, mmax);
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, p);
@@ -1222,35 +1226,40 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     order.assign(sel.begin(), sel.begin() + nev);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return 1.0 / theta[a] < 1.0 / theta[b]; });
   };
-  // The Ritz vectors of `order` into out.vectors, phi = M^-1/2 V S; returns
-  // |M^1/2 y| of each (y = V s, unit norm), exactly.
-  bool vectors_allocated = false;
-  auto ritz_vectors = [&]() {
+  // The Ritz vectors y = V_k s of `order` in place, V(:, 0:nev) = V_k Ssel
+  // in row panels (the residual block V(:, k:k+p) is untouched); returns
+  // |M^1/2 y| of each (unit |y|), exactly.  ritz_output() then makes them
+  // the result, phi = M^-1/2 y.
+  Eigen::MatrixXd Ssel;
+  auto ritz_in_place = [&]() {
     const double tv = cpu_now();
-    Eigen::MatrixXd Ssel(k, nev);
-    out.omega2.resize(nev);
-    for (int q = 0; q < nev; ++q) {
-      Ssel.col(q) = S.col(order[q]);
-      out.omega2[q] = sigma + 1.0 / theta[order[q]];
-    }
-    if (!vectors_allocated) {
-      out.vectors.resize(n, nev);
-      advise_huge(out.vectors.data(), std::size_t(n) * nev * sizeof(double));
-      vectors_allocated = true;
-    }
-    gemm('N', 'N', n, nev, k, 1.0, V.data(), n, Ssel.data(), k, 0.0, out.vectors.data(), n);
-    Eigen::VectorXd mu(nev);
-    for (int q = 0; q < nev; ++q) {
-      double* y = out.vectors.col(q).data();
-      double a = 0.0;
-      for (int i = 0; i < n; ++i) {
-        a += m[i] * y[i] * y[i];
-        y[i] *= s[i];
+    Ssel.resize(k, nev);
+    for (int q = 0; q < nev; ++q) Ssel.col(q) = S.col(order[q]);
+    constexpr int panel = 2048;
+    tmp.resize(panel, nev);
+    Eigen::VectorXd mu2 = Eigen::VectorXd::Zero(nev);
+    for (int r0 = 0; r0 < n; r0 += panel) {
+      const int rows = std::min(panel, n - r0);
+      gemm('N', 'N', rows, nev, k, 1.0, V.data() + r0, n, Ssel.data(), k, 0.0, tmp.data(), panel);
+      V.block(r0, 0, rows, nev) = tmp.topRows(rows);
+      for (int q = 0; q < nev; ++q) {
+        const double* y = tmp.col(q).data();
+        double a = 0.0;
+        for (int i = 0; i < rows; ++i) a += m[r0 + i] * y[i] * y[i];
+        mu2[q] += a;
       }
-      mu[q] = std::sqrt(a);
     }
     t_vec += cpu_now() - tv;
-    return mu;
+    return Eigen::VectorXd(mu2.cwiseSqrt());
+  };
+  auto ritz_output = [&]() {
+    const double tv = cpu_now();
+    out.omega2.resize(nev);
+    for (int q = 0; q < nev; ++q) out.omega2[q] = sigma + 1.0 / theta[order[q]];
+    V.leftCols(nev).array().colwise() *= s.array();
+    vstore.conservativeResize(n, nev);
+    out.vectors.swap(vstore);
+    t_vec += cpu_now() - tv;
   };
   // The Krylov-Schur relation (A - sigma I)^-1 V_k = V_k H_k + V_{k+p} H_res
   // holds after every block, so convergence is checked every few blocks
@@ -1283,7 +1292,9 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
   double zero_level = -1.0;
   const int check_every = 4 * p;
   int kstart = 0;
+  bool formed = false;  // V(:, 0:nev) holds the Ritz vectors of `order`
   while (true) {
+    formed = false;
     // Extend the basis by one block.
     k = kcur + p;
     double* W = V.col(k).data();
@@ -1430,8 +1441,26 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
       t_test += cpu_now() - tt;
       if (nconv == nev) {
         ++vector_checks;
-        test(ritz_vectors());
+        const Eigen::VectorXd mu_exact = ritz_in_place();
+        test(mu_exact);
         accept = nconv == nev;
+        if (!accept) {
+          // The basis now starts with the nev Ritz vectors: go on from a
+          // thick restart that keeps just them and the residual block.
+          std::copy_n(V.col(k).data(), std::size_t(n) * p, V.col(nev).data());
+          std::copy_n(vmass.begin() + k, p, vmass.begin() + nev);
+          for (int q = 0; q < nev; ++q) vmass[q] = mu_exact[q] * mu_exact[q];
+          const Eigen::MatrixXd coupling = Hres * Ssel.bottomRows(p);
+          H.setZero();
+          for (int q = 0; q < nev; ++q) H(q, q) = theta[order[q]];
+          H.block(nev, 0, p, nev) = coupling;
+          kcur = kstart = nev;
+          ++cycles;
+          if (debug) std::fprintf(stderr, "block: residual test failed on the formed Ritz vectors (worst %.2e); restart from them\n", worst);
+          formed = true;
+          if (cycles >= r.max_iterations) break;
+          continue;
+        }
       }
     }
     if (debug && (full || accept))
@@ -1486,9 +1515,12 @@ Modes solve_block_lanczos(const SparseMatrix& K, const Eigen::VectorXd& m, const
     out.status = ModeStatus::not_converged;
     out.message = not_converged(r, "block", nconv, sigma);
     // the nev Ritz pairs of the last check, ascending in w^2
-    wanted_ascending();
-    ritz_vectors();
+    if (!formed) {
+      wanted_ascending();
+      ritz_in_place();
+    }
   }
+  ritz_output();
   if (debug) std::fprintf(stderr, "block solver: vectors %.2f s (CPU), total %.2f s (wall)\n", t_vec, since(tf));
   return out;
 }
