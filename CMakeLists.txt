@@ -41,8 +41,11 @@ configure_file(include/grainwave/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/gene
 file(GLOB GRAINWAVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(grainwave_core STATIC ${GRAINWAVE_SOURCES})
 # The DEM pair loop vectorises its square roots only without errno (they are
-# of non-negative numbers; nothing in dem.cpp reads errno).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/dem.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# of non-negative numbers; nothing in dem.cpp reads errno).  No contraction
+# of a * b + c into FMA: the force loops exist in generic, AVX2 and AVX-512
+# versions (the last one has FMA) that must round alike.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/dem.cpp PROPERTIES COMPILE_OPTIONS
+  "-fno-math-errno;-ffp-contract=off")
 target_include_directories(grainwave_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated
   ${CHOLMOD_INCLUDE_DIR} ${SPECTRA_INCLUDE_DIR} ${HDF5_C_INCLUDE_DIRS})

@@ -657,24 +657,126 @@ __attribute__((target("avx2"))) void pair_pass_avx2(PairPass& a) {
   a.energy = tail.energy + ((he[0] + he[1]) + (he[2] + he[3]));
   a.changes = tail.changes + ((hc[0] + hc[1]) + (hc[2] + hc[3]));
 }
+
+// GCC 12 warns about the undefined upper half in its own AVX-512 intrinsics
+// (_mm512_undefined_pd in broadcast and insert): a false positive.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+// Eight pairs at a time with AVX-512 (the square root and the division cost
+// per 8 lanes what AVX2 costs per 4 on this class of CPU).  The rows of pairs
+// (c, c+2), (c+1, c+3), (c+4, c+6), (c+5, c+7) share a register and are
+// transposed there; the same operations in the same order as above.
+__attribute__((target("avx512f"), always_inline)) inline __m512d row_pair(const double* __restrict u4,
+                                                                           std::uint32_t p, std::uint32_t q) {
+  return _mm512_insertf64x4(_mm512_broadcast_f64x4(_mm256_load_pd(u4 + 4 * std::size_t(p))),
+                            _mm256_load_pd(u4 + 4 * std::size_t(q)), 1);
+}
+
+template <NormalModel M, bool Rec, bool Bond>
+__attribute__((target("avx512f"))) void pair_pass_avx512(PairPass& a) {
+  const std::size_t c8 = a.begin + (a.end - a.begin) / 8 * 8;
+  const double* __restrict U4 = a.u4;
+  const std::uint32_t* __restrict PI = a.pi;
+  const std::uint32_t* __restrict PJ = a.pj;
+  const double* __restrict D0x = a.d0x;
+  const double* __restrict D0y = a.d0y;
+  const double* __restrict D0z = a.d0z;
+  const double* __restrict Rs = a.rsum;
+  const double* __restrict Bd = a.bond;
+  const double* __restrict Told = a.told;
+  double* __restrict Out = reinterpret_cast<double*>(a.out);
+  double* __restrict Now = a.now;
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), k = _mm512_set1_pd(a.k);
+  const __m512d ek = _mm512_set1_pd((M == NormalModel::linear ? 0.5 : 0.4) * a.k);
+  const __m512i lo = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);     // (a.l0, b.l0, a.l1, b.l1)
+  const __m512i hi = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);   // (a.l2, b.l2, a.l3, b.l3)
+  __m512d e = zero, ch = zero;
+  for (std::size_t c = a.begin; c < c8; c += 8) {
+    auto du = [&](std::size_t p, std::size_t q) __attribute__((target("avx512f"))) {
+      return _mm512_sub_pd(row_pair(U4, PJ[p], PJ[q]), row_pair(U4, PI[p], PI[q]));
+    };
+    const __m512d A = du(c, c + 2), B = du(c + 1, c + 3), C = du(c + 4, c + 6), D = du(c + 5, c + 7);
+    const __m512d t0 = _mm512_unpacklo_pd(A, B), t1 = _mm512_unpackhi_pd(A, B);  // (x0 x1 z0 z1 x2 x3 z2 z3), (y0 y1 0 0 y2 y3 0 0)
+    const __m512d t2 = _mm512_unpacklo_pd(C, D), t3 = _mm512_unpackhi_pd(C, D);
+    const __m512d dx = _mm512_add_pd(_mm512_loadu_pd(D0x + c), _mm512_shuffle_f64x2(t0, t2, 0x88));
+    const __m512d dy = _mm512_add_pd(_mm512_loadu_pd(D0y + c), _mm512_shuffle_f64x2(t1, t3, 0x88));
+    const __m512d dz = _mm512_add_pd(_mm512_loadu_pd(D0z + c), _mm512_shuffle_f64x2(t0, t2, 0xDD));
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d r = _mm512_sqrt_pd(r2);
+    const __m512d inv_r = _mm512_div_pd(one, r);
+    const __m512d delta = _mm512_sub_pd(_mm512_loadu_pd(Rs + c), r);
+    __m512d fn, en;
+    if constexpr (Bond) {
+      const __m512d t = _mm512_loadu_pd(Bd + c);
+      fn = _mm512_mul_pd(t, _mm512_mul_pd(k, delta));
+      en = _mm512_mul_pd(t, _mm512_mul_pd(_mm512_mul_pd(ek, delta), delta));
+    } else {
+      const __mmask8 on = _mm512_cmp_pd_mask(delta, zero, _CMP_GT_OQ);
+      const __m512d t = _mm512_maskz_mov_pd(on, one), dp = _mm512_maskz_mov_pd(on, delta);
+      if constexpr (M == NormalModel::linear) {
+        fn = _mm512_mul_pd(k, dp);
+        en = _mm512_mul_pd(_mm512_mul_pd(ek, dp), dp);
+      } else {
+        const __m512d sq = _mm512_sqrt_pd(dp);
+        fn = _mm512_mul_pd(_mm512_mul_pd(k, dp), sq);
+        en = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(ek, dp), dp), sq);
+      }
+      const __m512d dt = _mm512_sub_pd(t, _mm512_loadu_pd(Told + c));
+      ch = _mm512_add_pd(ch, _mm512_mul_pd(dt, dt));
+      _mm512_storeu_pd(Now + c, t);
+    }
+    const __m512d sc = _mm512_mul_pd(fn, inv_r);
+    const __m512d fx = _mm512_mul_pd(sc, dx), fy = _mm512_mul_pd(sc, dy), fz = _mm512_mul_pd(sc, dz);
+    // rows (f_x, f_z, f_y, r_z) of the eight pairs
+    const __m512d w0 = _mm512_unpacklo_pd(fx, fz), w1 = _mm512_unpackhi_pd(fx, fz);  // (x0 z0 x2 z2 ..), (x1 z1 x3 z3 ..)
+    const __m512d w2 = _mm512_unpacklo_pd(fy, dz), w3 = _mm512_unpackhi_pd(fy, dz);
+    const __m512d r02 = _mm512_permutex2var_pd(w0, lo, w2), r46 = _mm512_permutex2var_pd(w0, hi, w2);
+    const __m512d r13 = _mm512_permutex2var_pd(w1, lo, w3), r57 = _mm512_permutex2var_pd(w1, hi, w3);
+    double* o = Out + 4 * c;
+    _mm256_store_pd(o, _mm512_castpd512_pd256(r02));
+    _mm256_store_pd(o + 4, _mm512_castpd512_pd256(r13));
+    _mm256_store_pd(o + 8, _mm512_extractf64x4_pd(r02, 1));
+    _mm256_store_pd(o + 12, _mm512_extractf64x4_pd(r13, 1));
+    _mm256_store_pd(o + 16, _mm512_castpd512_pd256(r46));
+    _mm256_store_pd(o + 20, _mm512_castpd512_pd256(r57));
+    _mm256_store_pd(o + 24, _mm512_extractf64x4_pd(r46, 1));
+    _mm256_store_pd(o + 28, _mm512_extractf64x4_pd(r57, 1));
+    if constexpr (Rec) e = _mm512_add_pd(e, en);
+  }
+  PairPass tail = a;  // the last 0..7 pairs
+  tail.begin = c8;
+  pair_pass_body<M, Rec, Bond>(tail);
+  a.energy = tail.energy + _mm512_reduce_add_pd(e);
+  a.changes = tail.changes + _mm512_reduce_add_pd(ch);
+}
+#pragma GCC diagnostic pop
 #define GRAINWAVE_DEM_AVX2_DISPATCH 1
 #endif
 
-std::atomic<bool> simd_allowed{true};
+std::atomic<int> simd_allowed{int(DemSimd::avx512)};
 
-bool use_avx2() {
+DemSimd best_simd() {
 #ifdef GRAINWAVE_DEM_AVX2_DISPATCH
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  return avx2 && simd_allowed.load(std::memory_order_relaxed);
+  static const DemSimd cpu = __builtin_cpu_supports("avx512f") ? DemSimd::avx512
+                             : __builtin_cpu_supports("avx2")  ? DemSimd::avx2
+                                                               : DemSimd::generic;
+  return DemSimd(std::min(int(cpu), simd_allowed.load(std::memory_order_relaxed)));
 #else
-  return false;
+  return DemSimd::generic;
 #endif
 }
+
+bool use_avx2() { return best_simd() >= DemSimd::avx2; }
 
 template <NormalModel M, bool Rec, bool Bond>
 void pair_pass(PairPass& a) {
 #ifdef GRAINWAVE_DEM_AVX2_DISPATCH
-  if (use_avx2()) return pair_pass_avx2<M, Rec, Bond>(a);
+  switch (best_simd()) {
+    case DemSimd::avx512: return pair_pass_avx512<M, Rec, Bond>(a);
+    case DemSimd::avx2: return pair_pass_avx2<M, Rec, Bond>(a);
+    case DemSimd::generic: break;
+  }
 #endif
   pair_pass_generic<M, Rec, Bond>(a);
 }
@@ -783,8 +885,8 @@ void particle_pass(const ParticlePass& a) {
 
 }  // namespace
 
-bool set_dem_simd(bool allowed) { return simd_allowed.exchange(allowed); }
-bool dem_simd_active() { return use_avx2(); }
+DemSimd set_dem_simd(DemSimd allowed) { return DemSimd(simd_allowed.exchange(int(allowed))); }
+DemSimd dem_simd() { return best_simd(); }
 
 template <NormalModel M, bool Rec, bool Bond>
 void Dem::Impl::kernel_frictionless(double kick) {

@@ -532,11 +532,13 @@ TEST_CASE("integrator with the specialised loop follows the reference loop", "[u
   for (int l = 0; l < p.nz + 2; ++l) CHECK(fast.sigma_zz()[l] == Approx(ref.sigma_zz()[l]).epsilon(1e-9).margin(1e-6));
 }
 
-TEST_CASE("the AVX2 and the generic frictionless loops record the same signals to the bit", "[unit][dem]") {
+TEST_CASE("the AVX-512, AVX2 and generic force loops record the same signals to the bit", "[unit][dem]") {
   // A packing out of equilibrium (contacts open and close every few steps)
   // with the linear and Hertz laws, and bonded contacts: every recorded array
   // but the potential energy (summed in another order) must be identical.
-  if (!dem_simd_active()) WARN("this CPU runs the generic loops only: the comparison is generic against generic");
+  const DemSimd best = dem_simd();
+  if (best != DemSimd::avx512)
+    WARN("this CPU lacks AVX-512" << (best == DemSimd::generic ? " and AVX2" : "") << ": those loops are not compared");
   struct Run {
     NormalModel model;
     bool unilateral;
@@ -551,27 +553,29 @@ TEST_CASE("the AVX2 and the generic frictionless loops record the same signals t
     o.unilateral = run.unilateral;
     o.check_stability = false;  // the packing is not relaxed: its w_max bound is not the point here
     o.energy_tolerance = 1e9;   // nor its energy balance
-    PulseResult r[2];
-    for (int simd : {0, 1}) {
-      const bool before = set_dem_simd(simd == 1);
-      r[simd] = run_pulse(p, law, o);
+    PulseResult r[3];
+    for (DemSimd simd : {DemSimd::generic, DemSimd::avx2, DemSimd::avx512}) {
+      const DemSimd before = set_dem_simd(simd);
+      r[int(simd)] = run_pulse(p, law, o);
       set_dem_simd(before);
     }
-    INFO("model " << int(run.model) << ", unilateral " << run.unilateral << ": " << r[1].clapping_contacts
-                  << " clapping contacts");
-    REQUIRE(r[0].n_samples == r[1].n_samples);
-    if (run.unilateral) CHECK(r[1].clapping_contacts > 0);
-    CHECK(r[0].sigma_zz == r[1].sigma_zz);
-    CHECK(r[0].sigma_xz == r[1].sigma_xz);
-    CHECK(r[0].u_z == r[1].u_z);
-    CHECK(r[0].u_x == r[1].u_x);
-    CHECK(r[0].v_z == r[1].v_z);
-    CHECK(r[0].v_x == r[1].v_x);
-    CHECK(r[0].kinetic == r[1].kinetic);
-    CHECK(r[0].opened == r[1].opened);
-    CHECK(r[0].closed == r[1].closed);
-    for (std::size_t s = 0; s < r[0].n_samples; ++s)
-      CHECK(r[0].potential[s] == Approx(r[1].potential[s]).epsilon(1e-13));
+    for (int v : {1, 2}) {
+      INFO("model " << int(run.model) << ", unilateral " << run.unilateral << ", generic against "
+                    << (v == 1 ? "AVX2" : "AVX-512") << ": " << r[v].clapping_contacts << " clapping contacts");
+      REQUIRE(r[0].n_samples == r[v].n_samples);
+      if (run.unilateral) CHECK(r[v].clapping_contacts > 0);
+      CHECK(r[0].sigma_zz == r[v].sigma_zz);
+      CHECK(r[0].sigma_xz == r[v].sigma_xz);
+      CHECK(r[0].u_z == r[v].u_z);
+      CHECK(r[0].u_x == r[v].u_x);
+      CHECK(r[0].v_z == r[v].v_z);
+      CHECK(r[0].v_x == r[v].v_x);
+      CHECK(r[0].kinetic == r[v].kinetic);
+      CHECK(r[0].opened == r[v].opened);
+      CHECK(r[0].closed == r[v].closed);
+      for (std::size_t s = 0; s < r[0].n_samples; ++s)
+        CHECK(r[0].potential[s] == Approx(r[v].potential[s]).epsilon(1e-13));
+    }
   }
 }
 

@@ -27,14 +27,15 @@
 //   the force is the sum over the pairs with j = p (a list per particle)
 //   minus the sum over those with i = p (a contiguous run, pairs being sorted
 //   by i); the virials of the layer stress and the second half kick are
-//   formed there.  Both passes exist twice: a generic loop (x86-64 baseline,
-//   vectorised by the compiler) and an AVX2 version chosen at run time, which
-//   handles four pairs at a time with the displacements read as one row
-//   (u_x, u_y, u_z, 0) per particle and the records transposed in registers,
-//   and one whole record per load in pass 2.  Both do the same floating-point
-//   operations in the same order without FMA, so forces, velocities and the
-//   recorded signals are the same bit for bit (only the potential energy is
-//   summed in another order); set_dem_simd(false) selects the generic loops.
+//   formed there.  The passes exist as a generic loop (x86-64 baseline,
+//   vectorised by the compiler) and as versions chosen at run time: pass 1
+//   with AVX2 (four pairs at a time) and AVX-512 (eight), the displacements
+//   read as one row (u_x, u_y, u_z, 0) per particle and the records
+//   transposed in registers; pass 2 with AVX2, one whole record per load.
+//   All do the same floating-point operations in the same order without FMA,
+//   so forces, velocities and the recorded signals are the same bit for bit
+//   (only the potential energy is summed in another order); set_dem_simd
+//   selects a narrower set.
 //   Touching flags are kept as 0.0/1.0 per pair; only an evaluation in which
 //   some pair opened or closed updates the counters pair by pair.
 // - Tangential springs: one loop over the pairs with the inline ContactLaw
@@ -233,12 +234,15 @@ void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, 
 
 /// The integrator on its own (run_pulse uses it).  Holds a copy of the
 /// packing; positions, velocities and springs live in arrays inside.
-/// Allow (default) or forbid the AVX2 versions of the frictionless force
-/// loops (see above); returns the previous setting.  For tests and
-/// benchmarks: the results are the same either way.
-bool set_dem_simd(bool allowed);
-/// True when the AVX2 loops run (allowed and supported by this CPU).
-bool dem_simd_active();
+/// Instruction sets of the frictionless force loops (see above).
+enum class DemSimd { generic = 0, avx2 = 1, avx512 = 2 };
+/// The widest set the loops may use (default avx512: the best this CPU has);
+/// returns the previous setting.  For tests and benchmarks: the results are
+/// the same whichever runs.
+DemSimd set_dem_simd(DemSimd allowed);
+/// The set the loops use now: the allowed one or, if this CPU lacks it, the
+/// best it has.
+DemSimd dem_simd();
 
 class Dem {
  public:
