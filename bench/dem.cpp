@@ -12,10 +12,13 @@
 // per step, up to 3 steps past T); the "split" rows use the earlier scheme
 // (Sampling::split: the step containing a sample time is split there, ~1.4
 // force evaluations per regular step at dt = tc/50).  The table gives both
-// counts.
+// counts.  The frictionless force loops run with the widest instruction set
+// the CPU has (AVX-512, AVX2 or generic; see dem.hpp); the rows marked "AVX2
+// loops" and "generic loops" force a narrower one (same signals to the bit).
 //
 // Usage: bench_dem [repeats (default 3)] [--quick]
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -43,7 +46,8 @@ double cpu_time() {
 }
 
 Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
-            double dt = 0.0, Sampling sampling = Sampling::interpolate) {
+            double dt = 0.0, Sampling sampling = Sampling::interpolate, DemSimd simd = DemSimd::avx512) {
+  const DemSimd before = set_dem_simd(simd);
   FccSpec spec;
   spec.nx = spec.ny = nxy;
   const Packing p = make_fcc(spec);
@@ -61,10 +65,22 @@ Row measure(const std::string& name, int nxy, double duration, const ContactLaw&
     if (!r.completed) std::fprintf(stderr, "%s: %s\n", name.c_str(), r.message.c_str());
     t.push_back(r.seconds);
   }
+  set_dem_simd(before);
   const double sec = *std::min_element(t.begin(), t.end());
   const double cpu = *std::min_element(c.begin(), c.end());
   const double work = double(r.particles) * double(r.steps);
   return {name, r.particles, r.steps, r.force_evaluations, sec, work / sec, cpu, work / cpu};
+}
+
+// FNV-1a of the bytes of the recorded arrays: two builds record the same
+// signals when their digests agree.
+std::uint64_t digest(const PulseResult& r) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const auto* a : {&r.sigma_zz, &r.sigma_xz, &r.u_z, &r.u_x, &r.v_z, &r.v_x, &r.kinetic}) {
+    const auto* b = reinterpret_cast<const unsigned char*>(a->data());
+    for (std::size_t k = 0; k < a->size() * sizeof(double); ++k) h = (h ^ b[k]) * 1099511628211ULL;
+  }
+  return h;
 }
 
 void print(const Row& r) {
@@ -88,6 +104,8 @@ int main(int argc, char** argv) {
   hertz.normal = NormalModel::hertz;
   friction.tangential = true;
 
+  const char* simd = dem_simd() == DemSimd::avx512 ? "AVX-512" : dem_simd() == DemSimd::avx2 ? "AVX2" : "generic";
+  std::printf("Force loops: %s (the best this CPU has; rows marked otherwise force a narrower set)\n\n", simd);
   std::printf("| run | particles | steps | force evaluations | wall s (best of %d) | particle-steps/s (wall) | CPU s (best, incl. setup) | particle-steps/s (CPU) |\n", repeats);
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
   print(measure("4x4x200 linear, recording 1e-6 s", 4, T, linear, true, repeats));
@@ -99,6 +117,12 @@ int main(int argc, char** argv) {
   // dt = 1e-6/3 (tc/61): divides the interval, samples on grid times
   print(measure("4x4x200 linear, recording, dt = 1e-6/3 s", 4, T, linear, true, repeats, 1e-6 / 3.0));
   print(measure("4x4x200 linear, recording, split sampling", 4, T, linear, true, repeats, 0.0, Sampling::split));
+  print(measure("4x4x200 linear, recording, AVX2 loops", 4, T, linear, true, repeats, 0.0, Sampling::interpolate,
+                DemSimd::avx2));
+  print(measure("4x4x200 linear, recording, generic loops", 4, T, linear, true, repeats, 0.0, Sampling::interpolate,
+                DemSimd::generic));
+  print(measure("4x4x200 Hertz, recording, AVX2 loops", 4, T, hertz, true, repeats, 0.0, Sampling::interpolate,
+                DemSimd::avx2));
   print(measure("4x4x200 Hertz, recording, split sampling", 4, T, hertz, true, repeats, 0.0, Sampling::split));
   if (!quick)
     for (int nxy : {8, 16, 32}) {
@@ -111,5 +135,12 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof name, "%dx%dx200 Hertz, recording, T = %.3g s", nxy, nxy, Tn);
       print(measure(name, nxy, Tn, hertz, true, std::min(repeats, 2)));
     }
+  {
+    FccSpec spec;
+    PulseOptions o;
+    const PulseResult r = run_pulse(make_fcc(spec), linear, o);
+    std::printf("\nDigest of the recorded arrays of the paper's run (linear, P, v = 0.01 m/s): %016llx\n",
+                static_cast<unsigned long long>(digest(r)));
+  }
   return 0;
 }

@@ -827,21 +827,20 @@ void particle_pass_generic(const ParticlePass& a) {
   for (std::size_t q = a.q0; q < a.q1; ++q) {
     // (f_x, f_z) and (f_y, r_z) summed over the pairs with j = q and with i = q;
     // vir = sum of (f_x r_z, f_z r_z) over both, 2 x the virials
-    v2d jxz = {0.0, 0.0}, jy = {0.0, 0.0}, ixz = {0.0, 0.0}, iy = {0.0, 0.0}, vj = {0.0, 0.0}, vi = {0.0, 0.0};
+    v2d jxz = {0.0, 0.0}, jy = {0.0, 0.0}, ixz = {0.0, 0.0}, iy = {0.0, 0.0}, vir = {0.0, 0.0};
     for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
       const std::uint32_t c = JL[k];
       const v2d f = PO[c].fxz, b = PO[c].fy_rz;
       jxz += f;
       jy += b;
-      if constexpr (Rec) vj += f * __builtin_shuffle(b, kHigh);
+      if constexpr (Rec) vir += f * __builtin_shuffle(b, kHigh);
     }
     for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
       const v2d f = PO[c].fxz, b = PO[c].fy_rz;
       ixz += f;
       iy += b;
-      if constexpr (Rec) vi += f * __builtin_shuffle(b, kHigh);
+      if constexpr (Rec) vir += f * __builtin_shuffle(b, kHigh);
     }
-    const v2d vir = vj + vi;
     finish_particle<Rec>(a, q, jxz[0] - ixz[0], jy[0] - iy[0], jxz[1] - ixz[1], vir[0], vir[1]);
   }
 }
@@ -856,20 +855,20 @@ __attribute__((target("avx2"))) void particle_pass_avx2(const ParticlePass& a) {
   const std::uint32_t* __restrict JL = a.jl;
   const double* __restrict PO = reinterpret_cast<const double*>(a.out);
   for (std::size_t q = a.q0; q < a.q1; ++q) {
-    __m256d J = _mm256_setzero_pd(), I = _mm256_setzero_pd(), VJ = _mm256_setzero_pd(), VI = _mm256_setzero_pd();
+    __m256d J = _mm256_setzero_pd(), I = _mm256_setzero_pd(), V = _mm256_setzero_pd();
     for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
       const __m256d r = _mm256_load_pd(PO + 4 * std::size_t(JL[k]));
       J = _mm256_add_pd(J, r);
-      if constexpr (Rec) VJ = _mm256_add_pd(VJ, _mm256_mul_pd(r, _mm256_permute4x64_pd(r, 0xFF)));
+      if constexpr (Rec) V = _mm256_add_pd(V, _mm256_mul_pd(r, _mm256_permute4x64_pd(r, 0xFF)));
     }
     for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
       const __m256d r = _mm256_load_pd(PO + 4 * std::size_t(c));
       I = _mm256_add_pd(I, r);
-      if constexpr (Rec) VI = _mm256_add_pd(VI, _mm256_mul_pd(r, _mm256_permute4x64_pd(r, 0xFF)));
+      if constexpr (Rec) V = _mm256_add_pd(V, _mm256_mul_pd(r, _mm256_permute4x64_pd(r, 0xFF)));
     }
     alignas(32) double g[4], v[4];
     _mm256_store_pd(g, _mm256_sub_pd(J, I));
-    if constexpr (Rec) _mm256_store_pd(v, _mm256_add_pd(VJ, VI));
+    if constexpr (Rec) _mm256_store_pd(v, V);
     finish_particle<Rec>(a, q, g[0], g[2], g[1], Rec ? v[0] : 0.0, Rec ? v[1] : 0.0);
   }
 }
