@@ -19,8 +19,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <sys/mman.h>
 #include <time.h>
+
+#include "grainwave/memory.hpp"
 
 extern "C" {
 void dsyevd_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w, double* work,
@@ -887,43 +888,22 @@ void solve_scatter(const LocalSparse& B, const double* X, double* Y, int p, doub
 #endif
 
 /// Array of doubles for the solver's large buffers, allocated once, 2 MB
-/// aligned and advised for transparent huge pages: on the benchmark VM the
-/// first touch of fresh 4 KB pages costs ~5 ms per MB (1.2 s for the 236 MB
-/// of Schur inverses of 76,800 DOF), with huge pages 4-6x less.
+/// aligned and advised for transparent huge pages (allocate_huge): on the
+/// benchmark VM the first touch of fresh 4 KB pages costs ~5 ms per MB (1.2 s
+/// for the 236 MB of Schur inverses of 76,800 DOF), with huge pages 4-6x less.
 class BigArray {
  public:
-  explicit BigArray(std::size_t count) {
-    constexpr std::size_t huge = std::size_t(2) << 20;
-    const std::size_t bytes = (std::max<std::size_t>(count, 1) * sizeof(double) + huge - 1) / huge * huge;
-    void* q = nullptr;
-    if (posix_memalign(&q, huge, bytes) != 0) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-    madvise(q, bytes, MADV_HUGEPAGE);
-#endif
-    p_ = static_cast<double*>(q);
-  }
-  ~BigArray() { std::free(p_); }
+  explicit BigArray(std::size_t count)
+      : bytes_(std::max<std::size_t>(count, 1) * sizeof(double)), p_(static_cast<double*>(allocate_huge(bytes_))) {}
+  ~BigArray() { release_huge(p_, bytes_); }
   BigArray(const BigArray&) = delete;
   BigArray& operator=(const BigArray&) = delete;
   double* data() const { return p_; }
 
  private:
+  std::size_t bytes_;
   double* p_ = nullptr;
 };
-
-/// Advise the 2 MB-aligned interior of a fresh, untouched allocation for
-/// huge pages (see BigArray).
-void advise_huge(void* p, std::size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
-  const std::uintptr_t a = (reinterpret_cast<std::uintptr_t>(p) + huge - 1) / huge * huge;
-  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) / huge * huge;
-  if (e > a) madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);
-#else
-  (void)p;
-  (void)bytes;
-#endif
-}
 
 /// Dense block-tridiagonal factorisation of A - sigma I by layers: blocks
 /// t = 0..T-1 of rows [start_t, start_t + size_t), diagonal blocks D_t and
