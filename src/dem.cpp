@@ -509,231 +509,150 @@ struct PairPass {
   double energy = 0.0, changes = 0.0;
 };
 
-// The loop vectorises because dem.cpp is compiled with -fno-math-errno (see
-// CMakeLists.txt): the square roots here are of non-negative numbers.
-template <NormalModel M, bool Rec, bool Bond>
-__attribute__((always_inline)) inline void pair_pass_body(PairPass& a) {
-  double e = 0.0, ch = 0.0;
-  const double k = a.k;
-  const std::uint32_t* __restrict PI = a.pi;
-  const std::uint32_t* __restrict PJ = a.pj;
-  const double* __restrict Ux = a.ux;
-  const double* __restrict Uy = a.uy;
-  const double* __restrict Uz = a.uz;
-  const double* __restrict D0x = a.d0x;
-  const double* __restrict D0y = a.d0y;
-  const double* __restrict D0z = a.d0z;
-  const double* __restrict Rs = a.rsum;
-  const double* __restrict Bd = a.bond;
-  const double* __restrict Told = a.told;
-  double* __restrict Out = reinterpret_cast<double*>(a.out);
-  double* __restrict Now = a.now;
-#pragma omp simd reduction(+ : e, ch)
-  for (std::size_t c = a.begin; c < a.end; ++c) {
-    const std::uint32_t i = PI[c], j = PJ[c];
-    const double dx = D0x[c] + (Ux[j] - Ux[i]);
-    const double dy = D0y[c] + (Uy[j] - Uy[i]);
-    const double dz = D0z[c] + (Uz[j] - Uz[i]);
-    const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-    const double inv_r = 1.0 / r;
-    const double delta = Rs[c] - r;
-    double t, fn, en;
-    if constexpr (Bond) {
-      t = Bd[c];
-      fn = t * (k * delta);
-      en = t * (0.5 * k * delta * delta);
-    } else {
-      t = delta > 0.0 ? 1.0 : 0.0;
-      const double dp = delta > 0.0 ? delta : 0.0;
-      if constexpr (M == NormalModel::linear) {
-        fn = k * dp;
-        en = 0.5 * k * dp * dp;
-      } else {
-        const double sq = std::sqrt(dp);
-        fn = k * dp * sq;
-        en = 0.4 * k * dp * dp * sq;
-      }
-      const double dt_ = t - Told[c];
-      ch += dt_ * dt_;  // |change|, the flags being 0 or 1
-      Now[c] = t;
-    }
-    const double sc = fn * inv_r;
-    const double fjx = sc * dx, fjy = sc * dy, fjz = sc * dz;
-    Out[4 * c] = fjx;
-    Out[4 * c + 1] = fjz;
-    Out[4 * c + 2] = fjy;
-    Out[4 * c + 3] = dz;
-    if constexpr (Rec) e += en;
+// Pass 1 in three versions from one text (src/dem_pair_pass.inc): generic
+// (x86-64 baseline, vectorised by the compiler), AVX2 (four pairs at a time)
+// and AVX-512 (eight), chosen at run time.  The wide versions read the
+// displacements as one 32-byte row (u_x, u_y, u_z, 0) per particle (a.u4)
+// and transpose them in registers, and transpose the pair records back to
+// store whole rows: the compiler's version of the generic loop moves every
+// lane through scalar loads and stores.
+namespace generic {
+struct Lanes {
+  using V = double;
+  static constexpr std::size_t width = 1;
+  static V set1(double x) { return x; }
+  static V load(const double* p) { return *p; }
+  static void store(double* p, V v) { *p = v; }
+  static V sqrt(V x) { return std::sqrt(x); }
+  static V positive(V delta, V& touching) {
+    touching = delta > 0.0 ? 1.0 : 0.0;
+    return delta > 0.0 ? delta : 0.0;
   }
-  a.energy = e;
-  a.changes = ch;
-}
+  static void separation(const PairPass& a, std::size_t c, V& dx, V& dy, V& dz) {
+    const std::uint32_t i = a.pi[c], j = a.pj[c];
+    dx = a.d0x[c] + (a.ux[j] - a.ux[i]);
+    dy = a.d0y[c] + (a.uy[j] - a.uy[i]);
+    dz = a.d0z[c] + (a.uz[j] - a.uz[i]);
+  }
+  static void store_records(double* out, std::size_t c, V fx, V fz, V fy, V rz) {
+    out[4 * c] = fx;
+    out[4 * c + 1] = fz;
+    out[4 * c + 2] = fy;
+    out[4 * c + 3] = rz;
+  }
+  static double sum(V v) { return v; }
+};
+#include "dem_pair_pass.inc"
+}  // namespace generic
 
-template <NormalModel M, bool Rec, bool Bond>
-void pair_pass_generic(PairPass& a) {
-  pair_pass_body<M, Rec, Bond>(a);
-}
 #if defined(__x86_64__)
-// The same loop written for AVX2, four pairs at a time, chosen at run time.
-// The displacements are read as one 32-byte row (u_x, u_y, u_z, 0) per
-// particle (a.u4) and transposed in registers, and the pair records are
-// transposed back and stored as whole rows: the compiler's version of the
-// loop above moves every lane through scalar loads and stores.  Every
-// operation is the one of the generic loop, in the same order and without
-// FMA, so the forces are the same to the bit; only the energy is summed in
-// another order.
-// (u_j - u_i, 0) from the rows of particles i and j
-__attribute__((target("avx2"), always_inline)) inline __m256d row_difference(const double* __restrict u4,
-                                                                              std::uint32_t i, std::uint32_t j) {
-  return _mm256_sub_pd(_mm256_load_pd(u4 + 4 * std::size_t(j)), _mm256_load_pd(u4 + 4 * std::size_t(i)));
-}
-
-template <NormalModel M, bool Rec, bool Bond>
-__attribute__((target("avx2"))) void pair_pass_avx2(PairPass& a) {
-  const std::size_t c4 = a.begin + (a.end - a.begin) / 4 * 4;
-  const double* __restrict U4 = a.u4;
-  const std::uint32_t* __restrict PI = a.pi;
-  const std::uint32_t* __restrict PJ = a.pj;
-  const double* __restrict D0x = a.d0x;
-  const double* __restrict D0y = a.d0y;
-  const double* __restrict D0z = a.d0z;
-  const double* __restrict Rs = a.rsum;
-  const double* __restrict Bd = a.bond;
-  const double* __restrict Told = a.told;
-  double* __restrict Out = reinterpret_cast<double*>(a.out);
-  double* __restrict Now = a.now;
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), k = _mm256_set1_pd(a.k);
-  const __m256d ek = _mm256_set1_pd((M == NormalModel::linear ? 0.5 : 0.4) * a.k);
-  __m256d e = zero, ch = zero;
-  for (std::size_t c = a.begin; c < c4; c += 4) {
-    const __m256d u0 = row_difference(U4, PI[c], PJ[c]), u1 = row_difference(U4, PI[c + 1], PJ[c + 1]);
-    const __m256d u2 = row_difference(U4, PI[c + 2], PJ[c + 2]), u3 = row_difference(U4, PI[c + 3], PJ[c + 3]);
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+struct V {
+  __m256d v;
+};
+inline V operator+(V a, V b) { return {_mm256_add_pd(a.v, b.v)}; }
+inline V operator-(V a, V b) { return {_mm256_sub_pd(a.v, b.v)}; }
+inline V operator*(V a, V b) { return {_mm256_mul_pd(a.v, b.v)}; }
+inline V operator/(V a, V b) { return {_mm256_div_pd(a.v, b.v)}; }
+struct Lanes {
+  using V = avx2::V;
+  static constexpr std::size_t width = 4;
+  static V set1(double x) { return {_mm256_set1_pd(x)}; }
+  static V load(const double* p) { return {_mm256_loadu_pd(p)}; }
+  static void store(double* p, V v) { _mm256_storeu_pd(p, v.v); }
+  static V sqrt(V x) { return {_mm256_sqrt_pd(x.v)}; }
+  static V positive(V delta, V& touching) {
+    const __m256d on = _mm256_cmp_pd(delta.v, _mm256_setzero_pd(), _CMP_GT_OQ);
+    touching = {_mm256_and_pd(on, _mm256_set1_pd(1.0))};
+    return {_mm256_and_pd(on, delta.v)};
+  }
+  static __m256d row_difference(const PairPass& a, std::size_t c) {  // (u_j - u_i, 0)
+    return _mm256_sub_pd(_mm256_load_pd(a.u4 + 4 * std::size_t(a.pj[c])), _mm256_load_pd(a.u4 + 4 * std::size_t(a.pi[c])));
+  }
+  static void separation(const PairPass& a, std::size_t c, V& dx, V& dy, V& dz) {
+    const __m256d u0 = row_difference(a, c), u1 = row_difference(a, c + 1);
+    const __m256d u2 = row_difference(a, c + 2), u3 = row_difference(a, c + 3);
     const __m256d t0 = _mm256_unpacklo_pd(u0, u1), t1 = _mm256_unpackhi_pd(u0, u1);  // (x0 x1 z0 z1), (y0 y1 0 0)
     const __m256d t2 = _mm256_unpacklo_pd(u2, u3), t3 = _mm256_unpackhi_pd(u2, u3);
-    const __m256d dx = _mm256_add_pd(_mm256_loadu_pd(D0x + c), _mm256_permute2f128_pd(t0, t2, 0x20));
-    const __m256d dy = _mm256_add_pd(_mm256_loadu_pd(D0y + c), _mm256_permute2f128_pd(t1, t3, 0x20));
-    const __m256d dz = _mm256_add_pd(_mm256_loadu_pd(D0z + c), _mm256_permute2f128_pd(t0, t2, 0x31));
-    const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-    const __m256d r = _mm256_sqrt_pd(r2);
-    const __m256d inv_r = _mm256_div_pd(one, r);
-    const __m256d delta = _mm256_sub_pd(_mm256_loadu_pd(Rs + c), r);
-    __m256d fn, en;
-    if constexpr (Bond) {
-      const __m256d t = _mm256_loadu_pd(Bd + c);
-      fn = _mm256_mul_pd(t, _mm256_mul_pd(k, delta));
-      en = _mm256_mul_pd(t, _mm256_mul_pd(_mm256_mul_pd(ek, delta), delta));
-    } else {
-      const __m256d on = _mm256_cmp_pd(delta, zero, _CMP_GT_OQ);
-      const __m256d t = _mm256_and_pd(on, one), dp = _mm256_and_pd(on, delta);
-      if constexpr (M == NormalModel::linear) {
-        fn = _mm256_mul_pd(k, dp);
-        en = _mm256_mul_pd(_mm256_mul_pd(ek, dp), dp);
-      } else {
-        const __m256d sq = _mm256_sqrt_pd(dp);
-        fn = _mm256_mul_pd(_mm256_mul_pd(k, dp), sq);
-        en = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(ek, dp), dp), sq);
-      }
-      const __m256d dt = _mm256_sub_pd(t, _mm256_loadu_pd(Told + c));
-      ch = _mm256_add_pd(ch, _mm256_mul_pd(dt, dt));
-      _mm256_storeu_pd(Now + c, t);
-    }
-    const __m256d sc = _mm256_mul_pd(fn, inv_r);
-    const __m256d fx = _mm256_mul_pd(sc, dx), fy = _mm256_mul_pd(sc, dy), fz = _mm256_mul_pd(sc, dz);
-    // rows (f_x, f_z, f_y, r_z) of the four pairs
-    const __m256d w0 = _mm256_unpacklo_pd(fx, fz), w1 = _mm256_unpackhi_pd(fx, fz);  // (x0 z0 x2 z2), (x1 z1 x3 z3)
-    const __m256d w2 = _mm256_unpacklo_pd(fy, dz), w3 = _mm256_unpackhi_pd(fy, dz);
-    _mm256_store_pd(Out + 4 * c, _mm256_permute2f128_pd(w0, w2, 0x20));
-    _mm256_store_pd(Out + 4 * c + 4, _mm256_permute2f128_pd(w1, w3, 0x20));
-    _mm256_store_pd(Out + 4 * c + 8, _mm256_permute2f128_pd(w0, w2, 0x31));
-    _mm256_store_pd(Out + 4 * c + 12, _mm256_permute2f128_pd(w1, w3, 0x31));
-    if constexpr (Rec) e = _mm256_add_pd(e, en);
+    dx = {_mm256_add_pd(_mm256_loadu_pd(a.d0x + c), _mm256_permute2f128_pd(t0, t2, 0x20))};
+    dy = {_mm256_add_pd(_mm256_loadu_pd(a.d0y + c), _mm256_permute2f128_pd(t1, t3, 0x20))};
+    dz = {_mm256_add_pd(_mm256_loadu_pd(a.d0z + c), _mm256_permute2f128_pd(t0, t2, 0x31))};
   }
-  alignas(32) double he[4], hc[4];
-  _mm256_store_pd(he, e);
-  _mm256_store_pd(hc, ch);
-  PairPass tail = a;  // the last 0..3 pairs
-  tail.begin = c4;
-  pair_pass_body<M, Rec, Bond>(tail);
-  a.energy = tail.energy + ((he[0] + he[1]) + (he[2] + he[3]));
-  a.changes = tail.changes + ((hc[0] + hc[1]) + (hc[2] + hc[3]));
-}
+  static void store_records(double* out, std::size_t c, V fx, V fz, V fy, V rz) {
+    const __m256d w0 = _mm256_unpacklo_pd(fx.v, fz.v), w1 = _mm256_unpackhi_pd(fx.v, fz.v);  // (x0 z0 x2 z2), (x1 z1 x3 z3)
+    const __m256d w2 = _mm256_unpacklo_pd(fy.v, rz.v), w3 = _mm256_unpackhi_pd(fy.v, rz.v);
+    double* o = out + 4 * c;
+    _mm256_store_pd(o, _mm256_permute2f128_pd(w0, w2, 0x20));
+    _mm256_store_pd(o + 4, _mm256_permute2f128_pd(w1, w3, 0x20));
+    _mm256_store_pd(o + 8, _mm256_permute2f128_pd(w0, w2, 0x31));
+    _mm256_store_pd(o + 12, _mm256_permute2f128_pd(w1, w3, 0x31));
+  }
+  static double sum(V x) {
+    alignas(32) double h[4];
+    _mm256_store_pd(h, x.v);
+    return (h[0] + h[1]) + (h[2] + h[3]);
+  }
+};
+#include "dem_pair_pass.inc"
+}  // namespace avx2
+#pragma GCC pop_options
 
 // GCC 12 warns about the undefined upper half in its own AVX-512 intrinsics
 // (_mm512_undefined_pd in broadcast and insert): a false positive.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wuninitialized"
-// Eight pairs at a time with AVX-512 (the square root and the division cost
-// per 8 lanes what AVX2 costs per 4 on this class of CPU).  The rows of pairs
-// (c, c+2), (c+1, c+3), (c+4, c+6), (c+5, c+7) share a register and are
-// transposed there; the same operations in the same order as above.
-__attribute__((target("avx512f"), always_inline)) inline __m512d row_pair(const double* __restrict u4,
-                                                                           std::uint32_t p, std::uint32_t q) {
-  return _mm512_insertf64x4(_mm512_broadcast_f64x4(_mm256_load_pd(u4 + 4 * std::size_t(p))),
-                            _mm256_load_pd(u4 + 4 * std::size_t(q)), 1);
-}
-
-template <NormalModel M, bool Rec, bool Bond>
-__attribute__((target("avx512f"))) void pair_pass_avx512(PairPass& a) {
-  const std::size_t c8 = a.begin + (a.end - a.begin) / 8 * 8;
-  const double* __restrict U4 = a.u4;
-  const std::uint32_t* __restrict PI = a.pi;
-  const std::uint32_t* __restrict PJ = a.pj;
-  const double* __restrict D0x = a.d0x;
-  const double* __restrict D0y = a.d0y;
-  const double* __restrict D0z = a.d0z;
-  const double* __restrict Rs = a.rsum;
-  const double* __restrict Bd = a.bond;
-  const double* __restrict Told = a.told;
-  double* __restrict Out = reinterpret_cast<double*>(a.out);
-  double* __restrict Now = a.now;
-  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), k = _mm512_set1_pd(a.k);
-  const __m512d ek = _mm512_set1_pd((M == NormalModel::linear ? 0.5 : 0.4) * a.k);
-  const __m512i lo = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);     // (a.l0, b.l0, a.l1, b.l1)
-  const __m512i hi = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);   // (a.l2, b.l2, a.l3, b.l3)
-  __m512d e = zero, ch = zero;
-  for (std::size_t c = a.begin; c < c8; c += 8) {
-    auto du = [&](std::size_t p, std::size_t q) __attribute__((target("avx512f"))) {
-      return _mm512_sub_pd(row_pair(U4, PJ[p], PJ[q]), row_pair(U4, PI[p], PI[q]));
-    };
-    const __m512d A = du(c, c + 2), B = du(c + 1, c + 3), C = du(c + 4, c + 6), D = du(c + 5, c + 7);
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+namespace avx512 {
+struct V {
+  __m512d v;
+};
+inline V operator+(V a, V b) { return {_mm512_add_pd(a.v, b.v)}; }
+inline V operator-(V a, V b) { return {_mm512_sub_pd(a.v, b.v)}; }
+inline V operator*(V a, V b) { return {_mm512_mul_pd(a.v, b.v)}; }
+inline V operator/(V a, V b) { return {_mm512_div_pd(a.v, b.v)}; }
+// Eight pairs: the rows of pairs (c, c+2), (c+1, c+3), (c+4, c+6), (c+5, c+7)
+// share a register and are transposed there.  (On this class of CPU the
+// square root and the division cost per 8 lanes what AVX2 costs per 4.)
+struct Lanes {
+  using V = avx512::V;
+  static constexpr std::size_t width = 8;
+  static V set1(double x) { return {_mm512_set1_pd(x)}; }
+  static V load(const double* p) { return {_mm512_loadu_pd(p)}; }
+  static void store(double* p, V v) { _mm512_storeu_pd(p, v.v); }
+  static V sqrt(V x) { return {_mm512_sqrt_pd(x.v)}; }
+  static V positive(V delta, V& touching) {
+    const __mmask8 on = _mm512_cmp_pd_mask(delta.v, _mm512_setzero_pd(), _CMP_GT_OQ);
+    touching = {_mm512_maskz_mov_pd(on, _mm512_set1_pd(1.0))};
+    return {_mm512_maskz_mov_pd(on, delta.v)};
+  }
+  static __m512d rows(const double* u4, std::uint32_t p, std::uint32_t q) {
+    return _mm512_insertf64x4(_mm512_broadcast_f64x4(_mm256_load_pd(u4 + 4 * std::size_t(p))),
+                              _mm256_load_pd(u4 + 4 * std::size_t(q)), 1);
+  }
+  static __m512d row_differences(const PairPass& a, std::size_t p, std::size_t q) {  // (u_j - u_i, 0) of p | of q
+    return _mm512_sub_pd(rows(a.u4, a.pj[p], a.pj[q]), rows(a.u4, a.pi[p], a.pi[q]));
+  }
+  static void separation(const PairPass& a, std::size_t c, V& dx, V& dy, V& dz) {
+    const __m512d A = row_differences(a, c, c + 2), B = row_differences(a, c + 1, c + 3);
+    const __m512d C = row_differences(a, c + 4, c + 6), D = row_differences(a, c + 5, c + 7);
     const __m512d t0 = _mm512_unpacklo_pd(A, B), t1 = _mm512_unpackhi_pd(A, B);  // (x0 x1 z0 z1 x2 x3 z2 z3), (y0 y1 0 0 y2 y3 0 0)
     const __m512d t2 = _mm512_unpacklo_pd(C, D), t3 = _mm512_unpackhi_pd(C, D);
-    const __m512d dx = _mm512_add_pd(_mm512_loadu_pd(D0x + c), _mm512_shuffle_f64x2(t0, t2, 0x88));
-    const __m512d dy = _mm512_add_pd(_mm512_loadu_pd(D0y + c), _mm512_shuffle_f64x2(t1, t3, 0x88));
-    const __m512d dz = _mm512_add_pd(_mm512_loadu_pd(D0z + c), _mm512_shuffle_f64x2(t0, t2, 0xDD));
-    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    const __m512d r = _mm512_sqrt_pd(r2);
-    const __m512d inv_r = _mm512_div_pd(one, r);
-    const __m512d delta = _mm512_sub_pd(_mm512_loadu_pd(Rs + c), r);
-    __m512d fn, en;
-    if constexpr (Bond) {
-      const __m512d t = _mm512_loadu_pd(Bd + c);
-      fn = _mm512_mul_pd(t, _mm512_mul_pd(k, delta));
-      en = _mm512_mul_pd(t, _mm512_mul_pd(_mm512_mul_pd(ek, delta), delta));
-    } else {
-      const __mmask8 on = _mm512_cmp_pd_mask(delta, zero, _CMP_GT_OQ);
-      const __m512d t = _mm512_maskz_mov_pd(on, one), dp = _mm512_maskz_mov_pd(on, delta);
-      if constexpr (M == NormalModel::linear) {
-        fn = _mm512_mul_pd(k, dp);
-        en = _mm512_mul_pd(_mm512_mul_pd(ek, dp), dp);
-      } else {
-        const __m512d sq = _mm512_sqrt_pd(dp);
-        fn = _mm512_mul_pd(_mm512_mul_pd(k, dp), sq);
-        en = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(ek, dp), dp), sq);
-      }
-      const __m512d dt = _mm512_sub_pd(t, _mm512_loadu_pd(Told + c));
-      ch = _mm512_add_pd(ch, _mm512_mul_pd(dt, dt));
-      _mm512_storeu_pd(Now + c, t);
-    }
-    const __m512d sc = _mm512_mul_pd(fn, inv_r);
-    const __m512d fx = _mm512_mul_pd(sc, dx), fy = _mm512_mul_pd(sc, dy), fz = _mm512_mul_pd(sc, dz);
-    // rows (f_x, f_z, f_y, r_z) of the eight pairs
-    const __m512d w0 = _mm512_unpacklo_pd(fx, fz), w1 = _mm512_unpackhi_pd(fx, fz);  // (x0 z0 x2 z2 ..), (x1 z1 x3 z3 ..)
-    const __m512d w2 = _mm512_unpacklo_pd(fy, dz), w3 = _mm512_unpackhi_pd(fy, dz);
+    dx = {_mm512_add_pd(_mm512_loadu_pd(a.d0x + c), _mm512_shuffle_f64x2(t0, t2, 0x88))};
+    dy = {_mm512_add_pd(_mm512_loadu_pd(a.d0y + c), _mm512_shuffle_f64x2(t1, t3, 0x88))};
+    dz = {_mm512_add_pd(_mm512_loadu_pd(a.d0z + c), _mm512_shuffle_f64x2(t0, t2, 0xDD))};
+  }
+  static void store_records(double* out, std::size_t c, V fx, V fz, V fy, V rz) {
+    const __m512i lo = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);    // (a.l0, b.l0, a.l1, b.l1)
+    const __m512i hi = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);  // (a.l2, b.l2, a.l3, b.l3)
+    const __m512d w0 = _mm512_unpacklo_pd(fx.v, fz.v), w1 = _mm512_unpackhi_pd(fx.v, fz.v);  // (x0 z0 x2 z2 ..), (x1 z1 x3 z3 ..)
+    const __m512d w2 = _mm512_unpacklo_pd(fy.v, rz.v), w3 = _mm512_unpackhi_pd(fy.v, rz.v);
     const __m512d r02 = _mm512_permutex2var_pd(w0, lo, w2), r46 = _mm512_permutex2var_pd(w0, hi, w2);
     const __m512d r13 = _mm512_permutex2var_pd(w1, lo, w3), r57 = _mm512_permutex2var_pd(w1, hi, w3);
-    double* o = Out + 4 * c;
+    double* o = out + 4 * c;
     _mm256_store_pd(o, _mm512_castpd512_pd256(r02));
     _mm256_store_pd(o + 4, _mm512_castpd512_pd256(r13));
     _mm256_store_pd(o + 8, _mm512_extractf64x4_pd(r02, 1));
@@ -742,14 +661,12 @@ __attribute__((target("avx512f"))) void pair_pass_avx512(PairPass& a) {
     _mm256_store_pd(o + 20, _mm512_castpd512_pd256(r57));
     _mm256_store_pd(o + 24, _mm512_extractf64x4_pd(r46, 1));
     _mm256_store_pd(o + 28, _mm512_extractf64x4_pd(r57, 1));
-    if constexpr (Rec) e = _mm512_add_pd(e, en);
   }
-  PairPass tail = a;  // the last 0..7 pairs
-  tail.begin = c8;
-  pair_pass_body<M, Rec, Bond>(tail);
-  a.energy = tail.energy + _mm512_reduce_add_pd(e);
-  a.changes = tail.changes + _mm512_reduce_add_pd(ch);
-}
+  static double sum(V x) { return _mm512_reduce_add_pd(x.v); }
+};
+#include "dem_pair_pass.inc"
+}  // namespace avx512
+#pragma GCC pop_options
 #pragma GCC diagnostic pop
 #define GRAINWAVE_DEM_AVX2_DISPATCH 1
 #endif
@@ -773,12 +690,12 @@ template <NormalModel M, bool Rec, bool Bond>
 void pair_pass(PairPass& a) {
 #ifdef GRAINWAVE_DEM_AVX2_DISPATCH
   switch (best_simd()) {
-    case DemSimd::avx512: return pair_pass_avx512<M, Rec, Bond>(a);
-    case DemSimd::avx2: return pair_pass_avx2<M, Rec, Bond>(a);
+    case DemSimd::avx512: return avx512::pair_pass<M, Rec, Bond>(a);
+    case DemSimd::avx2: return avx2::pair_pass<M, Rec, Bond>(a);
     case DemSimd::generic: break;
   }
 #endif
-  pair_pass_generic<M, Rec, Bond>(a);
+  generic::pair_pass<M, Rec, Bond>(a);
 }
 
 // Pass 2 over the particles [q0, q1): the force on q is the sum of the pair
