@@ -29,12 +29,18 @@ json read_json(const fs::path& p) {
   return json::parse(in);
 }
 
+// An empty directory grainwave-test-cli-NAME under the system's temporary directory.
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-cli-" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
 }  // namespace
 
 TEST_CASE("pulse and analyse verbs: monodisperse crystal gives the closed-form f0 and V_P", "[physics][cli]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-pulse";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("pulse");
   std::ofstream(dir / "case.toml") << "[packing]\nnz = 60\nseed = 1\n[pulse]\nduration_s = 6e-4\n";
   REQUIRE(run("pulse " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log") == 0);
   const json s = read_json(dir / "out" / "summary.json");
@@ -69,9 +75,7 @@ TEST_CASE("pulse and analyse verbs: monodisperse crystal gives the closed-form f
 }
 
 TEST_CASE("modes verb: the crystal's spectral function gives the closed-form V_P and V_S", "[physics][cli]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-modes";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("modes");
   std::ofstream(dir / "case.toml") << "[packing]\nnz = 60\nseed = 1\n[modes]\nspectrum = \"full\"\nnev = 8\n"
                                       "target_khz = 20\nvtk_modes = [0]\n";
   REQUIRE(run("modes " + (dir / "case.toml").string() + " -o " + (dir / "out").string() + " -q", dir / "log") == 0);
@@ -96,9 +100,7 @@ TEST_CASE("modes verb: the crystal's spectral function gives the closed-form V_P
 }
 
 TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embedded figures", "[physics][cli]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-run";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("run");
   std::ofstream(dir / "case.toml") << "[case]\nname = \"mono\"\npaper_coordination = 12\npaper_highest_frequency_khz = 1\n"
                                       "[packing]\nnz = 60\nseed = 1\n[pulse]\nduration_s = 6e-4\n[modes]\nkpm_moments = 256\n"
                                       "nev = 6\n";
@@ -119,9 +121,7 @@ TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embe
 }
 
 TEST_CASE("run verb on an ensemble: mean and spread over the realisations, coherent average", "[physics][cli]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-cli-ensemble";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("ensemble");
   std::ofstream(dir / "case.toml") << "[case]\nname = \"ens\"\npaper_coordination = 12\npaper_coordination_tolerance = 0.5\n"
                                       "[packing]\nnz = 30\nradius_spread_overlaps = 2.0\nseeds = [4, 7]\n"
                                       "[pulse]\nduration_s = 3e-4\n[modes]\nkpm_moments = 256\nnev = 4\n";

@@ -53,6 +53,18 @@ Packing two_spheres(double v_unused = 0.0) {
 
 // Small disordered packing: radii spread, random displacements (some contacts
 // open), used to compare force loops.
+// One mobile layer between the two walls: a harmonic oscillator in z with
+// K = 4 (k - f_n/r) per particle, angular frequency harmonic_layer_omega().
+Packing harmonic_layer() {
+  FccSpec spec;
+  spec.nz = 1;
+  return make_fcc(spec);
+}
+double harmonic_layer_omega() {
+  const Crystal c;
+  return std::sqrt(4.0 * (c.k - c.fr()) / c.m());
+}
+
 Packing disordered(std::uint64_t seed, int nz = 6) {
   FccSpec spec;
   spec.nz = nz;
@@ -278,12 +290,9 @@ TEST_CASE("monodisperse S pulse: band edge 34.78 kHz and V_P / V_S = sqrt(2)", "
 TEST_CASE("samples are taken at exact times when dt does not divide the interval", "[unit][dem]") {
   // One mobile layer between the two walls: a harmonic oscillator in z with
   // K = 4 (k - f_n/r) per particle, u(t) = (v/w1) sin(w1 t).
-  FccSpec spec;
-  spec.nz = 1;
-  const Packing p = make_fcc(spec);
+  const Packing p = harmonic_layer();
   const ContactLaw law;
-  const Crystal c;
-  const double w1 = std::sqrt(4.0 * (c.k - c.fr()) / c.m());
+  const double w1 = harmonic_layer_omega();
   for (Sampling sampling : {Sampling::interpolate, Sampling::split}) {
     PulseOptions o;
     o.duration = 6e-5;
@@ -333,12 +342,9 @@ TEST_CASE("interpolated samples follow the closed-form Verlet trajectory of a ha
   // the integrator's own error (bound 2e-2 (w dt)^6 = 1e-8 here, dem.hpp); the
   // split-step samples follow a different trajectory.  Small v, so that the
   // geometric nonlinearity (u/r ~ 2.5e-8) stays out of the comparison.
-  FccSpec spec;
-  spec.nz = 1;
-  const Packing p = make_fcc(spec);
+  const Packing p = harmonic_layer();
   const ContactLaw law;
-  const Crystal c;
-  const double w1 = std::sqrt(4.0 * (c.k - c.fr()) / c.m());
+  const double w1 = harmonic_layer_omega();
   double err_interp = 0.0, err_split = 0.0, err_exact = 0.0;
   for (Sampling sampling : {Sampling::interpolate, Sampling::split}) {
     PulseOptions o;
