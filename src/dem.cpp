@@ -505,6 +505,7 @@ struct PairPass {
   double* __restrict now;
   std::size_t begin, end;  // the pairs [begin, end)
   double k;
+  DemSimd simd;  // the version that runs (u4 is set unless generic)
   // results of the last pass
   double energy = 0.0, changes = 0.0;
 };
@@ -689,7 +690,7 @@ bool use_avx2() { return best_simd() >= DemSimd::avx2; }
 template <NormalModel M, bool Rec, bool Bond>
 void pair_pass(PairPass& a) {
 #ifdef GRAINWAVE_DEM_AVX2_DISPATCH
-  switch (best_simd()) {
+  switch (a.simd) {
     case DemSimd::avx512: return avx512::pair_pass<M, Rec, Bond>(a);
     case DemSimd::avx2: return avx2::pair_pass<M, Rec, Bond>(a);
     case DemSimd::generic: break;
@@ -811,9 +812,12 @@ void Dem::Impl::kernel_frictionless(double kick) {
     for (std::size_t c = 0; c < m; ++c) told_d[c] = touch[c];
     told_valid = true;
   }
+  const DemSimd simd = best_simd();
   PairPass a{pi.data(), pj.data(), ux.data(), uy.data(), uz.data(), d0x.data(), d0y.data(), d0z.data(),
-             rsum.data(), bond.data(), told_d.data(), pack_u4(), aligned_out(), now_d.data(), 0, 0,
-             M == NormalModel::linear ? law.k : law.k_hertz};
+             rsum.data(), bond.data(), told_d.data(),
+             simd == DemSimd::generic ? nullptr : pack_u4(),  // rows only for the wide versions
+             aligned_out(), now_d.data(), 0, 0,
+             M == NormalModel::linear ? law.k : law.k_hertz, simd};
   double energy_sum = 0.0, changes = 0.0;
   const std::uint32_t* __restrict IS = istart.data();
   const std::uint32_t* __restrict JS = jstart.data();
