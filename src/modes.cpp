@@ -770,6 +770,10 @@ GRAINWAVE_CLONES void zt_times_packed(const double* Zt, const double* P, int b, 
 /// full matrix).  Returns false (nothing done) when the CPU lacks AVX-512
 /// or p is not 8 or 16.
 #if defined(__GNUC__) && defined(__x86_64__)
+/// The AVX-512 kernels of the layer solves run when the CPU has AVX-512F,
+/// unless GRAINWAVE_NO_AVX512 is set (for comparisons).
+bool use_avx512() { return __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512"); }
+
 #include <immintrin.h>
 template <int Q>
 __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, const double* P, int b, double* Yt) {
@@ -825,7 +829,7 @@ __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, cons
   }
 }
 void zt_times_s(const double* Zt, const double* P, int b, int p, double* Yt) {
-  static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
+  static const bool avx512 = use_avx512();
   if (avx512 && p == 8) return zt_times_s_avx512<1>(Zt, P, b, Yt);
   if (avx512 && p == 16) return zt_times_s_avx512<2>(Zt, P, b, Yt);
   zt_times_packed(Zt, P, b, p, Yt);
@@ -866,13 +870,13 @@ __attribute__((target("avx512f"))) void sparse_scatter_avx512(const LocalSparse&
 }
 /// Y(:, c) += alpha sum_k B(r_k, c) X(:, r_k) and Y(:, r_k) += alpha B(r_k, c) X(:, c) for p-row X, Y.
 void solve_gather(const LocalSparse& B, const double* X, double* Y, int p, double alpha) {
-  static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
+  static const bool avx512 = use_avx512();
   if (avx512 && p == 8) return sparse_gather_avx512<1>(B, X, Y, alpha);
   if (avx512 && p == 16) return sparse_gather_avx512<2>(B, X, Y, alpha);
   sparse_gather(B, X, p, Y, p, p, alpha);
 }
 void solve_scatter(const LocalSparse& B, const double* X, double* Y, int p, double alpha) {
-  static const bool avx512 = __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512");
+  static const bool avx512 = use_avx512();
   if (avx512 && p == 8) return sparse_scatter_avx512<1>(B, X, Y, alpha);
   if (avx512 && p == 16) return sparse_scatter_avx512<2>(B, X, Y, alpha);
   sparse_scatter(B, X, p, Y, p, p, alpha);
