@@ -764,17 +764,17 @@ GRAINWAVE_CLONES void zt_times_packed(const double* Zt, const double* P, int b, 
   }
 }
 
-/// The same for p = 8 or 16 in AVX-512 registers, eight columns of Yt at a
-/// time.  OpenBLAS 0.3.21 does not know this CPU (Zen 5) and runs its AVX2
-/// kernels, which reach ~40 % of this on such skinny products (and need the
-/// full matrix).  Returns false (nothing done) when the CPU lacks AVX-512
-/// or p is not 8 or 16.
 #if defined(__GNUC__) && defined(__x86_64__)
 /// The AVX-512 kernels of the layer solves run when the CPU has AVX-512F,
 /// unless GRAINWAVE_NO_AVX512 is set (for comparisons).
 bool use_avx512() { return __builtin_cpu_supports("avx512f") && !std::getenv("GRAINWAVE_NO_AVX512"); }
 
 #include <immintrin.h>
+/// The same for p = 8 or 16 in AVX-512 registers, eight columns of Yt at a
+/// time.  OpenBLAS 0.3.21 does not know this CPU (Zen 5) and runs its AVX2
+/// kernels, which reach ~40 % of this on such skinny products (and need the
+/// full matrix).  zt_times_s falls back to zt_times_packed when the CPU lacks
+/// AVX-512 or p is not 8 or 16.
 template <int Q>
 __attribute__((target("avx512f"))) void zt_times_s_avx512(const double* Zt, const double* P, int b, double* Yt) {
   constexpr int p = 8 * Q;
