@@ -38,13 +38,25 @@ endif()
 
 configure_file(include/grainwave/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/grainwave/version.hpp @ONLY)
 
-file(GLOB GRAINWAVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# One folder per area (docs/ARCHITECTURE.md); the command-line front end
+# (src/cli) is the executable, everything else the library.
+set(GRAINWAVE_AREAS core contact statics modes pulse crosscheck fit io run util)
+set(GRAINWAVE_SOURCES)
+foreach(area ${GRAINWAVE_AREAS})
+  file(GLOB_RECURSE area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${area}/*.cpp)
+  list(APPEND GRAINWAVE_SOURCES ${area_sources})
+  if(area STREQUAL "pulse")
+    set(GRAINWAVE_PULSE_SOURCES ${area_sources})
+  endif()
+endforeach()
 add_library(grainwave_core STATIC ${GRAINWAVE_SOURCES})
 # The DEM pair loop vectorises its square roots only without errno (they are
-# of non-negative numbers; nothing in dem.cpp reads errno).  No contraction
+# of non-negative numbers; nothing in src/pulse reads errno).  No contraction
 # of a * b + c into FMA: the force loops exist in generic, AVX2 and AVX-512
-# versions (the last one has FMA) that must round alike.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/dem.cpp PROPERTIES COMPILE_OPTIONS
+# versions (the last one has FMA) that must round alike.  The flags apply to
+# every file of the pulse area, so that code moved between its files keeps
+# its rounding.
+set_source_files_properties(${GRAINWAVE_PULSE_SOURCES} PROPERTIES COMPILE_OPTIONS
   "-fno-math-errno;-ffp-contract=off")
 target_include_directories(grainwave_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated

@@ -25,8 +25,8 @@
 #include <string>
 #include <vector>
 
-#include "grainwave/dem.hpp"
-#include "grainwave/threads.hpp"
+#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/util/threads.hpp"
 
 using namespace grainwave;
 

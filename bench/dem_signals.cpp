@@ -11,10 +11,10 @@
 #include <cstdio>
 #include <string>
 
-#include "grainwave/dem.hpp"
-#include "grainwave/packing.hpp"
-#include "grainwave/relax.hpp"
-#include "grainwave/threads.hpp"
+#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/core/packing.hpp"
+#include "grainwave/statics/relax.hpp"
+#include "grainwave/util/threads.hpp"
 
 using namespace grainwave;
 

@@ -21,13 +21,13 @@
 #include <string>
 #include <time.h>
 
-#include "grainwave/dynmat.hpp"
-#include "grainwave/modes.hpp"
-#include "grainwave/relax.hpp"
-#include "grainwave/spectrum.hpp"
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/statics/relax.hpp"
+#include "grainwave/modes/spectrum.hpp"
 
-#include "grainwave/structure.hpp"
-#include "grainwave/threads.hpp"
+#include "grainwave/statics/structure.hpp"
+#include "grainwave/util/threads.hpp"
 
 using namespace grainwave;
 

@@ -8,9 +8,9 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "grainwave/relax.hpp"
-#include "grainwave/structure.hpp"
-#include "grainwave/threads.hpp"
+#include "grainwave/statics/relax.hpp"
+#include "grainwave/statics/structure.hpp"
+#include "grainwave/util/threads.hpp"
 
 using namespace grainwave;
 

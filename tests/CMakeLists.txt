@@ -4,8 +4,11 @@
 # excluded from the default suite: run them with `ctest -L slow`).
 find_package(Catch2 2 REQUIRED)
 include(Catch)
-file(GLOB GRAINWAVE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# tests/AREA/test_*.cpp mirror src/AREA; shared fixtures live in tests/support.
+file(GLOB_RECURSE GRAINWAVE_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(grainwave_tests ${GRAINWAVE_TEST_SOURCES})
+target_include_directories(grainwave_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(grainwave_tests PRIVATE grainwave_core grainwave_warnings Catch2::Catch2)
 target_compile_definitions(grainwave_tests PRIVATE
   GRAINWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRAINWAVE_CLI="$<TARGET_FILE:grainwave>")

@@ -10,16 +10,16 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "grainwave/case.hpp"
-#include "grainwave/lammps.hpp"
-#include "grainwave/packing_io.hpp"
-#include "grainwave/pipeline.hpp"
-#include "grainwave/h5.hpp"
-#include "grainwave/figures.hpp"
-#include "grainwave/report.hpp"
-#include "grainwave/relax.hpp"
-#include "grainwave/structure.hpp"
-#include "grainwave/threads.hpp"
+#include "grainwave/run/case.hpp"
+#include "grainwave/io/lammps.hpp"
+#include "grainwave/io/packing_file.hpp"
+#include "grainwave/run/stages.hpp"
+#include "grainwave/io/h5.hpp"
+#include "grainwave/run/figures.hpp"
+#include "grainwave/run/report.hpp"
+#include "grainwave/statics/relax.hpp"
+#include "grainwave/statics/structure.hpp"
+#include "grainwave/util/threads.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;

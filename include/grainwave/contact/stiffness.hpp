@@ -1,0 +1,77 @@
+#pragma once
+// Dynamical matrix of a packing (PHYSICS.md section 3): sparse stiffness K and
+// mass M for small displacements u_i and rotations th_i around the current
+// state, all contacts sticking.  For one contact with normal n, distance r,
+// normal stiffness k_n, normal force f_n and tangential stiffness k_t,
+//   D = (u_j - u_i) - (a_i th_i + a_j th_j) x n,
+//   E = 1/2 k_n (n.D)^2 + 1/2 k_t |P D|^2 - f_n/(2 r) |P (u_j - u_i)|^2,
+//   P = I - n n^T.
+// The last (prestress) term is switchable.  Fixed particles are removed
+// (Dirichlet); particles flagged as excluded (rattlers) get no DOF.
+#include <Eigen/SparseCore>
+#include <cstdint>
+#include <vector>
+
+#include "grainwave/contact/list.hpp"
+
+namespace grainwave {
+
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+/// Which particle and component each row of K is.
+struct DofMap {
+  int dofs_per_particle = 3;        ///< 3 (translations) or 6 (translations, then rotations)
+  std::vector<int> first_dof;       ///< first row of particle i, or -1 (fixed or excluded), shape (N)
+  std::vector<std::uint32_t> particle;  ///< particle of each row, shape (ndof)
+  std::vector<std::uint8_t> component;  ///< 0..2 = u_x,u_y,u_z; 3..5 = th_x,th_y,th_z, shape (ndof)
+  std::size_t size() const { return particle.size(); }
+};
+
+struct DynmatOptions {
+  bool prestress = true;   ///< include the -f_n/r |P du|^2 term
+  int rotations = -1;      ///< 1 on, 0 off, -1: on iff the law has tangential springs
+};
+
+/// DOFs of all mobile particles not flagged in `exclude` (may be empty),
+/// numbered in particle order (particles are stored layer by layer, so K is
+/// banded).
+DofMap make_dof_map(const Packing& p, bool rotations, const std::vector<std::uint8_t>& exclude = {});
+
+/// Stiffness matrix K [N/m, N/rad, N m/rad] in the DOF map's order; symmetric,
+/// both triangles stored.  Uses the touching pairs of `contacts` at the
+/// packing's current positions.
+SparseMatrix assemble_stiffness(const Packing& p, const ContactLaw& law, const ContactList& contacts,
+                                const DofMap& dofs, bool prestress = true);
+
+/// Assembles K repeatedly on a fixed sparsity pattern: every candidate pair
+/// of the contact list gets its blocks in the pattern (zero while it does not
+/// touch), so a sparse factorisation can reuse its symbolic analysis until the
+/// contact list is rebuilt.  assemble() only refills the values.
+class StiffnessAssembler {
+ public:
+  StiffnessAssembler(const Packing& p, const ContactList& contacts, const DofMap& dofs);
+  /// K at the packing's current positions; the contact list must be the one
+  /// (same pairs) the assembler was built with.
+  const SparseMatrix& assemble(const Packing& p, const ContactLaw& law, const ContactList& contacts,
+                               bool prestress = true) {
+    return assemble_scaled(p, law, contacts, prestress ? 1.0 : 0.0);
+  }
+  /// The prestress term multiplied by `prestress_scale` (1 exact, 0 none;
+  /// -1 turns it into a positive transverse stiffness f_n/r, which the
+  /// relaxation uses as a physically scaled regulariser).
+  const SparseMatrix& assemble_scaled(const Packing& p, const ContactLaw& law, const ContactList& contacts,
+                                      double prestress_scale);
+  const SparseMatrix& matrix() const { return K_; }
+  std::size_t pairs() const { return pairs_; }
+
+ private:
+  const DofMap* dofs_;
+  SparseMatrix K_;
+  std::size_t pairs_ = 0;
+  std::vector<int> index_;  ///< per pair: (2q)^2 positions in K_'s value array, -1 for removed DOFs
+};
+
+/// Diagonal mass matrix (m, m, m, I, I, I per particle) [kg, kg m^2], shape (ndof).
+Eigen::VectorXd mass_diagonal(const Packing& p, const DofMap& dofs);
+
+}  // namespace grainwave

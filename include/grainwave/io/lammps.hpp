@@ -1,0 +1,23 @@
+#pragma once
+// LAMMPS data files, atom_style sphere (columns: atom-ID atom-type diameter
+// density x y z), so a packing can go to LAMMPS (GRANULAR package) and come
+// back.  Atom type 1 = mobile, 2 = fixed wall particle.  The title line
+// carries grainwave's layer metadata ("grainwave packing nz=.. h=.."); without
+// it, layers are inferred from z with the layer spacing of `hint`.
+// Numbers are written with 17 significant digits, so export then import gives
+// back the same positions, radii and densities bit for bit.
+#include <string>
+
+#include "grainwave/core/packing.hpp"
+
+namespace grainwave {
+
+/// Write atomically (PATH.tmp then rename).  Throws std::runtime_error.
+void write_lammps_data(const std::string& path, const Packing& p);
+
+/// Read a data file written by grainwave or LAMMPS (write_data, atom_style
+/// sphere; the x and y box lengths become the periodic lengths).  Throws
+/// std::runtime_error naming the file, line and what is wrong.
+Packing read_lammps_data(const std::string& path, const FccSpec& hint = {});
+
+}  // namespace grainwave

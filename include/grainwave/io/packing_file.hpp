@@ -1,0 +1,28 @@
+#pragma once
+// Saving and loading a (relaxed) packing in HDF5, with units and the
+// parameters that made it.  Layout (all SI):
+//   /packing/ref [N,3] m, /packing/u [N,3] m, /packing/radius [N] m,
+//   /packing/fixed [N], /packing/layer [N], /packing/box_lx, box_ly m,
+//   /packing/layer_spacing m, /packing/density kg/m^3, /packing/nz,
+//   /contacts/pairs [M,2] (0-based particle indices), /contacts/xi [M,3] m
+//   (tangential spring history; zeros when frictionless);
+//   root attributes: grainwave_version, parameters (a canonical text of the
+//   case keys that determine the packing), seed, and free-form provenance.
+#include <string>
+
+#include "grainwave/contact/list.hpp"
+
+namespace grainwave {
+
+struct SavedPacking {
+  Packing packing;
+  ContactList contacts;
+  std::string parameters;  ///< canonical parameter text stored with the file
+  std::uint64_t seed = 0;
+};
+
+void save_packing(const std::string& path, const Packing& p, const ContactList& contacts,
+                  const std::string& parameters, std::uint64_t seed);
+SavedPacking load_packing(const std::string& path, double skin);
+
+}  // namespace grainwave

@@ -1,0 +1,111 @@
+#pragma once
+// The case file (TOML): everything a run needs, parsed and validated once
+// into a typed struct.  The rest of grainwave never sees TOML.
+//
+// Errors name the file, line, key, the value found and what is allowed, and
+// are raised before any work starts (CaseError).  Unknown sections and keys
+// are refused, so a misspelt key never silently falls back to a default.
+// See docs/case-file.md for every key, unit, default and range.
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "grainwave/contact/law.hpp"
+#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/core/packing.hpp"
+#include "grainwave/statics/relax.hpp"
+#include "grainwave/pulse/analysis.hpp"
+
+namespace grainwave {
+
+class CaseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PackingConfig {
+  FccSpec fcc;                       ///< lattice, radius, density, overlap
+  double radius_spread = 0.0;        ///< Da [m] (given as radius_spread_overlaps x overlap or radius_spread_m)
+  std::vector<std::uint64_t> seeds{1};  ///< one packing per seed (an ensemble when several)
+  std::string lammps_data;           ///< if set: read the packing from this LAMMPS data file instead
+};
+
+/// Signal analysis of a pulse run (PHYSICS.md section 6); every pitfall there
+/// is a setting here.
+struct AnalysisConfig {
+  Window window = Window::hann;                ///< time window before the FFT
+  Baseline baseline = Baseline::given;         ///< subtract the static stress first
+  SpaceTransform space = SpaceTransform::sine; ///< sine: k step pi/L_z (lambda_max = 2 L_z)
+  double cutoff_factor = 6.0;                  ///< cut-off = factor x mean |coefficient|
+  double cutoff_f_max = 60e3;                  ///< [Hz] the mean behind the cut-off is taken below this; 0 = up to Nyquist
+  double speed_f_min = 2e3, speed_f_max = 8e3; ///< [Hz] range of the wave-speed slope
+  int layer = 10;                              ///< layer of the stress-time signal and its spectrum (paper: 10)
+  Quantity quantity = Quantity::sigma_zz;      ///< signal analysed (P: sigma_zz; S: sigma_xz by default)
+};
+
+/// Harmonic analysis ([modes] section).
+struct ModesConfig {
+  std::string spectrum = "kpm";   ///< how the DOS and S(k, f) are computed: "kpm" (no eigenvectors) or "full" (all modes)
+  std::string solver = "auto";    ///< full: auto|dense|banded; window: auto|spectra|arpack|block
+  int nev = 40;                   ///< modes in the window (0: no window)
+  double target_hz = 20e3;        ///< window centre [Hz]
+  bool lowest = false;            ///< window of the lowest modes instead
+  bool prestress = true;          ///< include the -f_n/r term in K
+  double f_max_hz = 0.0;          ///< top of the frequency bins [Hz]; 0 -> 1.02 x the highest mode estimate
+  int bins = 300;                 ///< frequency bins of the DOS and S(k, f)
+  int kpm_moments = 1024;         ///< Chebyshev moments (resolution ~ f_max / moments)
+  int kpm_vectors = 16;           ///< random vectors for the KPM DOS
+  double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
+  std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
+};
+
+/// The paper's values a case reproduces ([case] paper_* keys; NaN = not
+/// given) with the relative tolerance the report judges them by.
+struct PaperValue {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  double tolerance = 0.05;
+  bool given() const { return !std::isnan(value); }
+};
+struct PaperValues {
+  PaperValue coordination{std::numeric_limits<double>::quiet_NaN(), 0.01};
+  PaperValue highest_frequency_hz{std::numeric_limits<double>::quiet_NaN(), 0.03};
+  PaperValue wave_speed_m_s{std::numeric_limits<double>::quiet_NaN(), 0.05};
+  PaperValue band_edge_hz{std::numeric_limits<double>::quiet_NaN(), 0.3};
+  PaperValue clapping{std::numeric_limits<double>::quiet_NaN(), 1.0};
+};
+
+struct Case {
+  std::string path;     ///< the case file
+  std::string name;     ///< file stem, or [case] name
+  std::string description;
+  PaperValues paper;    ///< what the report compares with
+  PackingConfig packing;
+  ContactLaw contact;
+  RelaxOptions relax;
+  double skin = 0.0;    ///< Verlet skin [m]; default 0.05 a0
+  PulseOptions pulse;   ///< [pulse]
+  AnalysisConfig analysis;  ///< [analysis]
+  ModesConfig modes;    ///< [modes]
+  std::string text;     ///< the case file itself (stored in result files)
+};
+
+/// Parse and validate; throws CaseError with file, line, key, value, allowed.
+Case load_case(const std::string& path);
+/// Same, from a string (path is used in messages only).
+Case parse_case(const std::string& text, const std::string& path);
+
+/// Build the packing of one seed (generate, randomise; or read LAMMPS data).
+Packing make_packing(const Case& c, std::uint64_t seed);
+
+}  // namespace grainwave
+
+namespace grainwave {
+/// Canonical text of every key that determines the relaxed packing (lattice,
+/// radii, seed, contact law, relaxation); two runs with the same text make
+/// the same packing, so a saved packing can be reused.
+std::string packing_parameters(const Case& c, std::uint64_t seed);
+}  // namespace grainwave

@@ -1,0 +1,48 @@
+#pragma once
+// Relaxation to static equilibrium at fixed volume (box and walls fixed).
+//
+// Frictionless contacts have an energy, so the equilibrium is a minimum of
+// E(u) = sum_c U(delta_c): Newton's method with the exact Hessian (the
+// translational dynamical matrix, assembled by dynmat) and a sparse Cholesky
+// factorisation converges in a few iterations.  Tangential springs carry
+// history and have no energy landscape, so frictional packings are relaxed
+// by FIRE 2.0 dynamics (translations and rotations, springs advanced by the
+// velocities, Coulomb sliding allowed), as a damped DEM relaxation would.
+#include <string>
+
+#include "grainwave/contact/list.hpp"
+
+namespace grainwave {
+
+enum class RelaxMethod { automatic, newton, fire };
+std::string to_string(RelaxMethod m);
+RelaxMethod relax_method_from_string(const std::string& s);
+
+struct RelaxOptions {
+  RelaxMethod method = RelaxMethod::automatic;  ///< automatic: newton if frictionless, else fire
+  double force_tolerance = 1e-10;  ///< stop when max |F_i| (and |T_i|/a_i) < this x mean contact force
+  long max_steps = 2'000'000;      ///< FIRE steps (Newton: iterations are capped at 200)
+  double fire_dt = 0.0;            ///< FIRE initial step [s]; 0 -> tc/50 of the mean particle
+  bool progress = false;           ///< print a progress line now and then (stderr)
+};
+
+struct RelaxReport {
+  std::string method;          ///< "newton" or "fire"
+  bool converged = false;
+  long steps = 0;              ///< Newton iterations or FIRE steps
+  long force_evaluations = 0;
+  long factorizations = 0;     ///< Newton: sparse Cholesky factorisations
+  long krylov_solves = 0;      ///< Newton: steps tried by CG preconditioned with an earlier factorisation
+  double max_force = 0.0;      ///< largest |F| on a mobile particle at the end [N]
+  double max_torque = 0.0;     ///< largest |T| on a mobile particle [N m]
+  double mean_contact_force = 0.0;  ///< [N]
+  double relative_residual = 0.0;   ///< max_force / mean_contact_force
+  double energy = 0.0;         ///< elastic energy at the end [J]
+  double seconds = 0.0;        ///< wall time
+};
+
+/// Relax in place (updates p.u and the springs in `contacts`).  Does not throw
+/// on non-convergence: check report.converged.
+RelaxReport relax(Packing& p, const ContactLaw& law, ContactList& contacts, const RelaxOptions& options);
+
+}  // namespace grainwave

@@ -1,0 +1,154 @@
+#include "grainwave/contact/stiffness.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <stdexcept>
+
+namespace grainwave {
+
+DofMap make_dof_map(const Packing& p, bool rotations, const std::vector<std::uint8_t>& exclude) {
+  DofMap m;
+  m.dofs_per_particle = rotations ? 6 : 3;
+  m.first_dof.assign(p.size(), -1);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i] || (!exclude.empty() && exclude[i])) continue;
+    m.first_dof[i] = int(m.particle.size());
+    for (int c = 0; c < m.dofs_per_particle; ++c) {
+      m.particle.push_back(std::uint32_t(i));
+      m.component.push_back(std::uint8_t(c));
+    }
+  }
+  return m;
+}
+
+namespace {
+
+Eigen::Matrix3d cross_matrix(const Vec3& n) {
+  Eigen::Matrix3d N;
+  N << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
+  return N;  // N th = n x th
+}
+
+}  // namespace
+
+namespace {
+
+/// Blocks of one contact's stiffness, in the order (u_i, th_i, u_j, th_j):
+/// k(6a+r, 6b+c) for slots a, b in {i, j}.
+/// With D = (u_j - u_i) + a_i N th_i + a_j N th_j (N th = n x th), the energy
+/// 1/2 D.S D - f_n/(2r) |P (u_j - u_i)|^2, S = k_n nn + k_t P; S N = k_t N and
+/// N^T S N = k_t P give
+///   (u_x, u_y) = s_x s_y (S + G),  (u_x, th_y) = s_x a_y k_t N,
+///   (th_x, th_y) = a_x a_y k_t P,  s_i = -1, s_j = +1, G = -(f_n/r) P.
+struct ContactBlocks {
+  Eigen::Matrix3d uu, N, P;
+  double kt = 0.0;
+};
+
+bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pr, double prestress, ContactBlocks& b) {
+  const Vec3 d = p.separation(pr.i, pr.j);
+  const double r = d.norm();
+  const double delta = p.radius[pr.i] + p.radius[pr.j] - r;
+  if (delta <= 0.0) return false;
+  const Vec3 n = d / r;
+  const NormalResponse nr = law.normal_response(delta);
+  const Eigen::Matrix3d nn = n * n.transpose();
+  b.P = Eigen::Matrix3d::Identity() - nn;
+  b.kt = law.tangential ? law.k_t : 0.0;
+  const double g = -prestress * nr.force / r;
+  b.uu = nr.stiffness * nn + (b.kt + g) * b.P;
+  b.N = cross_matrix(n);
+  return true;
+}
+
+}  // namespace
+
+StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, const DofMap& dofs)
+    : dofs_(&dofs), pairs_(cl.size()) {
+  const int q = dofs.dofs_per_particle;
+  const int w = 2 * q;  // local DOFs of one pair
+  std::vector<Eigen::Triplet<double, int>> t;
+  t.reserve(cl.size() * w * w);
+  for (std::size_t c = 0; c < cl.size(); ++c) {
+    const int first[2] = {dofs.first_dof[cl.pairs[c].i], dofs.first_dof[cl.pairs[c].j]};
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b)
+        if (first[a] >= 0 && first[b] >= 0)
+          for (int r = 0; r < q; ++r)
+            for (int s = 0; s < q; ++s) t.emplace_back(first[a] + r, first[b] + s, 1.0);
+  }
+  // Diagonal always present (isolated particles keep a pattern entry).
+  for (std::size_t r = 0; r < dofs.size(); ++r) t.emplace_back(int(r), int(r), 1.0);
+  K_.resize(int(dofs.size()), int(dofs.size()));
+  K_.setFromTriplets(t.begin(), t.end());
+  K_.makeCompressed();
+  index_.assign(cl.size() * w * w, -1);
+  const int* outer = K_.outerIndexPtr();
+  const int* inner = K_.innerIndexPtr();
+  auto position = [&](int row, int col) {
+    const int* lo = inner + outer[col];
+    const int* hi = inner + outer[col + 1];
+    return int(std::lower_bound(lo, hi, row) - inner);
+  };
+  for (std::size_t c = 0; c < cl.size(); ++c) {
+    const int first[2] = {dofs.first_dof[cl.pairs[c].i], dofs.first_dof[cl.pairs[c].j]};
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b)
+        if (first[a] >= 0 && first[b] >= 0)
+          for (int r = 0; r < q; ++r)
+            for (int s = 0; s < q; ++s)
+              index_[c * w * w + (a * q + r) * w + (b * q + s)] = position(first[a] + r, first[b] + s);
+  }
+  (void)p;
+}
+
+const SparseMatrix& StiffnessAssembler::assemble_scaled(const Packing& p, const ContactLaw& law,
+                                                        const ContactList& cl, double prestress) {
+  if (cl.size() != pairs_) throw std::logic_error("StiffnessAssembler: contact list changed since construction");
+  const int q = dofs_->dofs_per_particle;
+  const int w = 2 * q;
+  double* val = K_.valuePtr();
+  std::fill(val, val + K_.nonZeros(), 0.0);
+  const double sign[2] = {-1.0, 1.0};
+  ContactBlocks blk;
+  for (std::size_t c = 0; c < cl.size(); ++c) {
+    if (!contact_blocks(p, law, cl.pairs[c], prestress, blk)) continue;
+    const double a[2] = {p.radius[cl.pairs[c].i], p.radius[cl.pairs[c].j]};
+    const int* idx = index_.data() + c * w * w;
+    for (int x = 0; x < 2; ++x)
+      for (int y = 0; y < 2; ++y) {
+        const int* base = idx + (x * q) * w + y * q;  // row block x, column block y
+        if (base[0] < 0) continue;
+        const double s = sign[x] * sign[y];
+        for (int r = 0; r < 3; ++r)
+          for (int k = 0; k < 3; ++k) val[base[r * w + k]] += s * blk.uu(r, k);
+        if (q == 6 && blk.kt != 0.0) {
+          const double ut = sign[x] * a[y] * blk.kt;  // (u_x, th_y) = s_x a_y k_t N
+          const double tu = sign[y] * a[x] * blk.kt;  // (th_x, u_y) = (u_y, th_x)^T = s_y a_x k_t N^T
+          const double tt = a[x] * a[y] * blk.kt;
+          for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k) {
+              val[base[r * w + 3 + k]] += ut * blk.N(r, k);
+              val[base[(3 + r) * w + k]] += tu * blk.N(k, r);
+              val[base[(3 + r) * w + 3 + k]] += tt * blk.P(r, k);
+            }
+        }
+      }
+  }
+  return K_;
+}
+
+SparseMatrix assemble_stiffness(const Packing& p, const ContactLaw& law, const ContactList& cl, const DofMap& dofs,
+                                bool prestress) {
+  StiffnessAssembler a(p, cl, dofs);
+  return a.assemble(p, law, cl, prestress);
+}
+
+Eigen::VectorXd mass_diagonal(const Packing& p, const DofMap& dofs) {
+  Eigen::VectorXd m(dofs.size());
+  for (std::size_t r = 0; r < dofs.size(); ++r)
+    m[r] = dofs.component[r] < 3 ? p.mass[dofs.particle[r]] : p.inertia[dofs.particle[r]];
+  return m;
+}
+
+}  // namespace grainwave

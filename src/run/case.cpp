@@ -1,0 +1,332 @@
+#include "grainwave/run/case.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "grainwave/io/lammps.hpp"
+
+namespace grainwave {
+
+namespace {
+
+std::string where(const std::string& file, const toml::node* node) {
+  std::ostringstream s;
+  s << file;
+  if (node && node->source().begin.line > 0) s << ":" << node->source().begin.line;
+  return s.str();
+}
+
+std::string show(const toml::node& node) {
+  std::ostringstream s;
+  if (node.is_string()) s << '"' << node.value<std::string>().value_or("") << '"';
+  else if (node.is_table()) s << "a table";
+  else if (node.is_array()) s << "an array";
+  else if (node.is_integer()) s << node.value<std::int64_t>().value();
+  else if (node.is_floating_point()) s << node.value<double>().value();
+  else if (node.is_boolean()) s << (node.value<bool>().value() ? "true" : "false");
+  else s << "a date/time";
+  return s.str();
+}
+
+/// One [section] of the case: typed getters that remember which keys were
+/// read, so that anything left over is reported as unknown.
+class Section {
+ public:
+  Section(const toml::table* t, std::string name, std::string file)
+      : table_(t), name_(std::move(name)), file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    const toml::node* node = table_ ? table_->get(key) : nullptr;
+    std::string value = node ? " = " + show(*node) : "";
+    throw CaseError(where(file_, node) + ": [" + name_ + "] " + key + value + ": " + what);
+  }
+
+  const toml::node* node(const std::string& key) {
+    known_.insert(key);
+    return table_ ? table_->get(key) : nullptr;
+  }
+  bool has(const std::string& key) const { return table_ && table_->contains(key); }
+
+  double number(const std::string& key, double fallback, double lo, double hi, const std::string& range) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_number()) fail(key, "must be a number (" + range + ")");
+    const double v = n->value<double>().value();
+    if (!(v >= lo && v <= hi) || !std::isfinite(v)) fail(key, "out of range; allowed: " + range);
+    return v;
+  }
+  double positive(const std::string& key, double fallback, const std::string& unit) {
+    const double v = number(key, fallback, 0.0, std::numeric_limits<double>::max(), "> 0 " + unit);
+    if (!(v > 0)) fail(key, "must be > 0 " + unit);
+    return v;
+  }
+  long integer(const std::string& key, long fallback, long lo, long hi) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_integer()) fail(key, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    const long v = long(n->value<std::int64_t>().value());
+    if (v < lo || v > hi) fail(key, "out of range; allowed: integers in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  }
+  bool boolean(const std::string& key, bool fallback) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_boolean()) fail(key, "must be true or false");
+    return n->value<bool>().value();
+  }
+  std::string string(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed = {}) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_string()) fail(key, "must be a string");
+    std::string v = n->value<std::string>().value();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      std::string list;
+      for (auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(key, "allowed: " + list);
+    }
+    return v;
+  }
+  std::vector<std::uint64_t> seeds(const std::string& key) {
+    const toml::node* n = node(key);
+    std::vector<std::uint64_t> out;
+    if (!n) return out;
+    if (!n->is_array()) fail(key, "must be an array of non-negative integers");
+    for (auto& e : *n->as_array()) {
+      if (!e.is_integer() || e.value<std::int64_t>().value() < 0) fail(key, "must be an array of non-negative integers");
+      out.push_back(std::uint64_t(e.value<std::int64_t>().value()));
+    }
+    if (out.empty()) fail(key, "must list at least one seed");
+    return out;
+  }
+  /// Refuse keys that no getter asked for.
+  void finish() const {
+    if (!table_) return;
+    for (auto&& [k, v] : *table_) {
+      const std::string key(k.str());
+      if (!known_.count(key)) {
+        std::string list;
+        for (auto& a : known_) list += (list.empty() ? "" : ", ") + a;
+        throw CaseError(where(file_, &v) + ": [" + name_ + "] unknown key '" + key + "' (allowed: " + list + ")");
+      }
+    }
+  }
+
+ private:
+  const toml::table* table_;
+  std::string name_, file_;
+  std::set<std::string> known_;
+};
+
+const toml::table* section_table(const toml::table& root, const std::string& name, const std::string& file) {
+  const toml::node* n = root.get(name);
+  if (!n) return nullptr;
+  if (!n->is_table()) throw CaseError(where(file, n) + ": '" + name + "' must be a [" + name + "] section");
+  return n->as_table();
+}
+
+}  // namespace
+
+Case parse_case(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
+    throw CaseError(s.str());
+  }
+  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis", "modes"};
+  for (auto&& [k, v] : root) {
+    if (!sections.count(std::string(k.str())))
+      throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
+                      "] (allowed: case, packing, contact, relax, pulse, analysis, modes)");
+  }
+
+  Case c;
+  c.path = path;
+  c.name = std::filesystem::path(path).stem().string();
+
+  Section meta(section_table(root, "case", path), "case", path);
+  c.name = meta.string("name", c.name);
+  c.description = meta.string("description", "");
+  auto paper = [&](const std::string& key, PaperValue& v, double scale) {
+    if (meta.has(key)) v.value = scale * meta.positive(key, 1.0, "(the paper's value)");
+    else meta.node(key);
+    // The report's verdict: |this run - paper| <= tolerance * |paper|.
+    v.tolerance = meta.number(key + "_tolerance", v.tolerance, 1e-6, 10.0,
+                              "a relative tolerance in [1e-6, 10] (0.05 = 5 %)");
+  };
+  paper("paper_coordination", c.paper.coordination, 1.0);
+  paper("paper_highest_frequency_khz", c.paper.highest_frequency_hz, 1e3);
+  paper("paper_wave_speed_m_s", c.paper.wave_speed_m_s, 1.0);
+  paper("paper_band_edge_khz", c.paper.band_edge_hz, 1e3);
+  paper("paper_clapping_contacts", c.paper.clapping, 1.0);
+  meta.finish();
+
+  Section pk(section_table(root, "packing", path), "packing", path);
+  FccSpec& f = c.packing.fcc;
+  f.nx = int(pk.integer("nx", f.nx, 3, 100000));
+  f.ny = int(pk.integer("ny", f.ny, 3, 100000));
+  f.nz = int(pk.integer("nz", f.nz, 1, 10000000));
+  f.radius = pk.positive("radius_m", f.radius, "m");
+  f.density = pk.positive("density_kg_m3", f.density, "kg/m^3");
+  f.overlap = pk.number("overlap_m", f.overlap, 0.0, 1e300, ">= 0 m and < radius_m");
+  if (f.overlap >= f.radius) pk.fail("overlap_m", "must be smaller than radius_m = " + std::to_string(f.radius) + " m");
+  if (pk.has("radius_spread_overlaps") && pk.has("radius_spread_m"))
+    pk.fail("radius_spread_m", "give either radius_spread_overlaps or radius_spread_m, not both");
+  const double da_over = pk.number("radius_spread_overlaps", 0.0, 0.0, 1e300, ">= 0 (Da in units of overlap_m)");
+  c.packing.radius_spread = pk.number("radius_spread_m", da_over * f.overlap, 0.0, 1e300, ">= 0 m");
+  if (c.packing.radius_spread >= f.radius)
+    pk.fail(pk.has("radius_spread_m") ? "radius_spread_m" : "radius_spread_overlaps",
+            "the radius spread Da = " + std::to_string(c.packing.radius_spread) +
+                " m must be smaller than radius_m (radii must stay positive)");
+  if (pk.has("seed") && pk.has("seeds")) pk.fail("seeds", "give either seed or seeds, not both");
+  if (pk.has("seeds")) c.packing.seeds = pk.seeds("seeds");
+  else c.packing.seeds = {std::uint64_t(pk.integer("seed", 1, 0, std::numeric_limits<long>::max()))};
+  c.packing.lammps_data = pk.string("lammps_data", "");
+  if (!c.packing.lammps_data.empty()) {
+    namespace fs = std::filesystem;
+    fs::path lp(c.packing.lammps_data);
+    if (lp.is_relative()) lp = fs::path(path).parent_path() / lp;
+    if (!fs::exists(lp)) pk.fail("lammps_data", "file not found: " + lp.string());
+    c.packing.lammps_data = lp.string();
+  }
+  pk.finish();
+
+  Section ct(section_table(root, "contact", path), "contact", path);
+  ContactLaw& law = c.contact;
+  const std::string model = ct.string("model", "linear", {"linear", "hertz"});
+  law.normal = normal_model_from_string(model);
+  law.k = ct.positive("k_N_m", law.k, "N/m");
+  law.k_hertz = ct.positive("k_hertz_N_m1_5", law.k_hertz, "N/m^1.5");
+  law.tangential = ct.boolean("tangential", false);
+  if (ct.has("kt_N_m") && ct.has("kt_over_k")) ct.fail("kt_over_k", "give either kt_N_m or kt_over_k, not both");
+  const double ratio = ct.positive("kt_over_k", 0.2, "(ratio)");
+  law.k_t = ct.positive("kt_N_m", ratio * law.k, "N/m");
+  law.mu = ct.number("mu", law.mu, 0.0, 1e300, ">= 0");
+  ct.finish();
+
+  Section rx(section_table(root, "relax", path), "relax", path);
+  const std::string method = rx.string("method", "auto", {"auto", "newton", "fire"});
+  c.relax.method = relax_method_from_string(method);
+  if (c.relax.method == RelaxMethod::newton && law.tangential)
+    rx.fail("method", "Newton needs an energy; with tangential = true use \"fire\" or \"auto\"");
+  c.relax.force_tolerance = rx.number("force_tolerance", 1e-10, 1e-15, 1.0, "in [1e-15, 1] (relative to the mean contact force)");
+  c.relax.max_steps = rx.integer("max_steps", c.relax.max_steps, 1, 1000000000);
+  c.skin = rx.number("skin_m", 0.05 * f.radius, 0.0, f.radius, "in [0, radius_m] m");
+  rx.finish();
+
+  Section pu(section_table(root, "pulse", path), "pulse", path);
+  PulseOptions& po = c.pulse;
+  const std::string pol = pu.string("polarisation", "P", {"P", "S"});
+  po.source.polarisation = pol == "P" ? Polarisation::P : Polarisation::S;
+  const std::string src = pu.string("source", "pulse", {"pulse", "tone"});
+  po.source.kind = src == "pulse" ? SourceKind::velocity_pulse : SourceKind::tone_burst;
+  po.source.velocity = pu.positive("velocity_m_s", po.source.velocity, "m/s");
+  po.source.layer = int(pu.integer("source_layer", 1, 1, f.nz));
+  po.source.frequency = pu.positive("tone_frequency_hz", po.source.frequency, "Hz");
+  po.source.amplitude = pu.positive("tone_amplitude_m", po.source.amplitude, "m");
+  po.source.cycles = pu.positive("tone_cycles", po.source.cycles, "periods");
+  po.duration = pu.positive("duration_s", po.duration, "s");
+  po.record_interval = pu.positive("record_interval_s", po.record_interval, "s");
+  if (po.record_interval > po.duration) pu.fail("record_interval_s", "must not exceed duration_s");
+  po.dt = pu.number("dt_s", 0.0, 0.0, 1.0, ">= 0 s (0: tc / dt_divisor)");
+  po.dt_divisor = pu.number("dt_divisor", po.dt_divisor, 2.0, 1e6, "in [2, 1e6] (dt = tc / dt_divisor)");
+  po.energy_tolerance = pu.positive("energy_tolerance", po.energy_tolerance, "(fraction of the injected energy)");
+  po.unilateral = pu.string("contacts", "unilateral", {"unilateral", "bonded"}) == "unilateral";
+  if (!po.unilateral && c.contact.normal == NormalModel::hertz)
+    pu.fail("contacts", "bonded contacts continue the linear law through zero overlap; Hertz has no such "
+                        "continuation (use [contact] model = \"linear\")");
+  po.sampling = pu.string("sampling", "interpolate", {"interpolate", "split"}) == "interpolate" ? Sampling::interpolate
+                                                                                                 : Sampling::split;
+  po.skin = c.skin;
+  pu.finish();
+
+  Section an(section_table(root, "analysis", path), "analysis", path);
+  AnalysisConfig& a = c.analysis;
+  a.window = an.string("window", "hann", {"hann", "none"}) == "hann" ? Window::hann : Window::none;
+  const std::string base = an.string("baseline", "static", {"static", "none", "first_sample", "time_mean"});
+  a.baseline = base == "static" ? Baseline::given : base == "none" ? Baseline::none
+             : base == "first_sample" ? Baseline::first_sample : Baseline::time_mean;
+  a.space = space_transform_from_string(an.string("space_transform", "sine", {"sine", "fft", "zero_pad"}));
+  a.cutoff_factor = an.positive("cutoff_factor", a.cutoff_factor, "(the paper: 6)");
+  a.cutoff_f_max = an.number("cutoff_f_max_hz", a.cutoff_f_max, 0.0, 1e12, ">= 0 Hz (0: up to Nyquist)");
+  a.speed_f_min = an.number("speed_f_min_hz", a.speed_f_min, 0.0, 1e12, ">= 0 Hz");
+  a.speed_f_max = an.positive("speed_f_max_hz", a.speed_f_max, "Hz");
+  if (a.speed_f_max <= a.speed_f_min) an.fail("speed_f_max_hz", "must exceed speed_f_min_hz");
+  a.layer = int(an.integer("layer", std::min(10, f.nz), 1, f.nz));
+  const std::string q = an.string("quantity", po.source.polarisation == Polarisation::P ? "sigma_zz" : "sigma_xz",
+                                  {"sigma_zz", "sigma_xz", "u_z", "u_x", "v_z", "v_x"});
+  a.quantity = q == "sigma_zz" ? Quantity::sigma_zz : q == "sigma_xz" ? Quantity::sigma_xz : q == "u_z" ? Quantity::u_z
+             : q == "u_x" ? Quantity::u_x : q == "v_z" ? Quantity::v_z : Quantity::v_x;
+  an.finish();
+
+  Section md(section_table(root, "modes", path), "modes", path);
+  ModesConfig& m = c.modes;
+  m.spectrum = md.string("spectrum", m.spectrum, {"kpm", "full"});
+  m.solver = md.string("solver", m.solver, {"auto", "dense", "banded", "spectra", "arpack", "block"});
+  if (m.spectrum == "full" && (m.solver == "spectra" || m.solver == "arpack" || m.solver == "block"))
+    md.fail("solver", "a full spectrum needs solver = \"auto\", \"dense\" or \"banded\"");
+  if (m.spectrum == "kpm" && (m.solver == "dense" || m.solver == "banded"))
+    md.fail("solver", "with spectrum = \"kpm\" the solver is the window's: \"auto\", \"spectra\", \"arpack\" or "
+                      "\"block\" (dense and banded compute every mode: use spectrum = \"full\")");
+  m.nev = int(md.integer("nev", m.nev, 0, 100000));
+  m.target_hz = 1e3 * md.number("target_khz", m.target_hz / 1e3, 0.0, 1e9, ">= 0 kHz");
+  m.lowest = md.boolean("lowest", m.lowest);
+  m.prestress = md.boolean("prestress", m.prestress);
+  m.f_max_hz = 1e3 * md.number("f_max_khz", 0.0, 0.0, 1e9, ">= 0 kHz (0: automatic)");
+  m.bins = int(md.integer("bins", m.bins, 4, 1000000));
+  m.kpm_moments = int(md.integer("kpm_moments", m.kpm_moments, 16, 1000000));
+  m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 100000));
+  m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
+  if (const toml::node* n = md.node("vtk_modes")) {
+    if (!n->is_array()) md.fail("vtk_modes", "must be an array of mode indices (0-based, in the window)");
+    for (auto& e : *n->as_array()) {
+      if (!e.is_integer() || e.value<std::int64_t>().value() < 0 || e.value<std::int64_t>().value() >= m.nev)
+        md.fail("vtk_modes", "indices must be integers in [0, nev)");
+      m.vtk_modes.push_back(int(e.value<std::int64_t>().value()));
+    }
+  }
+  md.finish();
+  c.text = text;
+  return c;
+}
+
+Case load_case(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CaseError(path + ": cannot open case file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return parse_case(buf.str(), path);
+}
+
+Packing make_packing(const Case& c, std::uint64_t seed) {
+  if (!c.packing.lammps_data.empty()) return read_lammps_data(c.packing.lammps_data, c.packing.fcc);
+  Packing p = make_fcc(c.packing.fcc);
+  if (c.packing.radius_spread > 0) randomise_radii(p, c.packing.radius_spread, seed);
+  return p;
+}
+
+}  // namespace grainwave
+
+namespace grainwave {
+std::string packing_parameters(const Case& c, std::uint64_t seed) {
+  std::ostringstream s;
+  s.precision(17);
+  const FccSpec& f = c.packing.fcc;
+  s << "fcc nx=" << f.nx << " ny=" << f.ny << " nz=" << f.nz << " radius_m=" << f.radius
+    << " density_kg_m3=" << f.density << " overlap_m=" << f.overlap << "; radius_spread_m=" << c.packing.radius_spread
+    << " seed=" << seed << " generator=" << Random::name << "; lammps_data=" << c.packing.lammps_data
+    << "; contact model=" << to_string(c.contact.normal) << " k_N_m=" << c.contact.k
+    << " k_hertz=" << c.contact.k_hertz << " tangential=" << c.contact.tangential << " kt_N_m=" << c.contact.k_t
+    << " mu=" << c.contact.mu << "; relax method=" << to_string(c.relax.method)
+    << " force_tolerance=" << c.relax.force_tolerance;
+  return s.str();
+}
+}  // namespace grainwave

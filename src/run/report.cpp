@@ -1,0 +1,289 @@
+#include "grainwave/run/report.hpp"
+
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "grainwave/version.hpp"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace grainwave {
+
+namespace {
+
+std::string base64(const std::string& in) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  std::size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const unsigned v = (unsigned char)in[i] << 16 | (unsigned char)in[i + 1] << 8 | (unsigned char)in[i + 2];
+    out += {t[v >> 18], t[(v >> 12) & 63], t[(v >> 6) & 63], t[v & 63]};
+  }
+  if (i + 1 == in.size()) {
+    const unsigned v = (unsigned char)in[i] << 16;
+    out += {t[v >> 18], t[(v >> 12) & 63], '=', '='};
+  } else if (i + 2 == in.size()) {
+    const unsigned v = (unsigned char)in[i] << 16 | (unsigned char)in[i + 1] << 8;
+    out += {t[v >> 18], t[(v >> 12) & 63], t[(v >> 6) & 63], '='};
+  }
+  return out;
+}
+
+std::string fmt(double v, const char* f = "%.4g") {
+  if (std::isnan(v)) return "-";
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+void write_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+  }
+  fs::rename(tmp, path);
+}
+
+}  // namespace
+
+namespace {
+
+struct Row {
+  std::string name, unit;
+  PaperValue paper;
+  double pulse, modes, scale;
+};
+
+/// The report's quantities of one run's summary, in the units of the table.
+std::vector<Row> report_rows(const Case& c, const json& s) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto get = [&](std::initializer_list<const char*> path) {
+    const json* j = &s;
+    for (auto k : path) {
+      if (!j->is_object() || !j->contains(k)) return nan;
+      j = &(*j)[k];
+    }
+    return j->is_number() ? j->get<double>() : nan;
+  };
+  const bool P = c.pulse.source.polarisation == Polarisation::P;
+  // A slope through fewer than 3 mean-wavenumber points is no measurement.
+  const double pulse_speed =
+      get({"pulse", "analysis", "wave_speed_points"}) >= 3 ? get({"pulse", "analysis", "wave_speed_m_s"}) : nan;
+  double pulse_edge = nan;
+  if (s.contains("pulse") && s["pulse"].contains("analysis")) {
+    pulse_edge = c.analysis.cutoff_f_max;
+    for (auto& g : s["pulse"]["analysis"]["gaps"])
+      if (g["lo_khz"].get<double>() > 1.0) { pulse_edge = 1e3 * g["lo_khz"].get<double>(); break; }
+  }
+  std::vector<Row> rows = {
+      {"coordination number C", "", c.paper.coordination, get({"packing", "coordination"}), nan, 1.0},
+      {"highest transmitted frequency (layer spectrum, 1 % of peak)", "kHz", c.paper.highest_frequency_hz,
+       get({"pulse", "analysis", "highest_frequency_hz"}), nan, 1e-3},
+      {std::string(P ? "V_P" : "V_S") + ", slope of the mean wavenumber over " + fmt(c.analysis.speed_f_min / 1e3, "%g") +
+           "-" + fmt(c.analysis.speed_f_max / 1e3, "%g") + " kHz",
+       "m/s", c.paper.wave_speed_m_s, pulse_speed, get({"modes", P ? "P" : "S", "wave_speed_m_s"}), 1.0},
+      {"sine fit: V = w0 h / 2", "m/s", PaperValue{}, get({"pulse", "analysis", "sine_fit", "speed_m_s"}), nan, 1.0},
+      {"sine fit: f0", "kHz", PaperValue{}, get({"pulse", "analysis", "sine_fit", "f0_hz"}), nan, 1e-3},
+      {"upper edge of the low-frequency transmission band", "kHz", c.paper.band_edge_hz, pulse_edge,
+       1e3 * get({"modes", P ? "P" : "S", "band_edge_khz"}), 1e-3},
+      {"clapping contacts", "", c.paper.clapping, get({"pulse", "clapping_contacts"}), nan, 1.0},
+  };
+  for (Row& r : rows) {
+    r.paper.value *= r.scale;
+    r.pulse *= r.scale;
+    r.modes *= r.scale;
+  }
+  return rows;
+}
+
+struct Spread {
+  double mean = std::numeric_limits<double>::quiet_NaN(), sd = 0.0;
+  int n = 0;
+};
+
+/// Mean and sample standard deviation of the finite values.
+Spread spread(const std::vector<double>& v) {
+  Spread s;
+  double sum = 0;
+  for (double x : v)
+    if (std::isfinite(x)) sum += x, ++s.n;
+  if (s.n == 0) return s;
+  s.mean = sum / s.n;
+  double var = 0;
+  for (double x : v)
+    if (std::isfinite(x)) var += (x - s.mean) * (x - s.mean);
+  s.sd = s.n > 1 ? std::sqrt(var / (s.n - 1)) : 0.0;
+  return s;
+}
+
+/// Difference and verdict of a measured value against the paper's.
+std::pair<std::string, std::string> judge(const PaperValue& paper, double measured) {
+  if (!paper.given() || std::isnan(measured)) return {"-", "no paper value"};
+  const double rel = (measured - paper.value) / paper.value;
+  const std::string tol = fmt(100 * paper.tolerance, "%g");
+  return {fmt(100 * rel, "%+.1f %%"),
+          std::abs(rel) <= paper.tolerance ? "agrees (within " + tol + " %)" : "differs (tolerance " + tol + " %)"};
+}
+
+std::string with_unit(double v, const std::string& unit) {
+  return std::isnan(v) ? "-" : fmt(v) + (unit.empty() ? "" : " " + unit);
+}
+
+std::string with_spread(const Spread& s, const std::string& unit) {
+  if (s.n == 0) return "-";
+  // A spread at rounding level (realisations on one frequency grid) is zero.
+  const double sd = s.sd <= 1e-12 * std::abs(s.mean) ? 0.0 : s.sd;
+  return fmt(s.mean) + " ± " + fmt(sd, "%.2g") + (unit.empty() ? "" : " " + unit);
+}
+
+/// report.md and report.html from a header, a table of text cells and the figures.
+void write_documents(const Case& c, const fs::path& dir, const std::string& intro,
+                     const std::vector<std::string>& columns, const std::vector<std::vector<std::string>>& cells,
+                     const std::string& footer, const std::vector<fs::path>& figures) {
+  std::ostringstream md, html;
+  md << "# " << c.name << "\n\n" << c.description << "\n\n" << intro << "\n\n|";
+  for (auto& col : columns) md << " " << col << " |";
+  md << "\n|";
+  for (std::size_t i = 0; i < columns.size(); ++i) md << " --- |";
+  md << "\n";
+  for (auto& row : cells) {
+    md << "|";
+    for (auto& cell : row) md << " " << cell << " |";
+    md << "\n";
+  }
+  md << "\n" << footer << "\n";
+  html << "<!doctype html><html><head><meta charset='utf-8'><title>" << c.name
+       << "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}"
+          "td,th{border:1px solid #999;padding:4px 8px}img{max-width:100%}</style></head><body>\n"
+       << "<h1>" << c.name << "</h1><p>" << c.description << "</p><p>" << intro << "</p><table><tr>";
+  for (auto& col : columns) html << "<th>" << col << "</th>";
+  html << "</tr>\n";
+  for (auto& row : cells) {
+    html << "<tr>";
+    for (auto& cell : row) html << "<td>" << cell << "</td>";
+    html << "</tr>\n";
+  }
+  html << "</table><p>" << footer << "</p>\n";
+  md << "\n## Figures\n\n";
+  for (const auto& f : figures) {
+    const std::string rel = fs::relative(f, dir).string();
+    md << "![" << f.stem().string() << "](" << rel << ")\n\n";
+    std::ifstream in(f, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    html << "<h3>" << f.stem().string() << "</h3><img src='data:image/png;base64," << base64(bytes) << "'>\n";
+  }
+  html << "</body></html>\n";
+  write_atomically(dir / "report.md", md.str());
+  write_atomically(dir / "report.html", html.str());
+}
+
+std::string settings(const Case& c) {
+  std::ostringstream s;
+  const bool P = c.pulse.source.polarisation == Polarisation::P;
+  s << "Pulse: " << (P ? "P" : "S") << " velocity pulse v = " << c.pulse.source.velocity << " m/s on layer "
+    << c.pulse.source.layer << ", T = " << c.pulse.duration << " s; analysis: " << to_string(c.analysis.window)
+    << " window, " << to_string(c.analysis.space) << " transform in space, cut-off " << c.analysis.cutoff_factor
+    << " x mean below " << c.analysis.cutoff_f_max / 1e3 << " kHz. Modes: " << c.modes.spectrum
+    << " spectral function, band edge where the plane-wave dominance falls below " << c.modes.gap_threshold << ".";
+  return s.str();
+}
+
+/// The gaps of a run as text: the pulse's (no coefficient above the cut-off,
+/// below the cut-off's frequency range) and the modes' (plane-wave dominance
+/// below the threshold), in kHz.
+std::string gaps_text(const Case& c, const json& s) {
+  auto list = [](const json& gaps) {
+    std::string t;
+    for (const auto& g : gaps) {
+      if (!t.empty()) t += ", ";
+      t += fmt(g["lo_khz"].get<double>(), "%.1f") + "-" + fmt(g["hi_khz"].get<double>(), "%.1f");
+    }
+    return t.empty() ? std::string("none") : t;
+  };
+  const std::string pol = c.pulse.source.polarisation == Polarisation::P ? "P" : "S";
+  std::string t;
+  if (s.contains("pulse") && s["pulse"].contains("analysis") && s["pulse"]["analysis"].contains("gaps"))
+    t += "Gaps of the pulse (no coefficient above the cut-off): " + list(s["pulse"]["analysis"]["gaps"]) + " kHz. ";
+  if (s.contains("modes") && s["modes"].contains(pol) && s["modes"][pol].contains("transmission_gaps"))
+    t += "Gaps of the modes (" + pol + " plane-wave dominance below " + fmt(c.modes.gap_threshold, "%g") +
+         "): " + list(s["modes"][pol]["transmission_gaps"]) + " kHz.";
+  return t;
+}
+
+json null_or(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
+
+}  // namespace
+
+json write_report(const Case& c, const json& s, const fs::path& dir, const std::vector<fs::path>& figures) {
+  json table = json::array();
+  std::vector<std::vector<std::string>> cells;
+  for (const Row& r : report_rows(c, s)) {
+    const double measured = std::isnan(r.pulse) ? r.modes : r.pulse;
+    const auto [diff, verdict] = judge(r.paper, measured);
+    cells.push_back({r.name, r.paper.given() ? with_unit(r.paper.value, r.unit) : "-", with_unit(r.pulse, r.unit),
+                     with_unit(r.modes, r.unit), diff, verdict});
+    table.push_back({{"quantity", r.name}, {"unit", r.unit}, {"paper", r.paper.given() ? json(r.paper.value) : json(nullptr)},
+                     {"pulse", null_or(r.pulse)}, {"modes", null_or(r.modes)}, {"verdict", verdict}});
+  }
+  write_documents(c, dir,
+                  "Case `" + c.path + "`, grainwave " + std::string(version) + ". Command: `" +
+                      s.value("command", std::string()) +
+                      "`.\n\nColumns: the paper's value; this run's from the pulse (or the packing) and from the modes; "
+                      "the difference of the pulse's value (the modes' where the pulse has none) to the paper's.",
+                  {"quantity", "paper", "pulse", "modes", "difference to the paper", "verdict"}, cells,
+                  gaps_text(c, s) + "\n\n" + settings(c),
+                  figures);
+  return table;
+}
+
+json write_ensemble_report(const Case& c, const json& s, const std::vector<json>& realisations, const fs::path& dir,
+                           const std::vector<fs::path>& figures) {
+  std::vector<std::vector<Row>> per;
+  for (const json& r : realisations) per.push_back(report_rows(c, r));
+  const std::vector<Row> average = report_rows(c, s);  // coherent pulse average, averaged spectral function
+  json table = json::array();
+  std::vector<std::vector<std::string>> cells;
+  for (std::size_t q = 0; q < average.size(); ++q) {
+    std::vector<double> pu, mo;
+    for (auto& rows : per) pu.push_back(rows[q].pulse), mo.push_back(rows[q].modes);
+    const Spread sp = spread(pu), sm = spread(mo);
+    const Row& a = average[q];
+    const double measured = sp.n > 0 ? sp.mean : sm.mean;
+    const auto [diff, verdict] = judge(a.paper, measured);
+    cells.push_back({a.name, a.paper.given() ? with_unit(a.paper.value, a.unit) : "-", with_spread(sp, a.unit),
+                     with_spread(sm, a.unit), q == 0 ? "-" : with_unit(a.pulse, a.unit), with_unit(a.modes, a.unit), diff,
+                     verdict});
+    table.push_back({{"quantity", a.name}, {"unit", a.unit},
+                     {"paper", a.paper.given() ? json(a.paper.value) : json(nullptr)},
+                     {"pulse", null_or(sp.mean)}, {"pulse_sd", sp.n ? json(sp.sd) : json(nullptr)}, {"pulse_n", sp.n},
+                     {"modes", null_or(sm.mean)}, {"modes_sd", sm.n ? json(sm.sd) : json(nullptr)}, {"modes_n", sm.n},
+                     {"pulse_coherent_average", q == 0 ? json(nullptr) : null_or(a.pulse)},
+                     {"modes_average_spectrum", null_or(a.modes)}, {"verdict", verdict}});
+  }
+  std::string seeds;
+  for (auto seed : c.packing.seeds) seeds += (seeds.empty() ? "" : ", ") + std::to_string(seed);
+  write_documents(
+      c, dir,
+      "Case `" + c.path + "`, grainwave " + std::string(version) + ". Command: `" + s.value("command", std::string()) +
+          "`. Ensemble of " + std::to_string(realisations.size()) + " realisations (seeds " + seeds +
+          "); each has its own report in seed-N/.\n\nColumns: the paper's value; the mean ± sample standard deviation "
+          "over the realisations from the pulse (or the packing) and from the modes; the same quantity measured "
+          "once on the ensemble average (the coherent average of the recorded signals, and the average of the "
+          "spectral functions); the difference of the realisations' mean (pulse, else modes) to the paper's and "
+          "the verdict on it.",
+      {"quantity", "paper", "pulse (mean ± sd)", "modes (mean ± sd)", "pulse, coherent average",
+       "modes, averaged S(k, f)", "difference to the paper", "verdict"},
+      cells,
+      "On the ensemble averages: " + gaps_text(c, s) + "\n\n" + settings(c) +
+          " The figures are drawn from the ensemble averages; each realisation's gaps are in its own report.",
+      figures);
+  return table;
+}
+
+}  // namespace grainwave

@@ -1,0 +1,304 @@
+#include "grainwave/statics/relax.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "grainwave/contact/stiffness.hpp"
+
+namespace grainwave {
+
+std::string to_string(RelaxMethod m) {
+  switch (m) {
+    case RelaxMethod::newton: return "newton";
+    case RelaxMethod::fire: return "fire";
+    default: return "auto";
+  }
+}
+
+RelaxMethod relax_method_from_string(const std::string& s) {
+  if (s == "auto") return RelaxMethod::automatic;
+  if (s == "newton") return RelaxMethod::newton;
+  if (s == "fire") return RelaxMethod::fire;
+  throw std::invalid_argument("unknown relaxation method '" + s + "' (allowed: auto, newton, fire)");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Residual {
+  double max_force = 0.0, max_torque = 0.0, mean_force = 0.0, norm2 = 0.0;
+};
+
+Residual residual(const Packing& p, const ForceField& f) {
+  Residual r;
+  r.mean_force = f.mean_contact_force();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    r.max_force = std::max(r.max_force, f.force[i].norm());
+    r.max_torque = std::max(r.max_torque, f.torque[i].norm());
+    r.norm2 += f.force[i].squaredNorm();
+  }
+  return r;
+}
+
+bool is_converged(const Packing& p, const Residual& r, double tol) {
+  const double scale = tol * r.mean_force;
+  return r.max_force < scale && r.max_torque < scale * p.max_radius();
+}
+
+void fill_report(RelaxReport& rep, const Residual& r, const ForceField& f) {
+  rep.max_force = r.max_force;
+  rep.max_torque = r.max_torque;
+  rep.mean_contact_force = r.mean_force;
+  rep.relative_residual = r.mean_force > 0 ? r.max_force / r.mean_force : 0.0;
+  rep.energy = f.energy;
+}
+
+RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
+  if (law.tangential)
+    throw std::invalid_argument("relax: Newton needs an energy; tangential springs require method = \"fire\"");
+  RelaxReport rep;
+  rep.method = "newton";
+  ForceField f;
+  cl.update(p);
+  compute_forces(p, law, cl, f);
+  ++rep.force_evaluations;
+  Residual res = residual(p, f);
+  const DofMap dofs = make_dof_map(p, false);
+  const Eigen::Index n = Eigen::Index(dofs.size());
+  // Upper: CHOLMOD's supernodal factorisation reads the upper triangle directly
+  // (with Lower it transposes the matrix at every factorisation).
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Upper> llt;
+  llt.cholmod().print = 0;  // failures are handled here (larger shift), not printed
+  const double min_shift = 1e-9;  // relative Levenberg-Marquardt shift (adapted below)
+  double shift = min_shift;
+  std::unique_ptr<StiffnessAssembler> assembler;
+  std::size_t built_for = 0;  // contact-list build the assembler and analysis belong to
+  std::vector<int> diag_pos;
+  bool have_factor = false;
+  std::vector<std::uint8_t> touching_at_factor;  // contacts of the factorised K
+  std::vector<Vec3> u_old;
+  const int max_iter = 200;
+  for (int it = 0; it < max_iter && !is_converged(p, res, o.force_tolerance); ++it) {
+    ++rep.steps;
+    const bool new_pattern = !assembler || built_for != cl.builds();
+    if (new_pattern) {
+      assembler = std::make_unique<StiffnessAssembler>(p, cl, dofs);
+      built_for = cl.builds();
+    }
+    // The Hessian with the prestress term's sign flipped: k_n n n^T +
+    // (f_n/r) P is positive semi-definite, so a tiny shift makes it
+    // factorisable where loose particles would make the exact Hessian
+    // indefinite, and transverse steps stay bounded by the physical scale
+    // f_n/r.  The difference to the exact Hessian is 2 f_n/(r k_n) ~ 1e-3 of
+    // the stiffness, so Newton converges at a linear rate of ~1e-3 per
+    // iteration near the minimum.
+    SparseMatrix& K = const_cast<SparseMatrix&>(assembler->assemble_scaled(p, law, cl, -1.0));
+    if (new_pattern) {
+      have_factor = false;
+      llt.analyzePattern(K);
+      diag_pos.resize(n);
+      for (Eigen::Index r = 0; r < n; ++r) diag_pos[r] = int(&K.coeffRef(r, r) - K.valuePtr());
+    }
+    // Levenberg-Marquardt shift: keeps K + shift I positive definite for
+    // particles that lose their contacts (rattlers) or meet negative
+    // prestress stiffness; tiny against the contact stiffness.
+    Eigen::VectorXd rhs(n);
+    for (Eigen::Index r = 0; r < n; ++r) rhs[r] = f.force[dofs.particle[r]][dofs.component[r]];
+    const double diag = K.diagonal().mean();
+    for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += shift * diag;
+    // Newton step K dx = F.  While the set of touching contacts is that of
+    // the last factorisation, K differs from it only by the tiny change of
+    // geometry, and CG preconditioned with that factorisation converges in a
+    // few iterations, far cheaper than a new factorisation.
+    Eigen::VectorXd step;
+    const bool same_contacts = have_factor && !new_pattern && cl.touching == touching_at_factor;
+    if (same_contacts) {
+      ++rep.krylov_solves;
+      Eigen::VectorXd x = llt.solve(rhs);
+      Eigen::VectorXd r = rhs - K * x;
+      Eigen::VectorXd z = llt.solve(r), d = z;
+      double rz = r.dot(z);
+      const double target = 1e-10 * rhs.norm();
+      for (int k = 0; k < 10 && r.norm() > target; ++k) {
+        const Eigen::VectorXd kd = K * d;
+        const double curvature = d.dot(kd);
+        if (!(curvature > 0)) break;  // indefinite: refactorise
+        const double a = rz / curvature;
+        x += a * d;
+        r -= a * kd;
+        z = llt.solve(r);
+        const double rz_new = r.dot(z);
+        d = z + (rz_new / rz) * d;
+        rz = rz_new;
+      }
+      if (r.norm() <= target) step = x;
+    }
+    double applied = shift * diag;
+    bool failed = false;
+    for (int attempt = 0; step.size() != n && attempt < 12; ++attempt) {
+      const double add = shift * diag - applied;
+      for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += add;
+      applied += add;
+      ++rep.factorizations;
+      llt.factorize(K);
+      if (llt.info() == Eigen::Success) {
+        have_factor = true;
+        touching_at_factor = cl.touching;
+        step = llt.solve(rhs);
+        break;
+      }
+      have_factor = false;
+      failed = true;
+      shift *= 10.0;
+    }
+    // Relax the shift only after a first-try success (a failed factorisation
+    // costs as much as a successful one).
+    if (!failed) shift = std::max(min_shift, shift * 0.5);
+    if (step.size() != n) break;
+    // Backtracking: accept when the energy drops or, once energy changes are
+    // below its round-off, when the force norm drops.
+    const double e_old = f.energy, norm_old = res.norm2;
+    u_old = p.u;
+    double alpha = 1.0;
+    bool accepted = false;
+    for (int ls = 0; ls < 30; ++ls) {
+      for (Eigen::Index r = 0; r < n; ++r) p.u[dofs.particle[r]][dofs.component[r]] = u_old[dofs.particle[r]][dofs.component[r]] + alpha * step[r];
+      cl.update(p);
+      compute_forces(p, law, cl, f);
+      ++rep.force_evaluations;
+      const Residual trial = residual(p, f);
+      const double eps = 1e-13 * std::abs(e_old);
+      if (f.energy < e_old - eps || (f.energy <= e_old + eps && trial.norm2 < norm_old)) {
+        res = trial;
+        accepted = true;
+        break;
+      }
+      alpha *= 0.5;
+    }
+    if (!accepted) {
+      p.u = u_old;
+      compute_forces(p, law, cl, f);
+      res = residual(p, f);
+      break;
+    }
+    if (o.progress)
+      std::fprintf(stderr, "relax newton %3d: max force %.3e N (%.2e of mean), energy %.9e J, step %.3g, shift %.0e, %s\n",
+                   it + 1, res.max_force, res.max_force / res.mean_force, f.energy, alpha, shift,
+                   same_contacts ? "cg" : "factorised");
+  }
+  rep.converged = is_converged(p, res, o.force_tolerance);
+  fill_report(rep, res, f);
+  return rep;
+}
+
+RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
+  // FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)) with
+  // semi-implicit Euler and the half-step correction on uphill moves.
+  RelaxReport rep;
+  rep.method = "fire";
+  const std::size_t n = p.size();
+  double m_mean = 0.0;
+  for (auto m : p.mass) m_mean += m;
+  m_mean /= std::max<std::size_t>(1, n);
+  const double tc = law.contact_duration(m_mean, 1e-6 * p.max_radius());
+  const double dt0 = o.fire_dt > 0 ? o.fire_dt : tc / 50.0;
+  const double dt_max = 5.0 * dt0, dt_min = 0.02 * dt0;
+  const double alpha0 = 0.25, f_inc = 1.1, f_dec = 0.5, f_alpha = 0.99;
+  const int n_delay = 20;
+  double dt = dt0, alpha = alpha0;
+  long since_negative = 0;
+  std::vector<Vec3> v(n, Vec3::Zero()), w(n, Vec3::Zero());
+  ForceField f;
+  cl.update(p);
+  compute_forces(p, law, cl, f);
+  ++rep.force_evaluations;
+  Residual res = residual(p, f);
+  const bool rot = law.tangential;
+  for (long step = 0; step < o.max_steps && !is_converged(p, res, o.force_tolerance); ++step) {
+    ++rep.steps;
+    double power = 0.0, vnorm2 = 0.0, fnorm2 = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p.fixed[i]) continue;
+      power += f.force[i].dot(v[i]);
+      vnorm2 += v[i].squaredNorm();
+      fnorm2 += f.force[i].squaredNorm();
+      if (rot) power += f.torque[i].dot(w[i]);
+    }
+    if (power > 0.0) {
+      ++since_negative;
+      if (since_negative > n_delay) {
+        dt = std::min(dt * f_inc, dt_max);
+        alpha *= f_alpha;
+      }
+    } else {
+      since_negative = 0;
+      dt = std::max(dt * f_dec, dt_min);
+      alpha = alpha0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (p.fixed[i]) continue;
+        p.u[i] -= 0.5 * dt * v[i];
+        v[i].setZero();
+        w[i].setZero();
+      }
+    }
+    // Velocity update, mixing, position update (semi-implicit Euler).
+    const double vn = std::sqrt(vnorm2), fn = std::sqrt(fnorm2);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p.fixed[i]) continue;
+      v[i] += dt * f.force[i] / p.mass[i];
+      if (rot) w[i] += dt * f.torque[i] / p.inertia[i];
+    }
+    if (power > 0.0 && fn > 0.0) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (p.fixed[i]) continue;
+        v[i] = (1.0 - alpha) * v[i] + alpha * vn * f.force[i] / fn;
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (!p.fixed[i]) p.u[i] += dt * v[i];
+    cl.update(p);
+    const SpringRates rates{v, w, dt};
+    compute_forces(p, law, cl, f, rot ? &rates : nullptr);
+    ++rep.force_evaluations;
+    res = residual(p, f);
+    if (o.progress && step % 20000 == 0)
+      std::fprintf(stderr, "relax fire %8ld: max force %.3e N (%.2e of mean), dt %.2e s\n", step, res.max_force,
+                   res.max_force / std::max(res.mean_force, 1e-300), dt);
+  }
+  rep.converged = is_converged(p, res, o.force_tolerance);
+  fill_report(rep, res, f);
+  return rep;
+}
+
+}  // namespace
+
+RelaxReport relax(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
+  const auto t0 = Clock::now();
+  RelaxMethod m = o.method;
+  if (m == RelaxMethod::automatic) m = law.tangential ? RelaxMethod::fire : RelaxMethod::newton;
+  RelaxReport rep;
+  if (m == RelaxMethod::newton) {
+    rep = relax_newton(p, law, cl, o);
+    if (!rep.converged) {
+      // Newton can stall where contacts keep opening and closing; finish with FIRE.
+      RelaxReport fire = relax_fire(p, law, cl, o);
+      fire.method = "newton+fire";
+      fire.steps += rep.steps;
+      fire.force_evaluations += rep.force_evaluations;
+      rep = fire;
+    }
+  } else {
+    rep = relax_fire(p, law, cl, o);
+  }
+  rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return rep;
+}
+
+}  // namespace grainwave

@@ -1,0 +1,93 @@
+// Saving and loading: LAMMPS data round trip bit for bit, HDF5 packing files.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+
+#include "grainwave/io/lammps.hpp"
+#include "grainwave/io/packing_file.hpp"
+#include "grainwave/statics/relax.hpp"
+
+using namespace grainwave;
+namespace fs = std::filesystem;
+
+namespace {
+
+Packing relaxed_packing(ContactList& cl) {
+  FccSpec spec;
+  spec.nz = 20;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 11);
+  cl = ContactList(5e-5);
+  cl.build(p);
+  relax(p, ContactLaw{}, cl, {});
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("LAMMPS export then import gives back the same packing bit for bit", "[unit][io]") {
+  ContactList cl;
+  const Packing p = relaxed_packing(cl);
+  const fs::path file = fs::temp_directory_path() / "grainwave-test.data";
+  write_lammps_data(file.string(), p);
+  const Packing q = read_lammps_data(file.string());
+  REQUIRE(q.size() == p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 a = p.position(i), b = q.position(i);
+    CHECK(a.x() == b.x());
+    CHECK(a.y() == b.y());
+    CHECK(a.z() == b.z());
+    CHECK(p.radius[i] == q.radius[i]);
+    CHECK(p.mass[i] == q.mass[i]);
+    CHECK(p.fixed[i] == q.fixed[i]);
+    CHECK(p.layer[i] == q.layer[i]);
+  }
+  CHECK(q.box.lx == p.box.lx);
+  CHECK(q.box.ly == p.box.ly);
+  CHECK(q.nz == p.nz);
+  CHECK(q.layer_spacing == p.layer_spacing);
+  // A second export of the import is byte-identical to the first.
+  const fs::path file2 = fs::temp_directory_path() / "grainwave-test2.data";
+  write_lammps_data(file2.string(), q);
+  std::ifstream a(file), b(file2);
+  const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
+  CHECK(ta == tb);
+  fs::remove(file);
+  fs::remove(file2);
+}
+
+TEST_CASE("LAMMPS import refuses malformed files with the line", "[unit][io]") {
+  const fs::path file = fs::temp_directory_path() / "grainwave-bad.data";
+  std::ofstream(file) << "title\n\n2 atoms\n1 atom types\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nAtoms # sphere\n\n1 1 0.002 2000 0 0 0\n2 1 -1 2000 0 0 0.1\n";
+  try {
+    read_lammps_data(file.string());
+    FAIL("no error");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()).find(":12: diameter must be > 0") != std::string::npos);
+  }
+  fs::remove(file);
+}
+
+TEST_CASE("HDF5 packing file: save, load, same packing and springs", "[unit][io]") {
+  ContactList cl;
+  Packing p = relaxed_packing(cl);
+  cl.xi[3] = Vec3(1e-9, 2e-9, -3e-9);  // a spring history to carry along
+  const fs::path file = fs::temp_directory_path() / "grainwave-test.h5";
+  save_packing(file.string(), p, cl, "parameters text", 11);
+  const SavedPacking s = load_packing(file.string(), 5e-5);
+  REQUIRE(s.packing.size() == p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    CHECK(s.packing.ref[i] == p.ref[i]);
+    CHECK(s.packing.u[i] == p.u[i]);
+    CHECK(s.packing.radius[i] == p.radius[i]);
+  }
+  CHECK(s.parameters == "parameters text");
+  CHECK(s.seed == 11);
+  bool found = false;
+  for (std::size_t c = 0; c < s.contacts.size(); ++c)
+    if (s.contacts.pairs[c].i == cl.pairs[3].i && s.contacts.pairs[c].j == cl.pairs[3].j)
+      found = s.contacts.xi[c] == cl.xi[3];
+  CHECK(found);
+  CHECK(!fs::exists(file.string() + ".tmp"));
+  fs::remove(file);
+}
