@@ -2,6 +2,8 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 namespace grainwave {
@@ -149,6 +151,20 @@ Eigen::VectorXd mass_diagonal(const Packing& p, const DofMap& dofs) {
   for (std::size_t r = 0; r < dofs.size(); ++r)
     m[r] = dofs.component[r] < 3 ? p.mass[dofs.particle[r]] : p.inertia[dofs.particle[r]];
   return m;
+}
+
+double gershgorin_bound(const SparseMatrix& K, const Eigen::VectorXd& m) {
+  if (K.rows() != m.size() || K.cols() != m.size())
+    throw std::invalid_argument("gershgorin_bound: K and the mass diagonal must have the same size");
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(K.rows());
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(K, c); it; ++it) row[it.row()] += std::abs(it.value() * (s[it.row()] * s[c]));
+  return K.rows() ? row.maxCoeff() : 0.0;
+}
+
+double frequency_bound_hz(const SparseMatrix& K, const Eigen::VectorXd& m) {
+  return std::sqrt(gershgorin_bound(K, m)) / (2 * std::numbers::pi);
 }
 
 }  // namespace grainwave

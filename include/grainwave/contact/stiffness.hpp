@@ -74,4 +74,14 @@ class StiffnessAssembler {
 /// Diagonal mass matrix (m, m, m, I, I, I per particle) [kg, kg m^2], shape (ndof).
 Eigen::VectorXd mass_diagonal(const Packing& p, const DofMap& dofs);
 
+/// Gershgorin bound of the largest eigenvalue of M^-1/2 K M^-1/2 [rad^2/s^2]:
+/// max over rows r of sum_c |K_rc| / sqrt(m_r m_c), summed column by column
+/// (one fixed order, so every caller gets the same bits).  `m` is the mass
+/// diagonal of mass_diagonal().
+double gershgorin_bound(const SparseMatrix& K, const Eigen::VectorXd& m);
+
+/// sqrt(gershgorin_bound) / (2 pi): an upper bound of the highest normal-mode
+/// frequency [Hz].
+double frequency_bound_hz(const SparseMatrix& K, const Eigen::VectorXd& m);
+
 }  // namespace grainwave

@@ -11,6 +11,34 @@
 
 namespace grainwave {
 
+/// Thins out a solver's fraction-done callback: nondecreasing fractions, a
+/// call only after a step of at least `step` (so at most ~1/step calls), 1.0
+/// exactly once, by done().  An empty callback makes every call a no-op.
+class ProgressThrottle {
+ public:
+  explicit ProgressThrottle(std::function<void(double)> f, double step = 0.02) : f_(std::move(f)), step_(step) {}
+  void operator()(double x) {
+    if (!f_ || done_) return;
+    x = std::clamp(x, 0.0, 0.99);
+    if (last_ >= 0.0 && x < last_ + step_) return;
+    last_ = x;
+    f_(x);
+  }
+  void done() {
+    if (!f_ || done_) return;
+    done_ = true;
+    f_(1.0);
+  }
+  explicit operator bool() const { return bool(f_); }
+
+ private:
+  std::function<void(double)> f_;
+  double step_;
+  double last_ = -1.0;
+  bool done_ = false;
+};
+
+/// A stage's progress line on stderr (see the top of this file).
 class Progress {
  public:
   Progress(std::string label, bool enabled, double interval_s = 5.0)
