@@ -1,0 +1,51 @@
+#pragma once
+// What a case will cost, known from the case file alone: memory and work of
+// every stage, checked against the machine before any work starts.  `grainwave
+// check` prints the estimates; every verb refuses a case whose peak memory
+// exceeds the limit, saying which key to lower (docs/security.md, "Limits").
+//
+// The estimates are upper bounds of the large arrays each stage allocates
+// (the recorded signals, K and its factor, the KPM vectors, dense matrices),
+// not of every byte; they are meant to tell a 1 GB run from a 1 TB one.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "grainwave/run/case.hpp"
+
+namespace grainwave {
+
+struct StageEstimate {
+  std::string stage;      ///< "relax", "pulse", "modes: kpm", ...
+  double bytes = 0.0;     ///< peak memory of its large arrays [bytes]
+  double work = 0.0;      ///< its dominant operation count (particle-steps, flops, ...)
+  std::string work_unit;  ///< what `work` counts
+  std::string lower;      ///< the case keys that lower it
+};
+
+struct ResourceEstimate {
+  double particles = 0.0;   ///< including the fixed walls
+  double dofs = 0.0;        ///< of the dynamical matrix (3 or 6 per mobile particle)
+  std::vector<StageEstimate> stages;
+  /// The largest stage (stages run one after another; the packing stays).
+  const StageEstimate* peak() const;
+};
+
+/// Estimates for one realisation of `c` (every realisation of an ensemble
+/// costs the same and they run one after another).  `dense_crosscheck`: the
+/// cross-check's diagonalisation with vectors (crosscheck --modal) is included.
+ResourceEstimate estimate_resources(const Case& c, bool dense_crosscheck = false);
+
+/// Memory grainwave may use [bytes]: GRAINWAVE_MEMORY_BYTES when set, else the
+/// smaller of the physical memory and the cgroup limit, times 0.8.
+double memory_limit_bytes();
+
+/// Throws CaseError (file, the keys to lower, the estimate and the limit)
+/// when a stage would need more than memory_limit_bytes(), or when a count is
+/// beyond what the tool supports (seeds).
+void check_resources(const Case& c, bool dense_crosscheck = false);
+
+/// "1.5 GB" etc.
+std::string format_bytes(double bytes);
+
+}  // namespace grainwave

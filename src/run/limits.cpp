@@ -1,0 +1,169 @@
+#include "grainwave/run/limits.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+
+namespace grainwave {
+
+namespace {
+
+constexpr double kDouble = 8.0;
+/// Contacts per particle of the FCC packing of square layers (12 neighbours,
+/// each pair counted once, plus the candidates within the skin).
+constexpr double kPairsPerParticle = 8.0;
+/// Bytes per candidate pair in the contact list and the integrator's pair table.
+constexpr double kPairBytes = 160.0;
+/// Bytes per particle of the packing and the integrator's particle arrays.
+constexpr double kParticleBytes = 400.0;
+/// Most seeds a case may list (each is a whole realisation, run one after another).
+constexpr std::size_t kMaxSeeds = 10000;
+
+double particles_of(const Case& c) {
+  const FccSpec& f = c.packing.fcc;
+  return double(f.nx) * double(f.ny) * (double(f.nz) + 2.0);
+}
+
+/// Stored entries of K: a DOF couples with its own particle and 12 neighbours.
+double stiffness_entries(double dofs, int per_particle) { return dofs * 13.0 * per_particle; }
+
+/// Half bandwidth of K in particle order: particles of one layer couple with
+/// the two layers above (square-layer FCC), nx ny particles per layer.
+double half_bandwidth(const Case& c, int per_particle) {
+  return 2.0 * double(c.packing.fcc.nx) * double(c.packing.fcc.ny) * per_particle;
+}
+
+StageEstimate relax_stage(const Case& c, double n, double dofs) {
+  // Newton: K (values + indices), its sparse Cholesky factor (fill within the band).
+  const double k = stiffness_entries(3.0 * n, 3) * 12.0;
+  const double factor = 3.0 * n * half_bandwidth(c, 3) * 12.0;
+  (void)dofs;
+  return {"relax", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + k + factor,
+          double(c.relax.max_steps) * n, "particle-steps (FIRE, at most)",
+          "[packing] nx, ny, nz"};
+}
+
+StageEstimate pulse_stage(const Case& c, double n) {
+  const PulseOptions& po = c.pulse;
+  const double layers = double(c.packing.fcc.nz) + 2.0;
+  const double samples = po.record ? std::floor(po.duration / po.record_interval) + 1.0 : 0.0;
+  // 6 per-layer signals (sigma_zz, sigma_xz, u_z, u_x, v_z, v_x) and a few per-sample scalars.
+  const double recorded = samples * (6.0 * layers + 8.0) * kDouble;
+  // The analysis: FFTs of one signal per layer (complex) and the (k, f) maps.
+  const double analysis = 4.0 * samples * layers * 2.0 * kDouble;
+  // Time step: the default tc / divisor of the crystal's contact (an explicit dt as given).
+  const double a = c.packing.fcc.radius;
+  const double m = c.packing.fcc.density * 4.0 / 3.0 * std::numbers::pi * a * a * a;
+  double dt = po.dt;
+  if (!(dt > 0.0)) {
+    const double k = c.contact.normal_stiffness(c.packing.fcc.overlap);
+    dt = k > 0.0 ? std::numbers::pi * std::sqrt(m / (2.0 * k)) / po.dt_divisor : 0.0;
+  }
+  const double steps = dt > 0.0 ? std::ceil(po.duration / dt) : 0.0;
+  return {"pulse", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + recorded + analysis, steps * n,
+          "particle-steps", "[pulse] duration_s, record_interval_s; [packing] nz"};
+}
+
+void modes_stages(const Case& c, double dofs, int per_particle, std::vector<StageEstimate>& out) {
+  const ModesConfig& mc = c.modes;
+  const double k = stiffness_entries(dofs, per_particle) * 12.0;
+  const double layers = double(c.packing.fcc.nz);
+  const double grid = double(mc.bins) * layers * kDouble * 4.0;  // DOS, S_P, S_S, weights
+  if (mc.spectrum == "full") {
+    // Dense with vectors (dsyevd: the matrix, its vectors and the workspace, ~2.5 n^2)
+    // or banded (the band and all vectors, n^2); the plane-wave weights of all modes.
+    const double dense = 2.5 * dofs * dofs * kDouble;
+    out.push_back({"modes: full spectrum", k + dense + dofs * layers * kDouble * 2.0 + grid, dofs * dofs * dofs,
+                   "flops", "[modes] spectrum = \"kpm\" (no eigenvectors), or [packing] nx, ny, nz"});
+  } else {
+    // Chebyshev recursion on q = nz plane waves + the random vectors, three blocks of q vectors.
+    const double q = layers + double(mc.kpm_vectors);
+    out.push_back({"modes: kpm", k * 2.0 + 3.0 * q * dofs * kDouble + grid,
+                   2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
+                   "[modes] kpm_moments, kpm_vectors, bins"});
+  }
+  if (mc.nev > 0) {
+    // Shift-invert: the factor within the band, a Krylov basis of ~3 nev + block vectors.
+    const double factor = dofs * half_bandwidth(c, per_particle) * 12.0;
+    const double basis = (3.0 * mc.nev + 64.0) * dofs * kDouble;
+    out.push_back({"modes: window", k + factor + basis, dofs * half_bandwidth(c, per_particle) * half_bandwidth(c, per_particle),
+                   "flops (factor)", "[modes] nev"});
+  }
+}
+
+double cgroup_limit() {
+  std::ifstream f("/sys/fs/cgroup/memory.max");
+  std::string s;
+  if (f >> s && s != "max") {
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end && *end == '\0' && v > 0) return v;
+  }
+  return INFINITY;
+}
+
+}  // namespace
+
+const StageEstimate* ResourceEstimate::peak() const {
+  if (stages.empty()) return nullptr;
+  return &*std::max_element(stages.begin(), stages.end(),
+                            [](const StageEstimate& a, const StageEstimate& b) { return a.bytes < b.bytes; });
+}
+
+ResourceEstimate estimate_resources(const Case& c, bool dense_crosscheck) {
+  ResourceEstimate e;
+  e.particles = particles_of(c);
+  const int per_particle = c.contact.tangential ? 6 : 3;
+  const double mobile = double(c.packing.fcc.nx) * double(c.packing.fcc.ny) * double(c.packing.fcc.nz);
+  e.dofs = mobile * per_particle;
+  e.stages.push_back(relax_stage(c, e.particles, e.dofs));
+  e.stages.push_back(pulse_stage(c, e.particles));
+  modes_stages(c, e.dofs, per_particle, e.stages);
+  if (dense_crosscheck)
+    e.stages.push_back({"crosscheck: all modes with vectors", 2.5 * e.dofs * e.dofs * kDouble,
+                        e.dofs * e.dofs * e.dofs, "flops", "[packing] nx, ny, nz (or run crosscheck without --modal)"});
+  return e;
+}
+
+double memory_limit_bytes() {
+  if (const char* v = std::getenv("GRAINWAVE_MEMORY_BYTES")) {
+    char* end = nullptr;
+    const double b = std::strtod(v, &end);
+    if (end && *end == '\0' && b > 0) return b;
+  }
+  const double physical = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
+  return 0.8 * std::min(physical, cgroup_limit());
+}
+
+std::string format_bytes(double b) {
+  const char* unit[] = {"B", "kB", "MB", "GB", "TB", "PB", "EB"};
+  int u = 0;
+  while (b >= 1000.0 && u < 6) {
+    b /= 1000.0;
+    ++u;
+  }
+  char s[64];
+  std::snprintf(s, sizeof s, b < 10 ? "%.1f %s" : "%.0f %s", b, unit[u]);
+  return s;
+}
+
+void check_resources(const Case& c, bool dense_crosscheck) {
+  if (c.packing.seeds.size() > kMaxSeeds)
+    throw CaseError(c.path + ": [packing] seeds: " + std::to_string(c.packing.seeds.size()) +
+                    " realisations; allowed: at most " + std::to_string(kMaxSeeds));
+  const ResourceEstimate e = estimate_resources(c, dense_crosscheck);
+  const double limit = memory_limit_bytes();
+  for (const StageEstimate& s : e.stages) {
+    if (!(s.bytes <= limit))
+      throw CaseError(c.path + ": stage '" + s.stage + "' needs about " + format_bytes(s.bytes) + " of memory, more than the " +
+                      format_bytes(limit) + " this machine allows; lower " + s.lower +
+                      " (or set GRAINWAVE_MEMORY_BYTES to raise the limit)");
+  }
+}
+
+}  // namespace grainwave
