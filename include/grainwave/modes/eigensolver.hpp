@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "grainwave/contact/stiffness.hpp"
+#include "grainwave/modes/shift_invert.hpp"
 
 namespace grainwave {
 
@@ -47,9 +48,6 @@ enum class ShiftFactor {
   cholmod,     ///< CHOLMOD simplicial LDL^T (indefinite allowed, no pivoting)
   layers,      ///< dense block-tridiagonal factorisation by layer (LU + inverse of each Schur complement)
 };
-
-/// Fill-reducing ordering for the CHOLMOD factorisation.
-enum class Ordering { natural, amd, metis, best };
 
 struct ModeRequest {
   ModeSolver solver = ModeSolver::block;
@@ -144,37 +142,5 @@ int half_bandwidth(const SparseMatrix& K);
 /// |K phi - w^2 M phi| / |K phi| for each column (see Modes::residual).
 Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m,
                                const Eigen::VectorXd& omega2, const Eigen::MatrixXd& vectors);
-
-/// Shift-invert operator in the concept Spectra expects (rows, cols,
-/// set_shift, perform_op): y = (A - sigma I)^(-1) x with A = M^(-1/2) K
-/// M^(-1/2), through a CHOLMOD simplicial LDL^T factorisation.  perform_op
-/// does one right-hand side; solve_block does several in one pass.
-class CholmodShiftInvert {
- public:
-  using Scalar = double;
-  /// K, m as for solve_modes; the matrices are copied.
-  CholmodShiftInvert(const SparseMatrix& K, const Eigen::VectorXd& m, Ordering ordering = Ordering::amd);
-  ~CholmodShiftInvert();
-  CholmodShiftInvert(const CholmodShiftInvert&) = delete;
-  CholmodShiftInvert& operator=(const CholmodShiftInvert&) = delete;
-  Eigen::Index rows() const { return n_; }
-  Eigen::Index cols() const { return n_; }
-  /// Factorise A - sigma I [sigma in rad^2/s^2].  Throws std::runtime_error
-  /// when CHOLMOD fails (e.g. sigma is an eigenvalue to machine precision).
-  void set_shift(double sigma);
-  /// y = (A - sigma I)^(-1) x, x and y of length rows().
-  void perform_op(const double* x, double* y) const;
-  /// Y = (A - sigma I)^(-1) X, shape (n, k), in one CHOLMOD call.
-  void solve_block(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) const;
-  /// Nonzeros of the factor L (after the last set_shift).
-  double factor_nonzeros() const;
-  long solves() const { return solves_; }
-
- private:
-  struct Impl;
-  Impl* impl_;
-  Eigen::Index n_;
-  mutable long solves_ = 0;
-};
 
 }  // namespace grainwave

@@ -39,4 +39,23 @@ struct HugePageAllocator {
 template <class T>
 using HugeVector = std::vector<T, HugePageAllocator<T>>;
 
+/// A fixed-size array of trivial T on allocate_huge, left uninitialised, so
+/// that its pages are first touched where it is filled (a HugeVector
+/// zero-fills at construction): the block solver's packed Schur inverses
+/// (src/modes/layer_factor.cpp).
+template <class T>
+class HugeBuffer {
+ public:
+  explicit HugeBuffer(std::size_t count)
+      : bytes_((count ? count : 1) * sizeof(T)), p_(static_cast<T*>(allocate_huge(bytes_))) {}
+  ~HugeBuffer() { release_huge(p_, bytes_); }
+  HugeBuffer(const HugeBuffer&) = delete;
+  HugeBuffer& operator=(const HugeBuffer&) = delete;
+  T* data() const { return p_; }
+
+ private:
+  std::size_t bytes_;
+  T* p_ = nullptr;
+};
+
 }  // namespace grainwave
