@@ -8,18 +8,17 @@
 //         GRAINWAVE_BENCH_CASE=0|1|2 one system only, GRAINWAVE_BENCH_SKIP_PLAIN
 //         no plain solve, GRAINWAVE_BENCH_BLOCK=b block size,
 //         GRAINWAVE_DEBUG_MODES=1 the block solver's time split on stderr,
-//         GRAINWAVE_NO_AVX512=1 BLAS instead of the AVX-512 layer kernel.
+//         GRAINWAVE_SIMD=avx2 or generic the layer kernels of that
+//         instruction set instead of AVX-512 (util/simd.hpp).
 // full:   all eigenvalues of 4x4x200 3-DOF, banded dsbev vs dense dsyevd.
 // kpm:    DOS and spectral function by the kernel polynomial method vs the
 //         full diagonalisation with vectors, 4x4x200 3-DOF.
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <cstdlib>
 #include <algorithm>
 #include <string>
-#include <time.h>
 
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
@@ -28,6 +27,7 @@
 
 #include "grainwave/statics/structure.hpp"
 #include "grainwave/util/threads.hpp"
+#include "grainwave/util/timer.hpp"
 
 using namespace grainwave;
 
@@ -62,14 +62,6 @@ double max_rel_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   double d = 0;
   for (long i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]) / std::abs(b[i]));
   return d;
-}
-
-/// Process CPU seconds (user + system): steadier than wall time when other
-/// jobs share the machine.
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 void window() {
@@ -159,21 +151,21 @@ void kpm() {
   const FrequencyBins bins = make_bins(60e3, 240);
   const Eigen::VectorXd k = wavenumbers(p);
 
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   ModeRequest rq;
   rq.solver = ModeSolver::dense;
   const Modes md = solve_modes(K, m, rq);
   const Eigen::MatrixXd w = plane_wave_weights(p, dofs, m, md.vectors, Polarisation::P);
   const SpectralFunction sf = spectral_function(k, w, md.frequency, bins);
   const Eigen::VectorXd dos = dos_histogram(md.frequency, bins);
-  const double t_full = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double t_full = t0.seconds();
 
   KpmOptions ko;
   const KpmResult kr = kpm_moments(p, dofs, K, m, ko);
-  t0 = std::chrono::steady_clock::now();
+  t0.restart();
   const SpectralFunction ks = kpm_spectral_function(kr, k, bins);
   const Eigen::VectorXd kd = kpm_dos(kr, bins);
-  const double t_kpm = kr.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double t_kpm = kr.seconds + t0.seconds();
   KpmOptions kd_only = ko;
   kd_only.spectral = false;
   const KpmResult kr2 = kpm_moments(p, dofs, K, m, kd_only);

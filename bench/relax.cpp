@@ -3,7 +3,6 @@
 // Newton (the default for frictionless contacts) and FIRE (damped dynamics,
 // what a DEM code would do) side by side on the same packing.
 //   build/bench/bench_relax [--fire]
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -11,6 +10,7 @@
 #include "grainwave/statics/relax.hpp"
 #include "grainwave/statics/structure.hpp"
 #include "grainwave/util/threads.hpp"
+#include "grainwave/util/timer.hpp"
 
 using namespace grainwave;
 
@@ -21,14 +21,14 @@ void run(RelaxMethod method, double tolerance) {
   randomise_radii(p, 2e-6, 1);
   const ContactLaw law;
   ContactList cl(5e-5);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   cl.build(p);
   RelaxOptions o;
   o.method = method;
   o.force_tolerance = tolerance;
   o.progress = std::getenv("GRAINWAVE_PROGRESS") != nullptr;
   const RelaxReport r = relax(p, law, cl, o);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double s = clock.seconds();
   const Structure st = analyse_structure(p, law, cl);
   std::printf("%-8s factorizations=%ld krylov=%ld\n", r.method.c_str(), r.factorizations, r.krylov_solves);
   std::printf("%-8s converged=%d steps=%-6ld force_evals=%-6ld max|F|=%.2e N (%.1e of mean)  C=%.4f  time=%.3f s\n",

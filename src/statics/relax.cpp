@@ -2,13 +2,14 @@
 
 #include <Eigen/CholmodSupport>
 #include <algorithm>
-#include <chrono>
 #include <memory>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
 #include "grainwave/contact/stiffness.hpp"
+#include "grainwave/util/progress.hpp"
+#include "grainwave/util/timer.hpp"
 
 namespace grainwave {
 
@@ -28,8 +29,6 @@ RelaxMethod relax_method_from_string(const std::string& s) {
 }
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 struct Residual {
   double max_force = 0.0, max_torque = 0.0, mean_force = 0.0, norm2 = 0.0;
@@ -60,6 +59,169 @@ void fill_report(RelaxReport& rep, const Residual& r, const ForceField& f) {
   rep.energy = f.energy;
 }
 
+/// The matrix of a Newton step, owned here: the Hessian with the prestress
+/// term's sign flipped, k_n n n^T + (f_n/r) P, which is positive
+/// semi-definite, so a tiny shift makes it factorisable where loose
+/// particles would make the exact Hessian indefinite, and transverse steps
+/// stay bounded by the physical scale f_n/r.  The difference to the exact
+/// Hessian is 2 f_n/(r k_n) ~ 1e-3 of the stiffness, so Newton converges at
+/// a linear rate of ~1e-3 per iteration near the minimum.  The pattern is
+/// the assembler's, rebuilt with the contact list.
+class NewtonHessian {
+ public:
+  explicit NewtonHessian(const DofMap& dofs) : dofs_(dofs) {}
+
+  /// Assemble at the current state; true when the pattern is new (first
+  /// call, or the contact list was rebuilt since the last one).
+  bool assemble(const Packing& p, const ContactLaw& law, const ContactList& cl) {
+    const bool new_pattern = !assembler_ || built_for_ != cl.builds();
+    if (new_pattern) {
+      assembler_ = std::make_unique<StiffnessAssembler>(p, cl, dofs_);
+      built_for_ = cl.builds();
+    }
+    const SparseMatrix& A = assembler_->assemble_scaled(p, law, cl, -1.0);
+    if (new_pattern) {
+      K_ = A;
+      const Eigen::Index n = K_.rows();
+      diag_pos_.resize(n);
+      for (Eigen::Index r = 0; r < n; ++r) diag_pos_[r] = int(&K_.coeffRef(r, r) - K_.valuePtr());
+    } else {
+      std::copy_n(A.valuePtr(), A.nonZeros(), K_.valuePtr());
+    }
+    return new_pattern;
+  }
+
+  SparseMatrix& matrix() { return K_; }
+  double mean_diagonal() const { return K_.diagonal().mean(); }
+  void add_to_diagonal(double a) {
+    for (int pos : diag_pos_) K_.valuePtr()[pos] += a;
+  }
+
+ private:
+  const DofMap& dofs_;
+  std::unique_ptr<StiffnessAssembler> assembler_;
+  std::size_t built_for_ = 0;  // contact-list build the assembler and pattern belong to
+  SparseMatrix K_;
+  std::vector<int> diag_pos_;  // of each diagonal entry in K_'s value array
+};
+
+/// The factorisation behind the Newton steps and its Levenberg-Marquardt
+/// shift (relative to the mean diagonal): keeps K + shift I positive
+/// definite for particles that lose their contacts (rattlers) or meet
+/// negative prestress stiffness; tiny against the contact stiffness.
+struct NewtonFactor {
+  static constexpr double min_shift = 1e-9;
+  // Upper: CHOLMOD's supernodal factorisation reads the upper triangle
+  // directly (with Lower it transposes the matrix at every factorisation).
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Upper> llt;
+  double shift = min_shift;
+  bool have_factor = false;
+  std::vector<std::uint8_t> touching_at_factor;  // contacts of the factorised K
+  NewtonFactor() { llt.cholmod().print = 0; }  // failures are handled here (larger shift), not printed
+};
+
+/// x with K x = rhs by CG preconditioned with the last factorisation, or an
+/// empty vector when it does not reach 1e-10 |rhs| in 10 iterations or K is
+/// indefinite along a search direction.
+Eigen::VectorXd preconditioned_cg(const SparseMatrix& K, NewtonFactor& nf, const Eigen::VectorXd& rhs) {
+  Eigen::VectorXd x = nf.llt.solve(rhs);
+  Eigen::VectorXd r = rhs - K * x;
+  Eigen::VectorXd z = nf.llt.solve(r), d = z;
+  double rz = r.dot(z);
+  const double target = 1e-10 * rhs.norm();
+  for (int k = 0; k < 10 && r.norm() > target; ++k) {
+    const Eigen::VectorXd kd = K * d;
+    const double curvature = d.dot(kd);
+    if (!(curvature > 0)) break;  // indefinite: refactorise
+    const double a = rz / curvature;
+    x += a * d;
+    r -= a * kd;
+    z = nf.llt.solve(r);
+    const double rz_new = r.dot(z);
+    d = z + (rz_new / rz) * d;
+    rz = rz_new;
+  }
+  if (r.norm() <= target) return x;
+  return {};
+}
+
+/// The Newton step K dx = F.  While the set of touching contacts is that of
+/// the last factorisation, K differs from it only by the tiny change of
+/// geometry, and CG preconditioned with that factorisation converges in a
+/// few iterations, far cheaper than a new factorisation; otherwise (or when
+/// CG fails) K + shift I is factorised, the shift raised tenfold after each
+/// failure.  Returns an empty vector when every factorisation failed;
+/// `used_cg` tells which way the step came.
+Eigen::VectorXd solve_step(NewtonHessian& hessian, bool new_pattern, NewtonFactor& nf, const ContactList& cl,
+                           const Eigen::VectorXd& rhs, RelaxReport& rep, bool& used_cg) {
+  SparseMatrix& K = hessian.matrix();
+  const Eigen::Index n = K.rows();
+  if (new_pattern) {
+    nf.have_factor = false;
+    nf.llt.analyzePattern(K);
+  }
+  const double diag = hessian.mean_diagonal();
+  hessian.add_to_diagonal(nf.shift * diag);
+  Eigen::VectorXd step;
+  used_cg = nf.have_factor && !new_pattern && cl.touching == nf.touching_at_factor;
+  if (used_cg) {
+    ++rep.krylov_solves;
+    step = preconditioned_cg(K, nf, rhs);
+  }
+  double applied = nf.shift * diag;
+  bool failed = false;
+  for (int attempt = 0; step.size() != n && attempt < 12; ++attempt) {
+    const double add = nf.shift * diag - applied;
+    hessian.add_to_diagonal(add);
+    applied += add;
+    ++rep.factorizations;
+    nf.llt.factorize(K);
+    if (nf.llt.info() == Eigen::Success) {
+      nf.have_factor = true;
+      nf.touching_at_factor = cl.touching;
+      step = nf.llt.solve(rhs);
+      break;
+    }
+    nf.have_factor = false;
+    failed = true;
+    nf.shift *= 10.0;
+  }
+  // Relax the shift only after a first-try success (a failed factorisation
+  // costs as much as a successful one).
+  if (!failed) nf.shift = std::max(NewtonFactor::min_shift, nf.shift * 0.5);
+  return step;
+}
+
+/// Backtracking along `step` from the current state: accept when the energy
+/// drops or, once energy changes are below its round-off, when the force
+/// norm drops.  Returns the accepted step length, or 0 after restoring the
+/// state (p.u, f, res) when 30 halvings found none.
+double line_search(Packing& p, const ContactLaw& law, ContactList& cl, const DofMap& dofs,
+                   const Eigen::VectorXd& step, ForceField& f, Residual& res, RelaxReport& rep) {
+  const Eigen::Index n = step.size();
+  const double e_old = f.energy, norm_old = res.norm2;
+  const std::vector<Vec3> u_old = p.u;
+  double alpha = 1.0;
+  for (int ls = 0; ls < 30; ++ls) {
+    for (Eigen::Index r = 0; r < n; ++r)
+      p.u[dofs.particle[r]][dofs.component[r]] = u_old[dofs.particle[r]][dofs.component[r]] + alpha * step[r];
+    cl.update(p);
+    compute_forces(p, law, cl, f);
+    ++rep.force_evaluations;
+    const Residual trial = residual(p, f);
+    const double eps = 1e-13 * std::abs(e_old);
+    if (f.energy < e_old - eps || (f.energy <= e_old + eps && trial.norm2 < norm_old)) {
+      res = trial;
+      return alpha;
+    }
+    alpha *= 0.5;
+  }
+  p.u = u_old;
+  compute_forces(p, law, cl, f);
+  res = residual(p, f);
+  return 0.0;
+}
+
 RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
   if (law.tangential)
     throw std::invalid_argument("relax: Newton needs an energy; tangential springs require method = \"fire\"");
@@ -72,130 +234,41 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
   Residual res = residual(p, f);
   const DofMap dofs = make_dof_map(p, false);
   const Eigen::Index n = Eigen::Index(dofs.size());
-  // Upper: CHOLMOD's supernodal factorisation reads the upper triangle directly
-  // (with Lower it transposes the matrix at every factorisation).
-  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Upper> llt;
-  llt.cholmod().print = 0;  // failures are handled here (larger shift), not printed
-  const double min_shift = 1e-9;  // relative Levenberg-Marquardt shift (adapted below)
-  double shift = min_shift;
-  std::unique_ptr<StiffnessAssembler> assembler;
-  std::size_t built_for = 0;  // contact-list build the assembler and analysis belong to
-  std::vector<int> diag_pos;
-  bool have_factor = false;
-  std::vector<std::uint8_t> touching_at_factor;  // contacts of the factorised K
-  std::vector<Vec3> u_old;
+  NewtonHessian hessian(dofs);
+  NewtonFactor factor;
   const int max_iter = 200;
   for (int it = 0; it < max_iter && !is_converged(p, res, o.force_tolerance); ++it) {
     ++rep.steps;
-    const bool new_pattern = !assembler || built_for != cl.builds();
-    if (new_pattern) {
-      assembler = std::make_unique<StiffnessAssembler>(p, cl, dofs);
-      built_for = cl.builds();
-    }
-    // The Hessian with the prestress term's sign flipped: k_n n n^T +
-    // (f_n/r) P is positive semi-definite, so a tiny shift makes it
-    // factorisable where loose particles would make the exact Hessian
-    // indefinite, and transverse steps stay bounded by the physical scale
-    // f_n/r.  The difference to the exact Hessian is 2 f_n/(r k_n) ~ 1e-3 of
-    // the stiffness, so Newton converges at a linear rate of ~1e-3 per
-    // iteration near the minimum.
-    SparseMatrix& K = const_cast<SparseMatrix&>(assembler->assemble_scaled(p, law, cl, -1.0));
-    if (new_pattern) {
-      have_factor = false;
-      llt.analyzePattern(K);
-      diag_pos.resize(n);
-      for (Eigen::Index r = 0; r < n; ++r) diag_pos[r] = int(&K.coeffRef(r, r) - K.valuePtr());
-    }
-    // Levenberg-Marquardt shift: keeps K + shift I positive definite for
-    // particles that lose their contacts (rattlers) or meet negative
-    // prestress stiffness; tiny against the contact stiffness.
+    const bool new_pattern = hessian.assemble(p, law, cl);
     Eigen::VectorXd rhs(n);
     for (Eigen::Index r = 0; r < n; ++r) rhs[r] = f.force[dofs.particle[r]][dofs.component[r]];
-    const double diag = K.diagonal().mean();
-    for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += shift * diag;
-    // Newton step K dx = F.  While the set of touching contacts is that of
-    // the last factorisation, K differs from it only by the tiny change of
-    // geometry, and CG preconditioned with that factorisation converges in a
-    // few iterations, far cheaper than a new factorisation.
-    Eigen::VectorXd step;
-    const bool same_contacts = have_factor && !new_pattern && cl.touching == touching_at_factor;
-    if (same_contacts) {
-      ++rep.krylov_solves;
-      Eigen::VectorXd x = llt.solve(rhs);
-      Eigen::VectorXd r = rhs - K * x;
-      Eigen::VectorXd z = llt.solve(r), d = z;
-      double rz = r.dot(z);
-      const double target = 1e-10 * rhs.norm();
-      for (int k = 0; k < 10 && r.norm() > target; ++k) {
-        const Eigen::VectorXd kd = K * d;
-        const double curvature = d.dot(kd);
-        if (!(curvature > 0)) break;  // indefinite: refactorise
-        const double a = rz / curvature;
-        x += a * d;
-        r -= a * kd;
-        z = llt.solve(r);
-        const double rz_new = r.dot(z);
-        d = z + (rz_new / rz) * d;
-        rz = rz_new;
-      }
-      if (r.norm() <= target) step = x;
-    }
-    double applied = shift * diag;
-    bool failed = false;
-    for (int attempt = 0; step.size() != n && attempt < 12; ++attempt) {
-      const double add = shift * diag - applied;
-      for (Eigen::Index r = 0; r < n; ++r) K.valuePtr()[diag_pos[r]] += add;
-      applied += add;
-      ++rep.factorizations;
-      llt.factorize(K);
-      if (llt.info() == Eigen::Success) {
-        have_factor = true;
-        touching_at_factor = cl.touching;
-        step = llt.solve(rhs);
-        break;
-      }
-      have_factor = false;
-      failed = true;
-      shift *= 10.0;
-    }
-    // Relax the shift only after a first-try success (a failed factorisation
-    // costs as much as a successful one).
-    if (!failed) shift = std::max(min_shift, shift * 0.5);
+    bool used_cg = false;
+    const Eigen::VectorXd step = solve_step(hessian, new_pattern, factor, cl, rhs, rep, used_cg);
     if (step.size() != n) break;
-    // Backtracking: accept when the energy drops or, once energy changes are
-    // below its round-off, when the force norm drops.
-    const double e_old = f.energy, norm_old = res.norm2;
-    u_old = p.u;
-    double alpha = 1.0;
-    bool accepted = false;
-    for (int ls = 0; ls < 30; ++ls) {
-      for (Eigen::Index r = 0; r < n; ++r) p.u[dofs.particle[r]][dofs.component[r]] = u_old[dofs.particle[r]][dofs.component[r]] + alpha * step[r];
-      cl.update(p);
-      compute_forces(p, law, cl, f);
-      ++rep.force_evaluations;
-      const Residual trial = residual(p, f);
-      const double eps = 1e-13 * std::abs(e_old);
-      if (f.energy < e_old - eps || (f.energy <= e_old + eps && trial.norm2 < norm_old)) {
-        res = trial;
-        accepted = true;
-        break;
-      }
-      alpha *= 0.5;
-    }
-    if (!accepted) {
-      p.u = u_old;
-      compute_forces(p, law, cl, f);
-      res = residual(p, f);
-      break;
-    }
+    const double alpha = line_search(p, law, cl, dofs, step, f, res, rep);
+    if (alpha == 0.0) break;
     if (o.progress)
       std::fprintf(stderr, "relax newton %3d: max force %.3e N (%.2e of mean), energy %.9e J, step %.3g, shift %.0e, %s\n",
-                   it + 1, res.max_force, res.max_force / res.mean_force, f.energy, alpha, shift,
-                   same_contacts ? "cg" : "factorised");
+                   it + 1, res.max_force, res.max_force / res.mean_force, f.energy, alpha, factor.shift,
+                   used_cg ? "cg" : "factorised");
   }
   rep.converged = is_converged(p, res, o.force_tolerance);
   fill_report(rep, res, f);
   return rep;
+}
+
+/// A FIRE progress line (util/progress.hpp): the fraction is the way
+/// from the first max |F| to the tolerance on a log scale.
+void report_fire(Progress& progress, long step, const Residual& res, double dt, double first_force, double tol,
+                 bool done = false) {
+  const double target = tol * res.mean_force;
+  double fraction = 0.0;
+  if (first_force > target && res.max_force > 0.0)
+    fraction = std::log(first_force / res.max_force) / std::log(first_force / target);
+  char detail[128];
+  std::snprintf(detail, sizeof detail, "step %ld, max force %.3e N (%.2e of mean), dt %.2e s", step, res.max_force,
+                res.max_force / std::max(res.mean_force, 1e-300), dt);
+  progress.update(done ? 1.0 : std::clamp(fraction, 0.0, 0.99), detail);
 }
 
 RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
@@ -220,6 +293,8 @@ RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const
   compute_forces(p, law, cl, f);
   ++rep.force_evaluations;
   Residual res = residual(p, f);
+  const double first_force = res.max_force;
+  Progress progress("relax fire", o.progress);
   const bool rot = law.tangential;
   for (long step = 0; step < o.max_steps && !is_converged(p, res, o.force_tolerance); ++step) {
     ++rep.steps;
@@ -268,11 +343,10 @@ RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const
     compute_forces(p, law, cl, f, rot ? &rates : nullptr);
     ++rep.force_evaluations;
     res = residual(p, f);
-    if (o.progress && step % 20000 == 0)
-      std::fprintf(stderr, "relax fire %8ld: max force %.3e N (%.2e of mean), dt %.2e s\n", step, res.max_force,
-                   res.max_force / std::max(res.mean_force, 1e-300), dt);
+    if (o.progress) report_fire(progress, step, res, dt, first_force, o.force_tolerance);
   }
   rep.converged = is_converged(p, res, o.force_tolerance);
+  if (o.progress && rep.converged) report_fire(progress, rep.steps, res, dt, first_force, o.force_tolerance, true);
   fill_report(rep, res, f);
   return rep;
 }
@@ -280,7 +354,7 @@ RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const
 }  // namespace
 
 RelaxReport relax(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
-  const auto t0 = Clock::now();
+  const Stopwatch clock;
   RelaxMethod m = o.method;
   if (m == RelaxMethod::automatic) m = law.tangential ? RelaxMethod::fire : RelaxMethod::newton;
   RelaxReport rep;
@@ -297,7 +371,7 @@ RelaxReport relax(Packing& p, const ContactLaw& law, ContactList& cl, const Rela
   } else {
     rep = relax_fire(p, law, cl, o);
   }
-  rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  rep.seconds = clock.seconds();
   return rep;
 }
 
