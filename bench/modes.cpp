@@ -82,7 +82,7 @@ void window() {
     rq.ordering = Ordering::amd;
     const bool skip_plain = std::getenv("GRAINWAVE_BENCH_SKIP_PLAIN") != nullptr;
     // The fast solver first: run after the plain one (whose CHOLMOD factor
-    // of several GB has just been freed) it took 7.5 s instead of 5.6 s.
+    // of several GB has just been freed) it took longer (docs/performance.md).
     ModeRequest fq = rq;
     fq.solver = ModeSolver::block;
     fq.dof_block = dof_layers(s.p, s.dofs);

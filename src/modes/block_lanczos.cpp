@@ -145,7 +145,7 @@ class ResidualTest {
 /// Block shift-invert Lanczos with full reorthogonalisation and thick
 /// restarts, Krylov-Schur form.  One cycle extends the basis V block by
 /// block (p solves at a time), checks convergence every few blocks
-/// (Rayleigh-Ritz of a k x k matrix, ~10 ms) and, when the basis is full,
+/// (Rayleigh-Ritz of a k x k matrix, cheap against a block of solves) and, when the basis is full,
 /// restarts from the nkeep Ritz vectors of largest |theta| and the residual
 /// block.  The relation (A - sigma I)^-1 V_k = V_k H_k + V_{k+p} H_res
 /// holds after every block, so the last cycle stops as soon as its last
@@ -329,8 +329,8 @@ void BlockKrylovSchur::rayleigh_ritz() {
 }
 
 /// ResidualTest once every pair's shift-inverted residual is <= 1e3 x
-/// tolerance (the factor between the two was 0.1-300 on the window
-/// benchmark), with mu first estimated from the mass norms of the basis
+/// tolerance (the factor between the two: docs/performance.md, "Window"),
+/// with mu first estimated from the mass norms of the basis
 /// columns (sum_j s_j^2 |M^1/2 v_j|^2); when every pair passes, the Ritz
 /// vectors are formed and the test repeated with their exact mu: the solve
 /// stops only when it holds with the exact mu.

@@ -1,5 +1,5 @@
 // Bloch dynamical matrix of the monodisperse crystal against the closed
-// forms of PHYSICS.md section 4 and against the modes of finite packings.
+// forms of docs/theory.md section 9 and against the modes of finite packings.
 #include <catch2/catch.hpp>
 
 #include <cmath>

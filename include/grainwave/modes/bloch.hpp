@@ -1,10 +1,10 @@
 #pragma once
 // Bloch dynamical matrix of the infinite monodisperse FCC crystal of square
-// layers (PHYSICS.md sections 1, 4) and the closed forms of the layer chain.
+// layers (docs/theory.md sections 1, 9) and the closed forms of the layer chain.
 //
 // The crystal has one particle per primitive cell and 12 neighbours R
 // (4 in the layer, 4 above, 4 below).  The 12 x 12 stiffness of one contact
-// is taken from dynmat's assemble_stiffness on a two-particle packing, so
+// is taken from contact/stiffness.hpp assemble_stiffness on a two-particle packing, so
 // the energy expression (normal, tangential and prestress terms) is exactly
 // the one of the finite packings.  With the per-DOF mass m_a (m, m, m, I, I, I)
 //   D(q)_ab = sum_R [K_00^(R) + K_0R^(R) exp(i q.R)]_ab / sqrt(m_a m_b)
@@ -51,7 +51,7 @@ Eigen::MatrixXd bloch_branches(const BlochCrystal& crystal, const std::vector<Ve
 /// per segment (the last corner included once).
 std::vector<Vec3> q_path(const std::vector<Vec3>& corners, int points_per_segment);
 
-/// Closed form of a layer chain (PHYSICS.md section 4): w(q) = w0 |sin(q h/2)|.
+/// Closed form of a layer chain (docs/theory.md section 9): w(q) = w0 |sin(q h/2)|.
 struct ChainClosedForm {
   double k_eff = 0;   ///< stiffness per particle between two layers [N/m]
   double mass = 0;    ///< particle mass [kg]

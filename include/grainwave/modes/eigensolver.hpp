@@ -1,6 +1,7 @@
 #pragma once
 // Normal modes of a packing: K phi = w^2 M phi with K the sparse symmetric
-// stiffness of dynmat.hpp and M diagonal (PHYSICS.md section 3).
+// stiffness of contact/stiffness.hpp and M diagonal (docs/theory.md
+// sections 4 and 7; the solvers are in src/modes/).
 //
 // Every solver works on the symmetric standard form
 //   A = M^(-1/2) K M^(-1/2),   A y = w^2 y,   phi = M^(-1/2) y,
@@ -22,8 +23,9 @@
 //            dense block-tridiagonal factorisation by layer: Schur
 //            complements S_t of A - sigma I inverted explicitly (LAPACK
 //            dgetrf + dgetri), one block per lattice layer when every
-//            coupling joins neighbouring layers; its solves use an AVX-512
-//            kernel when the CPU has one (GRAINWAVE_NO_AVX512=1: BLAS only).
+//            coupling joins neighbouring layers; its solves use AVX-512
+//            kernels when the CPU has them (util/simd.hpp: GRAINWAVE_SIMD=avx2
+//            or generic chooses the plain loops of that instruction set).
 // Window solvers return the nev eigenvalues w^2 nearest sigma = (2 pi
 // target)^2, or the nev lowest ones (sigma slightly below 0).
 #include <Eigen/Core>
@@ -67,8 +69,7 @@ struct ModeRequest {
   /// mode, <= tolerance, estimated from the Krylov relation (docs/theory.md);
   /// the factor's round-off comes on top (Modes::residual shows it).  The
   /// default 1e-11 keeps the block solver's residuals below those of the
-  /// spectra route with the same number (2.4e-11 on the 76,800-DOF window
-  /// benchmark, docs/performance.md).
+  /// spectra route with the same number (docs/performance.md, "Window").
   double tolerance = 1e-11;
   int max_iterations = 1000; ///< restarts (spectra, arpack) or restart cycles (block)
   int block_size = 0;        ///< block solver: vectors per block, 0 -> nev / 12 clamped to 4..16
@@ -120,7 +121,7 @@ struct Modes {
   void throw_if_failed() const;
 };
 
-/// Solve K phi = w^2 M phi.  K: symmetric, both triangles (dynmat's
+/// Solve K phi = w^2 M phi.  K: symmetric, both triangles (contact/stiffness.hpp
 /// assemble_stiffness), shape (n, n); m: positive diagonal of M, shape (n).
 /// Throws std::invalid_argument on a bad request (the message states the
 /// allowed range), std::runtime_error when a full spectrum would not fit in

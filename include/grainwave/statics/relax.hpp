@@ -3,7 +3,7 @@
 //
 // Frictionless contacts have an energy, so the equilibrium is a minimum of
 // E(u) = sum_c U(delta_c): Newton's method with the exact Hessian (the
-// translational dynamical matrix, assembled by dynmat) and a sparse Cholesky
+// translational dynamical matrix, assembled by contact/stiffness.hpp) and a sparse Cholesky
 // factorisation converges in a few iterations.  Tangential springs carry
 // history and have no energy landscape, so frictional packings are relaxed
 // by FIRE 2.0 dynamics (translations and rotations, springs advanced by the

@@ -7,10 +7,10 @@ namespace grainwave {
 
 /// Ask the kernel to back the 2 MB-aligned interior of [p, p + bytes) with
 /// transparent huge pages, before it is first written.  On a virtual machine
-/// the first touch of a 4 KB page can cost ~10-20 us, so filling a large
-/// result array page by page can cost more than computing it; with huge pages
-/// it costs one fault per 2 MB.  A hint only: without THP support it does
-/// nothing.
+/// the first touch of a 4 KB page can be expensive (docs/performance.md,
+/// "Modes route"), so filling a large result array page by page can cost
+/// more than computing it; with huge pages it costs one fault per 2 MB.  A
+/// hint only: without THP support it does nothing.
 void advise_huge(void* p, std::size_t bytes);
 
 /// Storage of at least `bytes`, 2 MB-aligned and advised for huge pages when

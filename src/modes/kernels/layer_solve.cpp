@@ -115,9 +115,8 @@ GRAINWAVE_LAYER_LOOPS(avx2, GRAINWAVE_TARGET_AVX2)
 // ------------------------------------------------ AVX-512 by hand, p = 8 Q
 
 /// zt_times_packed_loop for p = 8 or 16 in AVX-512 registers, eight columns
-/// of Yt at a time.  OpenBLAS 0.3.21 does not know this CPU (Zen 5) and runs
-/// its AVX2 kernels, which reach ~40 % of this on such skinny products (and
-/// need the full matrix).
+/// of Yt at a time: faster than BLAS on such skinny products, which would
+/// also need the full matrix (docs/performance.md, "Window").
 template <int Q>
 GRAINWAVE_TARGET_AVX512 void zt_times_s_avx512(const double* Zt, const double* P, int b, double* Yt) {
   constexpr int p = 8 * Q;
