@@ -1,6 +1,7 @@
 #pragma once
 // Normal modes of a packing: K phi = w^2 M phi with K the sparse symmetric
-// stiffness of dynmat.hpp and M diagonal (PHYSICS.md section 3).
+// stiffness of contact/stiffness.hpp and M diagonal (docs/theory.md
+// sections 4 and 7; the solvers are in src/modes/).
 //
 // Every solver works on the symmetric standard form
 //   A = M^(-1/2) K M^(-1/2),   A y = w^2 y,   phi = M^(-1/2) y,
@@ -22,8 +23,9 @@
 //            dense block-tridiagonal factorisation by layer: Schur
 //            complements S_t of A - sigma I inverted explicitly (LAPACK
 //            dgetrf + dgetri), one block per lattice layer when every
-//            coupling joins neighbouring layers; its solves use an AVX-512
-//            kernel when the CPU has one (GRAINWAVE_NO_AVX512=1: BLAS only).
+//            coupling joins neighbouring layers; its solves use AVX-512
+//            kernels when the CPU has them (util/simd.hpp: GRAINWAVE_SIMD=avx2
+//            or generic chooses the plain loops of that instruction set).
 // Window solvers return the nev eigenvalues w^2 nearest sigma = (2 pi
 // target)^2, or the nev lowest ones (sigma slightly below 0).
 #include <Eigen/Core>
@@ -33,6 +35,7 @@
 #include <vector>
 
 #include "grainwave/contact/stiffness.hpp"
+#include "grainwave/modes/shift_invert.hpp"
 
 namespace grainwave {
 
@@ -47,9 +50,6 @@ enum class ShiftFactor {
   cholmod,     ///< CHOLMOD simplicial LDL^T (indefinite allowed, no pivoting)
   layers,      ///< dense block-tridiagonal factorisation by layer (LU + inverse of each Schur complement)
 };
-
-/// Fill-reducing ordering for the CHOLMOD factorisation.
-enum class Ordering { natural, amd, metis, best };
 
 struct ModeRequest {
   ModeSolver solver = ModeSolver::block;
@@ -69,8 +69,7 @@ struct ModeRequest {
   /// mode, <= tolerance, estimated from the Krylov relation (docs/theory.md);
   /// the factor's round-off comes on top (Modes::residual shows it).  The
   /// default 1e-11 keeps the block solver's residuals below those of the
-  /// spectra route with the same number (2.4e-11 on the 76,800-DOF window
-  /// benchmark, docs/performance.md).
+  /// spectra route with the same number (docs/performance.md, "Window").
   double tolerance = 1e-11;
   int max_iterations = 1000; ///< restarts (spectra, arpack) or restart cycles (block)
   int block_size = 0;        ///< block solver: vectors per block, 0 -> nev / 12 clamped to 4..16
@@ -122,7 +121,7 @@ struct Modes {
   void throw_if_failed() const;
 };
 
-/// Solve K phi = w^2 M phi.  K: symmetric, both triangles (dynmat's
+/// Solve K phi = w^2 M phi.  K: symmetric, both triangles (contact/stiffness.hpp
 /// assemble_stiffness), shape (n, n); m: positive diagonal of M, shape (n).
 /// Throws std::invalid_argument on a bad request (the message states the
 /// allowed range), std::runtime_error when a full spectrum would not fit in
@@ -144,37 +143,5 @@ int half_bandwidth(const SparseMatrix& K);
 /// |K phi - w^2 M phi| / |K phi| for each column (see Modes::residual).
 Eigen::VectorXd mode_residuals(const SparseMatrix& K, const Eigen::VectorXd& m,
                                const Eigen::VectorXd& omega2, const Eigen::MatrixXd& vectors);
-
-/// Shift-invert operator in the concept Spectra expects (rows, cols,
-/// set_shift, perform_op): y = (A - sigma I)^(-1) x with A = M^(-1/2) K
-/// M^(-1/2), through a CHOLMOD simplicial LDL^T factorisation.  perform_op
-/// does one right-hand side; solve_block does several in one pass.
-class CholmodShiftInvert {
- public:
-  using Scalar = double;
-  /// K, m as for solve_modes; the matrices are copied.
-  CholmodShiftInvert(const SparseMatrix& K, const Eigen::VectorXd& m, Ordering ordering = Ordering::amd);
-  ~CholmodShiftInvert();
-  CholmodShiftInvert(const CholmodShiftInvert&) = delete;
-  CholmodShiftInvert& operator=(const CholmodShiftInvert&) = delete;
-  Eigen::Index rows() const { return n_; }
-  Eigen::Index cols() const { return n_; }
-  /// Factorise A - sigma I [sigma in rad^2/s^2].  Throws std::runtime_error
-  /// when CHOLMOD fails (e.g. sigma is an eigenvalue to machine precision).
-  void set_shift(double sigma);
-  /// y = (A - sigma I)^(-1) x, x and y of length rows().
-  void perform_op(const double* x, double* y) const;
-  /// Y = (A - sigma I)^(-1) X, shape (n, k), in one CHOLMOD call.
-  void solve_block(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) const;
-  /// Nonzeros of the factor L (after the last set_shift).
-  double factor_nonzeros() const;
-  long solves() const { return solves_; }
-
- private:
-  struct Impl;
-  Impl* impl_;
-  Eigen::Index n_;
-  mutable long solves_ = 0;
-};
 
 }  // namespace grainwave

@@ -7,10 +7,10 @@ namespace grainwave {
 
 /// Ask the kernel to back the 2 MB-aligned interior of [p, p + bytes) with
 /// transparent huge pages, before it is first written.  On a virtual machine
-/// the first touch of a 4 KB page can cost ~10-20 us, so filling a large
-/// result array page by page can cost more than computing it; with huge pages
-/// it costs one fault per 2 MB.  A hint only: without THP support it does
-/// nothing.
+/// the first touch of a 4 KB page can be expensive (docs/performance.md,
+/// "Modes route"), so filling a large result array page by page can cost
+/// more than computing it; with huge pages it costs one fault per 2 MB.  A
+/// hint only: without THP support it does nothing.
 void advise_huge(void* p, std::size_t bytes);
 
 /// Storage of at least `bytes`, 2 MB-aligned and advised for huge pages when
@@ -38,5 +38,24 @@ struct HugePageAllocator {
 /// A std::vector on HugePageAllocator.
 template <class T>
 using HugeVector = std::vector<T, HugePageAllocator<T>>;
+
+/// A fixed-size array of trivial T on allocate_huge, left uninitialised, so
+/// that its pages are first touched where it is filled (a HugeVector
+/// zero-fills at construction): the block solver's packed Schur inverses
+/// (src/modes/layer_factor.cpp).
+template <class T>
+class HugeBuffer {
+ public:
+  explicit HugeBuffer(std::size_t count)
+      : bytes_((count ? count : 1) * sizeof(T)), p_(static_cast<T*>(allocate_huge(bytes_))) {}
+  ~HugeBuffer() { release_huge(p_, bytes_); }
+  HugeBuffer(const HugeBuffer&) = delete;
+  HugeBuffer& operator=(const HugeBuffer&) = delete;
+  T* data() const { return p_; }
+
+ private:
+  std::size_t bytes_;
+  T* p_ = nullptr;
+};
 
 }  // namespace grainwave
