@@ -11,8 +11,10 @@ namespace {
 
 Isa detect() {
 #if defined(__x86_64__) || defined(__i386__)
-  if (__builtin_cpu_supports("avx512f")) return Isa::avx512;
-  if (__builtin_cpu_supports("avx2")) return Isa::avx2;
+  // The AVX-512 kernels are compiled for x86-64-v4 (F, VL, BW, DQ, CD) and
+  // the AVX2 ones for x86-64-v3 (AVX2, FMA, BMI2 ...): ask for the whole level.
+  if (__builtin_cpu_supports("x86-64-v4")) return Isa::avx512;
+  if (__builtin_cpu_supports("x86-64-v3")) return Isa::avx2;
 #endif
   return Isa::generic;
 }
