@@ -1,25 +1,22 @@
-// grainwave command-line tool.  Verbs: check, pack (more in later modules).
+// grainwave command-line tool: the verbs' arguments (CLI11), their calls into
+// run/ (stages, realisation, ensemble, validation) and what they print.
 // Exit codes: 0 success, 1 numerical or I/O failure, 2 bad input or usage.
 #include <CLI/CLI.hpp>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
-#include <sstream>
-#include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "grainwave/run/case.hpp"
-#include "grainwave/io/lammps.hpp"
-#include "grainwave/io/packing_file.hpp"
-#include "grainwave/run/stages.hpp"
 #include "grainwave/io/h5.hpp"
+#include "grainwave/run/case.hpp"
+#include "grainwave/run/ensemble.hpp"
 #include "grainwave/run/figures.hpp"
+#include "grainwave/run/realisation.hpp"
 #include "grainwave/run/report.hpp"
-#include "grainwave/statics/relax.hpp"
-#include "grainwave/statics/structure.hpp"
+#include "grainwave/run/stages.hpp"
+#include "grainwave/run/validation.hpp"
 #include "grainwave/util/threads.hpp"
+#include "grainwave/util/timer.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;
@@ -30,29 +27,12 @@ namespace {
 
 std::string command_line;
 
-/// The output directory must be creatable; created only after all input checks.
-void prepare_output(const fs::path& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error("cannot create output directory " + dir.string() + ": " + ec.message());
-}
-
-void print_case(const Case& c) {
-  struct Flush {
-    ~Flush() { std::fflush(stdout); }
-  } flush;  // before the stages' progress lines on stderr
-  const auto& f = c.packing.fcc;
-  std::printf("case %s (%s)\n", c.name.c_str(), c.path.c_str());
-  std::printf("  packing   FCC %d x %d x %d mobile layers (+2 fixed), a0 = %g m, rho = %g kg/m^3, overlap = %g m\n",
-              f.nx, f.ny, f.nz, f.radius, f.density, f.overlap);
-  std::printf("  radii     a0 + U(-Da, Da), Da = %g m (%g overlaps), seeds:", c.packing.radius_spread,
-              c.packing.radius_spread / f.overlap);
-  for (auto s : c.packing.seeds) std::printf(" %llu", (unsigned long long)s);
-  std::printf("\n  contact   %s, k = %g N/m, k_H = %g N/m^1.5, tangential %s (k_t = %g N/m, mu = %g)\n",
-              std::string(to_string(c.contact.normal)).c_str(), c.contact.k, c.contact.k_hertz,
-              c.contact.tangential ? "on" : "off", c.contact.k_t, c.contact.mu);
-  std::printf("  relax     %s, force tolerance %g x mean contact force\n", to_string(c.relax.method).c_str(),
-              c.relax.force_tolerance);
+RunOptions options(bool quiet, bool modal = false) {
+  RunOptions o;
+  o.command = command_line;
+  o.quiet = quiet;
+  o.modal = modal;
+  return o;
 }
 
 int cmd_check(const std::string& case_path) {
@@ -64,62 +44,47 @@ int cmd_check(const std::string& case_path) {
   return 0;
 }
 
+void print_packing(std::uint64_t seed, const PreparedPacking& r) {
+  std::printf("seed %llu: %s; max force %.3e N (%.2e of mean %.4g N); C = %.4f, rattlers %zu; "
+              "sigma_zz0(layer 1) = %.2f Pa\n",
+              (unsigned long long)seed,
+              r.reused ? "reused packing.h5 (same parameters)"
+                       : ("relaxed by " + r.relax.method + " in " + std::to_string(r.relax.steps) + " steps, " +
+                          std::to_string(r.relax.seconds) + " s").c_str(),
+              r.structure.max_force, r.structure.max_force / r.structure.mean_contact_force,
+              r.structure.mean_contact_force, r.structure.coordination, r.structure.rattlers, r.structure.sigma_zz[1]);
+}
+
 int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   Case c = load_case(case_path);
   if (!quiet) print_case(c);
   prepare_output(out);
-  json top;
-  top["grainwave_version"] = version;
-  top["command"] = command_line;
-  top["case"] = fs::absolute(c.path).string();
-  top["name"] = c.name;
+  json top = to_json(run_header(c, command_line));
   const bool ensemble = c.packing.seeds.size() > 1;
   std::vector<double> coordination;
   for (auto seed : c.packing.seeds) {
     const fs::path dir = ensemble ? out / ("seed-" + std::to_string(seed)) : out;
     PreparedPacking r = prepare_packing(c, seed, dir, !quiet);
     coordination.push_back(r.structure.coordination);
-    if (!quiet)
-      std::printf("seed %llu: %s; max force %.3e N (%.2e of mean %.4g N); C = %.4f, rattlers %zu; "
-                  "sigma_zz0(layer 1) = %.2f Pa\n",
-                  (unsigned long long)seed,
-                  r.reused ? "reused packing.h5 (same parameters)"
-                           : ("relaxed by " + r.relax.method + " in " + std::to_string(r.relax.steps) + " steps, " +
-                              std::to_string(r.relax.seconds) + " s").c_str(),
-                  r.structure.max_force, r.structure.max_force / r.structure.mean_contact_force,
-                  r.structure.mean_contact_force, r.structure.coordination, r.structure.rattlers,
-                  r.structure.sigma_zz[1]);
+    if (!quiet) print_packing(seed, r);
     if (ensemble) {
-      r.summary["directory"] = dir.filename().string();
-      write_json_atomically(dir / "summary.json", r.summary);
-      top["realisations"].push_back(r.summary);
+      r.summary.directory = dir.filename().string();
+      write_json_atomically(dir / "summary.json", to_json(r.summary));
+      top["realisations"].push_back(to_json(r.summary));
     } else {
-      top.update(r.summary);
+      top.update(to_json(r.summary));
     }
   }
   if (ensemble) {
-    double mean = 0, var = 0;
-    for (double z : coordination) mean += z;
-    mean /= coordination.size();
-    for (double z : coordination) var += (z - mean) * (z - mean);
-    const double sd = coordination.size() > 1 ? std::sqrt(var / (coordination.size() - 1)) : 0.0;
-    top["ensemble"] = {{"seeds", c.packing.seeds}, {"coordination_mean", mean}, {"coordination_sd", sd}};
-    std::printf("ensemble of %zu: C = %.4f +- %.4f (sample sd)\n", coordination.size(), mean, sd);
+    const Spread z = spread(coordination);
+    top["ensemble"] = {{"seeds", c.packing.seeds}, {"coordination_mean", z.mean}, {"coordination_sd", z.sd}};
+    std::printf("ensemble of %zu: C = %.4f +- %.4f (sample sd)\n", coordination.size(), z.mean, z.sd);
   }
-  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  top["wall_time_s"] = clock.seconds();
   write_json_atomically(out / "summary.json", top);
   std::printf("wrote %s\n", (out / "summary.json").string().c_str());
   return 0;
-}
-
-json run_header(const Case& c) {
-  json top;
-  top["grainwave_version"] = version;
-  top["command"] = command_line;
-  top["case"] = fs::absolute(c.path).string();
-  top["name"] = c.name;
-  return top;
 }
 
 /// A case for the verbs that analyse one realisation.
@@ -130,59 +95,30 @@ Case load_single_case(const std::string& case_path, const std::string& verb) {
   return c;
 }
 
-/// Common start and end of a single-realisation run: output directory,
-/// header, packing (made or reused); then wall time and summary.json.
-struct Run {
-  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-  json top;
-  PreparedPacking prep;
-};
-
-Run begin_run(const Case& c, const fs::path& out, bool quiet, bool header = true) {
-  if (!quiet && header) print_case(c);
-  prepare_output(out);
-  Run r;
-  r.top = run_header(c);
-  r.prep = prepare_packing(c, c.packing.seeds.front(), out, !quiet);
-  r.top["packing"] = r.prep.summary;
-  return r;
-}
-
-void end_run(Run& r, const fs::path& out) {
-  r.top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - r.t0).count();
-  write_json_atomically(out / "summary.json", r.top);
-}
-
 int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
   const Case c = load_single_case(case_path, "pulse");
-  Run run = begin_run(c, out, quiet);
-  json& top = run.top;
-  top["pulse"] = run_pulse_stage(c, run.prep, out, !quiet);
-  end_run(run, out);
-  const json& a = top["pulse"]["analysis"];
+  StartedRun run = start_run(c, out, options(quiet));
+  const PulseSummary& p = *(run.summary.pulse = run_pulse_stage(c, run.prep, out, !quiet));
+  finish_run(run, out);
+  const PulseAnalysisSummary& a = p.analysis;
   std::printf("pulse: %ld steps of %.3g s, %lld clapping contacts, energy error %.2e; highest frequency %.2f kHz, "
               "V (%.0f-%.0f kHz slope) = %.1f m/s, sine fit f0 = %.2f kHz, V = w0 h/2 = %.1f m/s\n",
-              top["pulse"]["steps"].get<long>(), top["pulse"]["dt_s"].get<double>(),
-              top["pulse"]["clapping_contacts"].get<long long>(), top["pulse"]["max_energy_error"].get<double>(),
-              a["highest_frequency_hz"].get<double>() / 1e3, c.analysis.speed_f_min / 1e3, c.analysis.speed_f_max / 1e3,
-              a["wave_speed_m_s"].get<double>(), a["sine_fit"]["f0_hz"].get<double>() / 1e3,
-              a["sine_fit"]["speed_m_s"].get<double>());
+              p.run->steps, p.run->dt_s, (long long)p.run->clapping_contacts, p.run->max_energy_error,
+              a.highest_frequency_hz / 1e3, c.analysis.speed_f_min / 1e3, c.analysis.speed_f_max / 1e3,
+              a.wave_speed_m_s, a.sine_fit.f0_hz / 1e3, a.sine_fit.speed_m_s);
   std::printf("wrote %s (pulse.h5, analysis.h5)\n", (out / "summary.json").string().c_str());
   return 0;
 }
 
 int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
   const Case c = load_single_case(case_path, "modes");
-  Run run = begin_run(c, out, quiet);
-  json& top = run.top;
-  top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
-  end_run(run, out);
-  const json& m = top["modes"];
+  StartedRun run = start_run(c, out, options(quiet));
+  const ModesSummary& m = *(run.summary.modes = run_modes_stage(c, run.prep, out, !quiet));
+  finish_run(run, out);
   std::printf("modes: %zu DOFs (%zu rattlers excluded); P: band edge %.2f kHz, V = %.1f m/s; S: band edge %.2f kHz, "
               "V = %.1f m/s\n",
-              m["dofs"].get<std::size_t>(), m["rattlers_excluded"].get<std::size_t>(),
-              m["P"]["band_edge_khz"].get<double>(), m["P"]["wave_speed_m_s"].get<double>(),
-              m["S"]["band_edge_khz"].get<double>(), m["S"]["wave_speed_m_s"].get<double>());
+              m.system->dofs, m.system->rattlers_excluded, m.P.band_edge_khz, m.P.wave_speed_m_s, m.S.band_edge_khz,
+              m.S.wave_speed_m_s);
   std::printf("wrote %s (modes.h5, dos.csv)\n", (out / "summary.json").string().c_str());
   return 0;
 }
@@ -193,161 +129,38 @@ int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet
     throw CaseError(c.path + ": [contact] tangential = true: the modal superposition is frictionless only; use --no-modal");
   if (modal && c.pulse.source.kind != SourceKind::velocity_pulse)
     throw CaseError(c.path + ": [pulse] source: the modal superposition needs the velocity pulse; use --no-modal");
-  Run run = begin_run(c, out, quiet);
-  json& top = run.top;
-  top["pulse"] = run_pulse_stage(c, run.prep, out, !quiet);
-  top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
-  top["crosscheck"] = run_crosscheck_stage(c, run.prep, top["pulse"], top["modes"], out, modal, !quiet);
-  end_run(run, out);
+  StartedRun run = start_run(c, out, options(quiet, modal));
+  RunSummary& s = run.summary;
+  s.pulse = run_pulse_stage(c, run.prep, out, !quiet);
+  s.modes = run_modes_stage(c, run.prep, out, !quiet);
+  const CrosscheckSummary& x = *(s.crosscheck = run_crosscheck_stage(c, run.prep, *s.pulse, *s.modes, out, modal, !quiet));
+  finish_run(run, out);
   std::printf("%-58s %12s %12s %10s\n", "quantity", "pulse", "modes", "rel. diff");
-  for (const auto& r : top["crosscheck"]["table"])
-    std::printf("%-58s %12.4g %12.4g %10.2e  [%s]\n", r["quantity"].get<std::string>().c_str(), r["pulse"].get<double>(),
-                r["modes"].get<double>(), r["relative_difference"].get<double>(), r["unit"].get<std::string>().c_str());
-  if (top["crosscheck"].contains("modal")) {
-    const json& m = top["crosscheck"]["modal"];
+  for (const CrosscheckRow& r : x.table)
+    std::printf("%-58s %12.4g %12.4g %10.2e  [%s]\n", r.quantity.c_str(), r.pulse, r.modes, r.relative_difference,
+                r.unit.c_str());
+  if (x.modal)
     std::printf("modal superposition vs integrator, %s of layer %d: relative L2 difference %.3e (max over layers %.3e), "
                 "%lld clapping contacts\n",
-                m["quantity"].get<std::string>().c_str(), m["layer"].get<int>(),
-                m["relative_l2_difference_layer"].get<double>(), m["relative_l2_difference_max"].get<double>(),
-                m["clapping_contacts"].get<long long>());
-  }
+                x.modal->quantity.c_str(), x.modal->layer, x.modal->relative_l2_difference_layer,
+                x.modal->relative_l2_difference_max, (long long)x.modal->clapping_contacts);
   std::printf("wrote %s\n", (out / "summary.json").string().c_str());
   return 0;
-}
-
-/// Every stage of one realisation into `out`; returns its summary (also in
-/// out/summary.json).
-json run_realisation(const Case& c, const fs::path& out, bool quiet, bool modal, bool header = true) {
-  auto stage = [&](const char* what) {
-    if (!quiet) std::fprintf(stderr, "== %s\n", what);
-  };
-  stage("packing");
-  Run run = begin_run(c, out, quiet, header);
-  json& top = run.top;
-  stage("modes");
-  top["modes"] = run_modes_stage(c, run.prep, out, !quiet);
-  stage("pulse");
-  top["pulse"] = run_pulse_stage(c, run.prep, out, !quiet);
-  stage("cross-check");
-  top["crosscheck"] = run_crosscheck_stage(c, run.prep, top["pulse"], top["modes"], out, modal, !quiet);
-  stage("figures");
-  const auto figures = write_figures(out, c.name);
-  stage("report");
-  top["report"] = write_report(c, top, out, figures);
-  end_run(run, out);
-  return top;
-}
-
-/// Every realisation into out/seed-N, then the ensemble: coherent average of
-/// the signals and its analysis, averaged spectral functions, figures of the
-/// averages, and the report with mean and spread.
-json run_ensemble(const Case& c, const fs::path& out, bool quiet, bool modal) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (!quiet) print_case(c);
-  prepare_output(out);
-  const std::size_t n = c.packing.seeds.size();
-  std::vector<json> realisations;
-  std::vector<PulseResult> pulses;
-  std::vector<fs::path> modes_files;
-  std::vector<double> coordination;
-  for (std::size_t i = 0; i < n; ++i) {
-    Case ci = c;
-    ci.packing.seeds = {c.packing.seeds[i]};
-    const fs::path dir = out / ("seed-" + std::to_string(ci.packing.seeds.front()));
-    std::fprintf(stderr, "== realisation %zu of %zu (seed %llu) -> %s\n", i + 1, n,
-                 (unsigned long long)ci.packing.seeds.front(), dir.string().c_str());
-    json r = run_realisation(ci, dir, quiet, modal, false);
-    r["directory"] = dir.filename().string();
-    coordination.push_back(r["packing"]["coordination"].get<double>());
-    pulses.push_back(read_pulse_h5((dir / "pulse.h5").string()));
-    modes_files.push_back(dir / "modes.h5");
-    realisations.push_back(std::move(r));
-  }
-  if (!quiet) std::fprintf(stderr, "== ensemble of %zu: averages, figures, report\n", n);
-  json top = run_header(c);
-  double mean_c = 0;
-  for (double z : coordination) mean_c += z / double(n);
-  top["packing"] = {{"coordination", mean_c}, {"note", "mean over the realisations"}};
-  const PulseResult average = average_pulses(pulses);
-  pulses.clear();
-  write_pulse_h5((out / "pulse.h5").string(), average,
-                 {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path},
-                  {"ensemble", average.message}});
-  top["pulse"] = {{"coherent_average_of", n}, {"analysis", analyse_pulse(c, average, out)}};
-  top["modes"] = average_modes(c, modes_files, out);
-  const auto figures = write_figures(out, c.name + " (ensemble average of " + std::to_string(n) + ")");
-  top["report"] = write_ensemble_report(c, top, realisations, out, figures);
-  top["realisations"] = realisations;
-  top["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_json_atomically(out / "summary.json", top);
-  return top;
 }
 
 int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
   const Case c = load_case(case_path);
   if (modal && (c.contact.tangential || c.pulse.source.kind != SourceKind::velocity_pulse))
     throw CaseError(c.path + ": --modal needs frictionless contacts and the velocity pulse");
-  if (c.packing.seeds.size() > 1) run_ensemble(c, out, quiet, modal);
-  else run_realisation(c, out, quiet, modal);
+  run_case(c, out, options(quiet, modal));
   std::printf("%s: report %s (and report.html), figures in %s, data in summary.json\n", c.name.c_str(),
               (out / "report.md").string().c_str(), (out / "figures").string().c_str());
   return 0;
 }
 
 int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path& doc) {
-  if (!fs::is_directory(cases_dir)) throw CaseError(cases_dir.string() + ": no such directory of cases");
-  std::vector<fs::path> cases;
-  for (auto& e : fs::directory_iterator(cases_dir))
-    if (e.path().extension() == ".toml") cases.push_back(e.path());
-  std::sort(cases.begin(), cases.end());
-  if (cases.empty()) throw CaseError(cases_dir.string() + ": no .toml cases");
-  for (auto& p : cases) load_case(p.string());  // every case valid before any work
-  std::ostringstream md;
-  md << "# Validation against the paper\n\nGenerated by `" << command_line << "` (grainwave " << version
-     << "); every number below is in the run's report.md and summary.json under " << out.string()
-     << "/NAME. Do not edit by hand: re-run the command.\n\n";
-  int agree = 0, differ = 0;
-  for (const auto& p : cases) {
-    const Case c = load_case(p.string());
-    std::fprintf(stderr, "validate: %s\n", c.name.c_str());
-    const fs::path dir = out / c.name;
-    cmd_run(p.string(), dir, true, false);
-    std::ifstream in(dir / "summary.json");
-    const json s = json::parse(in);
-    md << "## " << c.name << "\n\n" << c.description << "\n\n`grainwave run " << p.string() << " -o " << dir.string()
-       << "`\n\n| quantity | paper | pulse | modes | verdict |\n| --- | --- | --- | --- | --- |\n";
-    for (const auto& r : s["report"]) {
-      auto cell = [&r](const char* key) {
-        const json& v = r[key];
-        if (v.is_null()) return std::string("-");
-        char b[64];
-        const std::string sd = std::string(key) + "_sd";
-        if (r.contains(sd) && r[sd].is_number())
-          std::snprintf(b, sizeof b, "%.4g ± %.2g", v.get<double>(), r[sd].get<double>());
-        else
-          std::snprintf(b, sizeof b, "%.4g", v.get<double>());
-        return std::string(b);
-      };
-      const std::string verdict = r["verdict"].get<std::string>();
-      agree += verdict.rfind("agrees", 0) == 0;
-      differ += verdict.rfind("differs", 0) == 0;
-      md << "| " << r["quantity"].get<std::string>() << (r["unit"].get<std::string>().empty() ? "" : " [" + r["unit"].get<std::string>() + "]")
-         << " | " << cell("paper") << " | " << cell("pulse") << " | " << cell("modes") << " | " << verdict << " |\n";
-    }
-    md << "\n";
-  }
-  md << "Summary: " << agree << " comparisons agree with the paper within their tolerance, " << differ
-     << " differ. Ensemble cases (several seeds) show the mean ± sample standard deviation over the "
-        "realisations and are judged on the mean. Why the others differ, with the measurements behind "
-        "each explanation: docs/results.md, section \"Differences from the paper\"; the coordination "
-        "numbers of the 5-seed packings: docs/packings.md.\n";
-  const fs::path tmp = doc.string() + ".tmp";
-  {
-    std::ofstream o(tmp);
-    o << md.str();
-  }
-  fs::rename(tmp, doc);
-  std::printf("validate: %zu cases, %d agree, %d differ; wrote %s\n", cases.size(), agree, differ, doc.string().c_str());
+  const ValidationResult v = validate_cases(cases_dir, out, doc, command_line);
+  std::printf("validate: %zu cases, %d agree, %d differ; wrote %s\n", v.cases, v.agree, v.differ, doc.string().c_str());
   return 0;
 }
 
@@ -375,20 +188,19 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
     H5File f = H5File::open(pulse.string());
     c = parse_case(f.read_string_attribute("case"), f.read_string_attribute("case_path") + " (stored in pulse.h5)");
   }
-  const PulseResult r = read_pulse_h5(pulse.string());
-  json analysis = analyse_pulse(c, r, dir);
+  const PulseAnalysisSummary a = analyse_pulse(c, read_pulse_h5(pulse.string()), dir);
+  // The rest of an existing summary.json stays as it is.
   json top;
   if (fs::exists(dir / "summary.json")) {
     std::ifstream in(dir / "summary.json");
     top = json::parse(in, nullptr, false);
     if (top.is_discarded()) top = json::object();
   }
-  top["pulse"]["analysis"] = analysis;
+  top["pulse"]["analysis"] = to_json(a);
   top["analyse_command"] = command_line;
   write_json_atomically(dir / "summary.json", top);
   std::printf("analysis: highest frequency %.2f kHz, V = %.1f m/s (%s window, %s transform); wrote %s\n",
-              analysis["highest_frequency_hz"].get<double>() / 1e3, analysis["wave_speed_m_s"].get<double>(),
-              analysis["window"].get<std::string>().c_str(), analysis["space_transform"].get<std::string>().c_str(),
+              a.highest_frequency_hz / 1e3, a.wave_speed_m_s, a.window.c_str(), a.space_transform.c_str(),
               (dir / "analysis.h5").string().c_str());
   return 0;
 }

@@ -1,11 +1,11 @@
 #include "grainwave/io/h5.hpp"
 
+#include "grainwave/io/atomic_file.hpp"
+
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
-#include <random>
 #include <stdexcept>
 
 namespace grainwave {
@@ -100,8 +100,7 @@ H5File H5File::create(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions
   H5File f;
   f.path_ = path;
-  std::random_device rd;
-  f.tmp_path_ = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
+  f.tmp_path_ = temporary_path_for(path).string();
   f.id_ = H5Fcreate(f.tmp_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f.id_ < 0) fail(path, "cannot create (is the directory there and writable?)");
   f.writing_ = true;
@@ -222,10 +221,8 @@ void H5File::commit() {
   if (!writing_) fail(path_, "commit() on a file opened for reading");
   H5Fclose(hid_t(id_));
   id_ = -1;
-  std::error_code ec;
-  std::filesystem::rename(tmp_path_, path_, ec);
-  if (ec) fail(path_, "cannot move " + tmp_path_ + " into place: " + ec.message());
   writing_ = false;
+  commit_temporary(tmp_path_, path_);
 }
 
 }  // namespace grainwave

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "gap_rules.hpp"
+#include "grainwave/io/atomic_file.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;
@@ -41,15 +43,6 @@ std::string fmt(double v, const char* f = "%.4g") {
   return b;
 }
 
-void write_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-  }
-  fs::rename(tmp, path);
-}
-
 }  // namespace
 
 namespace {
@@ -60,39 +53,44 @@ struct Row {
   double pulse, modes, scale;
 };
 
+/// What the report reads of a run's summary (absent parts give "-").
+struct Measured {
+  double coordination;
+  const PulseSummary* pulse;
+  const ModesSummary* modes;
+};
+
+Measured measured(const RunSummary& s) {
+  return {s.packing ? s.packing->coordination : std::numeric_limits<double>::quiet_NaN(),
+          s.pulse ? &*s.pulse : nullptr, s.modes ? &*s.modes : nullptr};
+}
+
+Measured measured(const EnsembleSummary& s) { return {s.coordination, &s.pulse, &s.modes}; }
+
 /// The report's quantities of one run's summary, in the units of the table.
-std::vector<Row> report_rows(const Case& c, const json& s) {
+std::vector<Row> report_rows(const Case& c, const Measured& s) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  auto get = [&](std::initializer_list<const char*> path) {
-    const json* j = &s;
-    for (auto k : path) {
-      if (!j->is_object() || !j->contains(k)) return nan;
-      j = &(*j)[k];
-    }
-    return j->is_number() ? j->get<double>() : nan;
-  };
-  const bool P = c.pulse.source.polarisation == Polarisation::P;
-  // A slope through fewer than 3 mean-wavenumber points is no measurement.
-  const double pulse_speed =
-      get({"pulse", "analysis", "wave_speed_points"}) >= 3 ? get({"pulse", "analysis", "wave_speed_m_s"}) : nan;
+  const PulseAnalysisSummary* an = s.pulse ? &s.pulse->analysis : nullptr;
+  const PolarisationSummary* mp = s.modes ? &s.modes->of(c.pulse.source.polarisation) : nullptr;
+  const double pulse_speed = an ? gap_rules::measured_speed(an->wave_speed_m_s, an->wave_speed_points) : nan;
   double pulse_edge = nan;
-  if (s.contains("pulse") && s["pulse"].contains("analysis")) {
-    pulse_edge = c.analysis.cutoff_f_max;
-    for (auto& g : s["pulse"]["analysis"]["gaps"])
-      if (g["lo_khz"].get<double>() > 1.0) { pulse_edge = 1e3 * g["lo_khz"].get<double>(); break; }
+  if (an) {
+    const Interval* g = gap_rules::pulse_band_gap(an->gaps);
+    pulse_edge = g ? 1e3 * g->lo_khz : c.analysis.cutoff_f_max;
   }
   std::vector<Row> rows = {
-      {"coordination number C", "", c.paper.coordination, get({"packing", "coordination"}), nan, 1.0},
+      {"coordination number C", "", c.paper.coordination, s.coordination, nan, 1.0},
       {"highest transmitted frequency (layer spectrum, 1 % of peak)", "kHz", c.paper.highest_frequency_hz,
-       get({"pulse", "analysis", "highest_frequency_hz"}), nan, 1e-3},
-      {std::string(P ? "V_P" : "V_S") + ", slope of the mean wavenumber over " + fmt(c.analysis.speed_f_min / 1e3, "%g") +
-           "-" + fmt(c.analysis.speed_f_max / 1e3, "%g") + " kHz",
-       "m/s", c.paper.wave_speed_m_s, pulse_speed, get({"modes", P ? "P" : "S", "wave_speed_m_s"}), 1.0},
-      {"sine fit: V = w0 h / 2", "m/s", PaperValue{}, get({"pulse", "analysis", "sine_fit", "speed_m_s"}), nan, 1.0},
-      {"sine fit: f0", "kHz", PaperValue{}, get({"pulse", "analysis", "sine_fit", "f0_hz"}), nan, 1e-3},
+       an ? an->highest_frequency_hz : nan, nan, 1e-3},
+      {std::string("V_") + name(c.pulse.source.polarisation) + ", slope of the mean wavenumber over " +
+           fmt(c.analysis.speed_f_min / 1e3, "%g") + "-" + fmt(c.analysis.speed_f_max / 1e3, "%g") + " kHz",
+       "m/s", c.paper.wave_speed_m_s, pulse_speed, mp ? mp->wave_speed_m_s : nan, 1.0},
+      {"sine fit: V = w0 h / 2", "m/s", PaperValue{}, an ? an->sine_fit.speed_m_s : nan, nan, 1.0},
+      {"sine fit: f0", "kHz", PaperValue{}, an ? an->sine_fit.f0_hz : nan, nan, 1e-3},
       {"upper edge of the low-frequency transmission band", "kHz", c.paper.band_edge_hz, pulse_edge,
-       1e3 * get({"modes", P ? "P" : "S", "band_edge_khz"}), 1e-3},
-      {"clapping contacts", "", c.paper.clapping, get({"pulse", "clapping_contacts"}), nan, 1.0},
+       mp ? 1e3 * mp->band_edge_khz : nan, 1e-3},
+      {"clapping contacts", "", c.paper.clapping,
+       s.pulse && s.pulse->run ? double(s.pulse->run->clapping_contacts) : nan, nan, 1.0},
   };
   for (Row& r : rows) {
     r.paper.value *= r.scale;
@@ -100,26 +98,6 @@ std::vector<Row> report_rows(const Case& c, const json& s) {
     r.modes *= r.scale;
   }
   return rows;
-}
-
-struct Spread {
-  double mean = std::numeric_limits<double>::quiet_NaN(), sd = 0.0;
-  int n = 0;
-};
-
-/// Mean and sample standard deviation of the finite values.
-Spread spread(const std::vector<double>& v) {
-  Spread s;
-  double sum = 0;
-  for (double x : v)
-    if (std::isfinite(x)) sum += x, ++s.n;
-  if (s.n == 0) return s;
-  s.mean = sum / s.n;
-  double var = 0;
-  for (double x : v)
-    if (std::isfinite(x)) var += (x - s.mean) * (x - s.mean);
-  s.sd = s.n > 1 ? std::sqrt(var / (s.n - 1)) : 0.0;
-  return s;
 }
 
 /// Difference and verdict of a measured value against the paper's.
@@ -179,14 +157,13 @@ void write_documents(const Case& c, const fs::path& dir, const std::string& intr
     html << "<h3>" << f.stem().string() << "</h3><img src='data:image/png;base64," << base64(bytes) << "'>\n";
   }
   html << "</body></html>\n";
-  write_atomically(dir / "report.md", md.str());
-  write_atomically(dir / "report.html", html.str());
+  write_text_atomically(dir / "report.md", md.str());
+  write_text_atomically(dir / "report.html", html.str());
 }
 
 std::string settings(const Case& c) {
   std::ostringstream s;
-  const bool P = c.pulse.source.polarisation == Polarisation::P;
-  s << "Pulse: " << (P ? "P" : "S") << " velocity pulse v = " << c.pulse.source.velocity << " m/s on layer "
+  s << "Pulse: " << name(c.pulse.source.polarisation) << " velocity pulse v = " << c.pulse.source.velocity << " m/s on layer "
     << c.pulse.source.layer << ", T = " << c.pulse.duration << " s; analysis: " << to_string(c.analysis.window)
     << " window, " << to_string(c.analysis.space) << " transform in space, cut-off " << c.analysis.cutoff_factor
     << " x mean below " << c.analysis.cutoff_f_max / 1e3 << " kHz. Modes: " << c.modes.spectrum
@@ -197,22 +174,22 @@ std::string settings(const Case& c) {
 /// The gaps of a run as text: the pulse's (no coefficient above the cut-off,
 /// below the cut-off's frequency range) and the modes' (plane-wave dominance
 /// below the threshold), in kHz.
-std::string gaps_text(const Case& c, const json& s) {
-  auto list = [](const json& gaps) {
+std::string gaps_text(const Case& c, const Measured& s) {
+  auto list = [](const std::vector<Interval>& gaps) {
     std::string t;
-    for (const auto& g : gaps) {
+    for (const Interval& g : gaps) {
       if (!t.empty()) t += ", ";
-      t += fmt(g["lo_khz"].get<double>(), "%.1f") + "-" + fmt(g["hi_khz"].get<double>(), "%.1f");
+      t += fmt(g.lo_khz, "%.1f") + "-" + fmt(g.hi_khz, "%.1f");
     }
     return t.empty() ? std::string("none") : t;
   };
-  const std::string pol = c.pulse.source.polarisation == Polarisation::P ? "P" : "S";
+  const Polarisation pol = c.pulse.source.polarisation;
   std::string t;
-  if (s.contains("pulse") && s["pulse"].contains("analysis") && s["pulse"]["analysis"].contains("gaps"))
-    t += "Gaps of the pulse (no coefficient above the cut-off): " + list(s["pulse"]["analysis"]["gaps"]) + " kHz. ";
-  if (s.contains("modes") && s["modes"].contains(pol) && s["modes"][pol].contains("transmission_gaps"))
-    t += "Gaps of the modes (" + pol + " plane-wave dominance below " + fmt(c.modes.gap_threshold, "%g") +
-         "): " + list(s["modes"][pol]["transmission_gaps"]) + " kHz.";
+  if (s.pulse)
+    t += "Gaps of the pulse (no coefficient above the cut-off): " + list(s.pulse->analysis.gaps) + " kHz. ";
+  if (s.modes)
+    t += "Gaps of the modes (" + std::string(name(pol)) + " plane-wave dominance below " +
+         fmt(c.modes.gap_threshold, "%g") + "): " + list(s.modes->of(pol).transmission_gaps) + " kHz.";
   return t;
 }
 
@@ -220,10 +197,24 @@ json null_or(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
 
 }  // namespace
 
-json write_report(const Case& c, const json& s, const fs::path& dir, const std::vector<fs::path>& figures) {
+Spread spread(const std::vector<double>& v) {
+  Spread s;
+  double sum = 0;
+  for (double x : v)
+    if (std::isfinite(x)) sum += x, ++s.n;
+  if (s.n == 0) return s;
+  s.mean = sum / s.n;
+  double var = 0;
+  for (double x : v)
+    if (std::isfinite(x)) var += (x - s.mean) * (x - s.mean);
+  s.sd = s.n > 1 ? std::sqrt(var / (s.n - 1)) : 0.0;
+  return s;
+}
+
+json write_report(const Case& c, const RunSummary& s, const fs::path& dir, const std::vector<fs::path>& figures) {
   json table = json::array();
   std::vector<std::vector<std::string>> cells;
-  for (const Row& r : report_rows(c, s)) {
+  for (const Row& r : report_rows(c, measured(s))) {
     const double measured = std::isnan(r.pulse) ? r.modes : r.pulse;
     const auto [diff, verdict] = judge(r.paper, measured);
     cells.push_back({r.name, r.paper.given() ? with_unit(r.paper.value, r.unit) : "-", with_unit(r.pulse, r.unit),
@@ -233,20 +224,20 @@ json write_report(const Case& c, const json& s, const fs::path& dir, const std::
   }
   write_documents(c, dir,
                   "Case `" + c.path + "`, grainwave " + std::string(version) + ". Command: `" +
-                      s.value("command", std::string()) +
+                      s.header.command +
                       "`.\n\nColumns: the paper's value; this run's from the pulse (or the packing) and from the modes; "
                       "the difference of the pulse's value (the modes' where the pulse has none) to the paper's.",
                   {"quantity", "paper", "pulse", "modes", "difference to the paper", "verdict"}, cells,
-                  gaps_text(c, s) + "\n\n" + settings(c),
+                  gaps_text(c, measured(s)) + "\n\n" + settings(c),
                   figures);
   return table;
 }
 
-json write_ensemble_report(const Case& c, const json& s, const std::vector<json>& realisations, const fs::path& dir,
-                           const std::vector<fs::path>& figures) {
+json write_ensemble_report(const Case& c, const EnsembleSummary& s, const std::vector<RunSummary>& realisations,
+                           const fs::path& dir, const std::vector<fs::path>& figures) {
   std::vector<std::vector<Row>> per;
-  for (const json& r : realisations) per.push_back(report_rows(c, r));
-  const std::vector<Row> average = report_rows(c, s);  // coherent pulse average, averaged spectral function
+  for (const RunSummary& r : realisations) per.push_back(report_rows(c, measured(r)));
+  const std::vector<Row> average = report_rows(c, measured(s));  // coherent pulse average, averaged spectral function
   json table = json::array();
   std::vector<std::vector<std::string>> cells;
   for (std::size_t q = 0; q < average.size(); ++q) {
@@ -270,7 +261,7 @@ json write_ensemble_report(const Case& c, const json& s, const std::vector<json>
   for (auto seed : c.packing.seeds) seeds += (seeds.empty() ? "" : ", ") + std::to_string(seed);
   write_documents(
       c, dir,
-      "Case `" + c.path + "`, grainwave " + std::string(version) + ". Command: `" + s.value("command", std::string()) +
+      "Case `" + c.path + "`, grainwave " + std::string(version) + ". Command: `" + s.header.command +
           "`. Ensemble of " + std::to_string(realisations.size()) + " realisations (seeds " + seeds +
           "); each has its own report in seed-N/.\n\nColumns: the paper's value; the mean ± sample standard deviation "
           "over the realisations from the pulse (or the packing) and from the modes; the same quantity measured "
@@ -280,7 +271,7 @@ json write_ensemble_report(const Case& c, const json& s, const std::vector<json>
       {"quantity", "paper", "pulse (mean ± sd)", "modes (mean ± sd)", "pulse, coherent average",
        "modes, averaged S(k, f)", "difference to the paper", "verdict"},
       cells,
-      "On the ensemble averages: " + gaps_text(c, s) + "\n\n" + settings(c) +
+      "On the ensemble averages: " + gaps_text(c, measured(s)) + "\n\n" + settings(c) +
           " The figures are drawn from the ensemble averages; each realisation's gaps are in its own report.",
       figures);
   return table;

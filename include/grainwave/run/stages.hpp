@@ -1,15 +1,19 @@
 #pragma once
-// The stages of a run, shared by the CLI verbs: a packing made once and
-// reused while its parameters are unchanged, the pulse run, and the analyses
-// of recorded signals.  Each stage writes its files atomically into the
-// output directory and returns a JSON summary.
+// The stages of a run, shared by the CLI verbs (run/realisation.hpp strings
+// them together): a packing made once and reused while its parameters are
+// unchanged (run/prepare_packing.cpp), the modes (run/modes_stage.cpp), the
+// pulse run and its analysis (run/pulse_stage.cpp), and the cross-check of
+// the two routes (run/crosscheck_stage.cpp).  Each stage writes its files
+// atomically into the output directory and returns its typed summary
+// (run/summary.hpp).
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "grainwave/run/case.hpp"
 #include "grainwave/contact/list.hpp"
 #include "grainwave/pulse/integrator.hpp"
+#include "grainwave/run/case.hpp"
+#include "grainwave/run/summary.hpp"
 #include "grainwave/statics/relax.hpp"
 #include "grainwave/statics/structure.hpp"
 
@@ -20,8 +24,8 @@ struct PreparedPacking {
   ContactList contacts;
   Structure structure;
   RelaxReport relax;
-  bool reused = false;      ///< loaded from DIR/packing.h5 (same parameters)
-  nlohmann::json summary;   ///< N, C, rattlers, residual, sigma_zz0 per layer, relaxation
+  bool reused = false;     ///< loaded from DIR/packing.h5 (same parameters)
+  PackingSummary summary;  ///< N, C, rattlers, residual, sigma_zz0 per layer, relaxation
 };
 
 /// DIR/packing.h5 when it exists and was made with the same parameters
@@ -33,16 +37,17 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const std::fi
 /// Run the case's pulse on the packing, write DIR/pulse.h5 (with the case
 /// text and the tool's version), analyse it (analyse_pulse) and return the
 /// summary.  A blow-up keeps what was recorded and throws afterwards.
-nlohmann::json run_pulse_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
-                               bool progress);
+PulseSummary run_pulse_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
+                             bool progress);
 
 /// Read a pulse.h5 written by write_pulse_h5.
 PulseResult read_pulse_h5(const std::string& path);
 
-/// Analyses of PHYSICS.md section 6 with the case's [analysis] settings:
-/// writes DIR/analysis.h5 (layer spectrum, frequency-space map, dispersion
-/// map, mean wavenumbers, fits, transmission) and returns the figures.
-nlohmann::json analyse_pulse(const Case& c, const PulseResult& r, const std::filesystem::path& dir);
+/// Analyses of docs/theory.md section 10 with the case's [analysis]
+/// settings: writes DIR/analysis.h5 (layer spectrum, frequency-space map,
+/// dispersion map, mean wavenumbers, fits, transmission) and returns the
+/// figures (run/pulse_stage.hpp has the steps).
+PulseAnalysisSummary analyse_pulse(const Case& c, const PulseResult& r, const std::filesystem::path& dir);
 
 /// Harmonic analysis of the prepared packing with the case's [modes]
 /// settings: K and M (rattlers excluded, rotations with tangential springs),
@@ -50,33 +55,21 @@ nlohmann::json analyse_pulse(const Case& c, const PulseResult& r, const std::fil
 /// or the full spectrum), band gaps and wave speed by the cut-off criterion,
 /// a window of modes with participation ratios; writes DIR/modes.h5,
 /// DIR/dos.csv and DIR/mode-N.vtk; returns the figures.
-nlohmann::json run_modes_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
-                               bool progress);
-
-/// Ensemble average of the modes of several realisations (their
-/// DIR_i/modes.h5): DOS and S(k, f) averaged on the first one's frequency
-/// grid, then the same analyses as one realisation (mean wavenumbers, wave
-/// speed, band edge, gaps); writes DIR/modes.h5 and returns the figures.
-nlohmann::json average_modes(const Case& c, const std::vector<std::filesystem::path>& modes_files,
-                             const std::filesystem::path& dir);
-
-/// Coherent ensemble average of pulse runs: the mean of every recorded
-/// signal over the realisations (same sample times and layers; throws
-/// std::runtime_error otherwise).  Counts (clapping, steps) are summed.
-PulseResult average_pulses(const std::vector<PulseResult>& runs);
+ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
+                             bool progress);
 
 /// The cross-check: the pulse measured by the integrator against the modes'
 /// predictions (V_P, band edge, gaps from the spectral function), and, when
 /// `modal` is set, the integrator's layer signals against the modal
 /// superposition (relative L2 difference per layer; needs all modes, i.e. a
-/// dense or banded full spectrum with vectors).  Expects DIR/summary.json of
-/// the pulse and modes stages in `pulse` and `modes`; writes
-/// DIR/crosscheck.h5 when modal.
-nlohmann::json run_crosscheck_stage(const Case& c, const PreparedPacking& prepared, const nlohmann::json& pulse,
-                                    const nlohmann::json& modes, const std::filesystem::path& dir, bool modal,
-                                    bool progress);
+/// dense or banded full spectrum with vectors).  Takes the summaries of the
+/// pulse and modes stages; reads DIR/pulse.h5 and writes DIR/crosscheck.h5
+/// when modal.
+CrosscheckSummary run_crosscheck_stage(const Case& c, const PreparedPacking& prepared, const PulseSummary& pulse,
+                                       const ModesSummary& modes, const std::filesystem::path& dir, bool modal,
+                                       bool progress);
 
-/// Write JSON to PATH.tmp and rename.
+/// Write JSON (indented by 2, one final newline) to PATH atomically (io/atomic_file.hpp).
 void write_json_atomically(const std::filesystem::path& path, const nlohmann::json& j);
 
 }  // namespace grainwave

@@ -1,0 +1,35 @@
+#pragma once
+// DIR/analysis.h5 (docs/output-files.md): the signal analyses of a pulse
+// record, the dataset names in one place with the writer
+// (run/pulse_stage.cpp) and the reader (run/figures.cpp, tests).
+#include <string>
+
+#include "grainwave/pulse/analysis.hpp"
+
+namespace grainwave {
+
+/// Everything analysis.h5 holds.  The transforms are unnormalised sums
+/// (pulse/analysis.hpp): their unit is the signal's, `unit`.
+struct AnalysisFile {
+  std::string quantity, window, baseline;  ///< root attributes
+  std::string unit;                        ///< of the recorded quantity: Pa, m or m/s
+  int spectrum_layer = 0;                  ///< attribute "layer" of /spectrum
+  Spectrum spectrum;                       ///< spectrum/frequency, amplitude (power is not stored)
+  FrequencyMap frequency_map;              ///< frequency_map/frequency, amplitude [n_freq][n_layers]
+  DispersionMap dispersion;                ///< dispersion/frequency, wavenumber, amplitude; attribute space_transform
+  MeanWavenumber mean_wavenumber;          ///< mean_wavenumber/frequency, k_mean, cutoff (count is not stored)
+  DispersionPoints ridge;                  ///< ridge/k, omega
+  Transmission transmission;               ///< transmission/frequency, decay_per_layer (ratio is not stored)
+};
+
+/// The unit of a recorded quantity: "Pa" for the stresses, "m" for u, "m/s" for v.
+std::string unit_of(Quantity q);
+
+/// Write atomically, with the tool's version and the case text as attributes.
+void write_analysis_h5(const std::string& path, const AnalysisFile& a, const std::string& version,
+                       const std::string& case_text);
+
+/// Read back what write_analysis_h5 wrote (the parts that are stored).
+AnalysisFile read_analysis_h5(const std::string& path);
+
+}  // namespace grainwave

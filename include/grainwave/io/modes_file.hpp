@@ -1,0 +1,74 @@
+#pragma once
+// DIR/modes.h5 (docs/output-files.md): the dataset names in one place, with
+// the writer (run/modes_stage.cpp, run/ensemble.cpp) and the readers
+// (run/ensemble.cpp average_modes, run/figures.cpp).  Row-major matrices;
+// every dataset carries its unit.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/core/polarisation.hpp"
+#include "grainwave/io/h5.hpp"
+
+namespace grainwave {
+
+/// The grid and the densities: DOS [1/Hz] and S(k, f) of P and S, [nk][nb] row-major [1/Hz].
+struct ModesSpectra {
+  std::vector<double> k;          ///< spectral/k [rad/m]
+  std::vector<double> frequency;  ///< spectral/frequency, bin centres [Hz]
+  std::vector<double> dos;        ///< dos
+  std::vector<double> S_P, S_S;   ///< spectral/S_P, spectral/S_S
+  const std::vector<double>& S(Polarisation p) const { return p == Polarisation::P ? S_P : S_S; }
+};
+
+/// Plane-wave dominance of one polarisation and its threshold (spectral/dominance_P|S).
+struct ModesDominance {
+  std::vector<double> dominance;
+  double threshold = 0.0;
+};
+
+/// A list of computed modes: frequency [Hz] and participation ratio
+/// (full/... for a full spectrum, window/... for a window).
+struct ModeList {
+  std::vector<double> frequency, participation_ratio;
+};
+
+/// Writes modes.h5 atomically: the parts in any order, then commit().
+class ModesFileWriter {
+ public:
+  ModesFileWriter(const std::string& path, const std::string& version, const std::string& case_text);
+  /// The DOF map: particle and component (0..2 = u, 3..5 = theta) of every DOF.
+  void dofs(const DofMap& dofs);
+  /// spectral/k and spectral/frequency.
+  void grid(const std::vector<double>& k, const std::vector<double>& frequency);
+  /// dos, spectral/S_P, spectral/S_S.
+  void spectra(const std::vector<double>& dos, const std::vector<double>& S_P, const std::vector<double>& S_S,
+               std::size_t nk, std::size_t nb);
+  void spectra(const Eigen::VectorXd& dos, const Eigen::MatrixXd& S_P, const Eigen::MatrixXd& S_S);
+  /// spectral/mean_k_P|S [rad/m].
+  void mean_wavenumber(Polarisation p, const Eigen::VectorXd& k_mean);
+  /// spectral/dominance_P|S with its threshold attribute.
+  void dominance(Polarisation p, const Eigen::VectorXd& dominance, double threshold);
+  /// full/frequency, full/participation_ratio, full/residual.
+  void full(const Eigen::VectorXd& frequency, const Eigen::VectorXd& participation, const Eigen::VectorXd& residual);
+  /// window/frequency, residual, participation_ratio, layer_amplitude [modes][layers], vectors [dofs][modes].
+  void window(const Eigen::VectorXd& frequency, const Eigen::VectorXd& residual, const Eigen::VectorXd& participation,
+              const Eigen::MatrixXd& layer_amplitude, const Eigen::MatrixXd& vectors);
+  /// The root attribute "ensemble" of an average.
+  void ensemble_note(const std::string& text);
+  void commit() { file_.commit(); }
+
+ private:
+  H5File file_;
+};
+
+ModesSpectra read_modes_spectra(const std::string& path);
+/// nullopt when the file has no dominance of `p` (older files).
+std::optional<ModesDominance> read_modes_dominance(const std::string& path, Polarisation p);
+/// The full spectrum's modes if present, else the window's; nullopt when neither.
+/// `full` (if given) tells which it was.
+std::optional<ModeList> read_mode_list(const std::string& path, bool* full = nullptr);
+
+}  // namespace grainwave

@@ -1,0 +1,196 @@
+#pragma once
+// The typed summaries of a run: what each stage measured, as the report,
+// the cross-check and the command line read it.  Each struct has one
+// to_json, which writes its part of DIR/summary.json (docs/output-files.md);
+// nothing reads summary.json back by key path.  Frequencies of gaps and
+// band edges are in kHz, as in the file.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "grainwave/core/polarisation.hpp"
+#include "grainwave/modes/spectrum.hpp"
+
+namespace grainwave {
+
+/// grainwave_version, command, case (absolute path), name.
+struct RunHeader {
+  std::string grainwave_version, command, case_path, name;
+};
+
+struct RelaxSummary {
+  std::string method;
+  long steps = 0, force_evaluations = 0;
+  double energy_J = 0.0, wall_time_s = 0.0;
+};
+
+/// The packing stage: statics of the relaxed packing (statics/structure.hpp).
+struct PackingSummary {
+  std::size_t particles = 0, mobile_particles = 0, contacts = 0;
+  double coordination = 0.0, coordination_backbone = 0.0;
+  std::size_t rattlers = 0;
+  int rattler_rule_min_contacts = 0;
+  double mean_contact_force_N = 0.0, max_force_N = 0.0, relative_residual = 0.0;
+  std::vector<double> sigma_zz0_Pa;  ///< mobile layers 1..nz
+  std::uint64_t seed = 0;
+  bool reused_packing = false;
+  std::optional<RelaxSummary> relax;  ///< absent when packing.h5 was reused
+  std::string directory;              ///< seed-N of an ensemble; empty otherwise (not written)
+};
+
+/// The integrator's run (absent for a coherent ensemble average).
+struct PulseRunSummary {
+  bool completed = false;
+  std::string message;
+  double dt_s = 0.0, tc_s = 0.0, dt_limit_s = 0.0;
+  long steps = 0;
+  std::size_t samples = 0;
+  double wall_time_s = 0.0, particle_steps_per_s = 0.0, max_energy_error = 0.0;
+  std::int64_t clapping_contacts = 0, contacts_initial = 0, contacts_final = 0;
+};
+
+struct SineFitSummary {
+  double f0_hz = 0.0, h_m = 0.0, speed_m_s = 0.0, residual = 0.0;
+  int points = 0;
+  bool converged = false;
+};
+
+/// The signal analysis of the recorded pulse (docs/theory.md section 10).
+struct PulseAnalysisSummary {
+  std::string quantity, window, baseline, space_transform;
+  double dk_rad_m = 0.0, df_hz = 0.0;
+  int spectrum_layer = 0;
+  double highest_frequency_hz = 0.0, cutoff_factor = 0.0, cutoff_f_max_hz = 0.0;
+  double wave_speed_m_s = 0.0;
+  std::array<double, 2> wave_speed_range_hz{};
+  int wave_speed_points = 0;
+  double wave_speed_r2 = 0.0;
+  SineFitSummary sine_fit;
+  std::vector<Interval> gaps;  ///< runs without a coefficient above the cut-off [kHz]
+};
+
+struct PulseSummary {
+  std::optional<PulseRunSummary> run;  ///< its fields sit beside "analysis" in the file
+  std::size_t coherent_average_of = 0;  ///< realisations of an ensemble average; 0: one run
+  PulseAnalysisSummary analysis;
+};
+
+/// The system of the modes stage (absent for an ensemble average).
+struct ModesSystemSummary {
+  std::size_t dofs = 0;
+  int dofs_per_particle = 0;
+  std::size_t rattlers_excluded = 0;
+  bool prestress = false;
+  double frequency_bound_hz = 0.0;
+};
+
+struct BinsSummary {
+  double f_max_hz = 0.0;
+  int count = 0;
+  double width_hz = 0.0;
+};
+
+struct FullSpectrumSummary {
+  std::string solver;
+  long modes = 0;
+  double seconds = 0.0, max_residual = 0.0, lowest_hz = 0.0, highest_hz = 0.0;
+  std::vector<Interval> p_transmission_gaps;
+  double p_band_edge_khz = 0.0;
+  std::vector<Interval> dos_gaps;
+};
+
+struct KpmSummary {
+  int moments = 0, random_vectors = 0;
+  double seconds = 0.0;
+};
+
+struct WindowSummary {
+  std::string solver;
+  long modes = 0;
+  double target_hz = 0.0;
+  bool lowest = false;
+  double seconds = 0.0, max_residual = 0.0, lowest_hz = 0.0, highest_hz = 0.0;
+};
+
+/// The analyses of one polarisation's spectral function (docs/theory.md section 8).
+struct PolarisationSummary {
+  double wave_speed_m_s = 0.0;
+  int wave_speed_points = 0;
+  double band_edge_khz = 0.0;
+  std::vector<Interval> transmission_gaps;  ///< plane-wave dominance below the threshold
+  double dominance_threshold = 0.0;
+  std::vector<Interval> cutoff_gaps;  ///< mean wavenumber undefined
+};
+
+struct ModesSummary {
+  std::optional<ModesSystemSummary> system;
+  BinsSummary bins;
+  std::optional<FullSpectrumSummary> full;
+  std::optional<KpmSummary> kpm;
+  std::optional<WindowSummary> window;
+  PolarisationSummary P, S;
+  std::size_t realisations = 0;  ///< of an ensemble average; 0: one realisation
+  const PolarisationSummary& of(Polarisation p) const { return p == Polarisation::P ? P : S; }
+};
+
+struct CrosscheckRow {
+  std::string quantity;
+  double pulse = 0.0, modes = 0.0;
+  std::string unit;
+  double relative_difference = 0.0;
+};
+
+struct ModalSummary {
+  long modes = 0;
+  double diagonalisation_s = 0.0;
+  std::string quantity;
+  int layer = 0;
+  double relative_l2_difference_layer = 0.0, relative_l2_difference_max = 0.0;
+  std::int64_t clapping_contacts = 0;
+};
+
+struct CrosscheckSummary {
+  std::vector<CrosscheckRow> table;
+  std::vector<Interval> pulse_gaps, modes_transmission_gaps;
+  std::optional<ModalSummary> modal;
+};
+
+/// One realisation; the stages a verb did not run are absent.
+struct RunSummary {
+  RunHeader header;
+  std::optional<PackingSummary> packing;
+  std::optional<PulseSummary> pulse;
+  std::optional<ModesSummary> modes;
+  std::optional<CrosscheckSummary> crosscheck;
+  nlohmann::json report;  ///< the report's table (run/report.hpp); null when none
+  double wall_time_s = 0.0;
+  std::string directory;  ///< seed-N of an ensemble; empty otherwise (not written)
+};
+
+/// An ensemble: the averages' analyses beside every realisation.
+struct EnsembleSummary {
+  RunHeader header;
+  double coordination = 0.0;  ///< mean over the realisations
+  PulseSummary pulse;         ///< the coherent average's analysis
+  ModesSummary modes;         ///< of the averaged spectral functions
+  nlohmann::json report;
+  std::vector<RunSummary> realisations;
+  double wall_time_s = 0.0;
+};
+
+nlohmann::json to_json(const Interval& g);
+nlohmann::json to_json(const std::vector<Interval>& gaps);
+nlohmann::json to_json(const RunHeader& h);
+nlohmann::json to_json(const PackingSummary& s);
+nlohmann::json to_json(const PulseAnalysisSummary& s);
+nlohmann::json to_json(const PulseSummary& s);
+nlohmann::json to_json(const ModesSummary& s);
+nlohmann::json to_json(const CrosscheckSummary& s);
+nlohmann::json to_json(const RunSummary& s);
+nlohmann::json to_json(const EnsembleSummary& s);
+
+}  // namespace grainwave

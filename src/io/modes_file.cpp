@@ -1,0 +1,122 @@
+#include "grainwave/io/modes_file.hpp"
+
+#include <cstdint>
+#include <stdexcept>
+
+namespace grainwave {
+
+namespace {
+
+// The dataset names of modes.h5.
+constexpr const char* kK = "spectral/k";
+constexpr const char* kFrequency = "spectral/frequency";
+constexpr const char* kDos = "dos";
+std::string spectral_name(Polarisation p) { return std::string("spectral/S_") + name(p); }
+std::string mean_k_name(Polarisation p) { return std::string("spectral/mean_k_") + name(p); }
+std::string dominance_name(Polarisation p) { return std::string("spectral/dominance_") + name(p); }
+
+std::vector<double> to_std(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+/// Row-major copy of a column-major Eigen matrix, shape (rows, cols).
+std::vector<double> to_rows(const Eigen::MatrixXd& a) {
+  std::vector<double> out(std::size_t(a.rows() * a.cols()));
+  for (Eigen::Index r = 0; r < a.rows(); ++r)
+    for (Eigen::Index c = 0; c < a.cols(); ++c) out[std::size_t(r * a.cols() + c)] = a(r, c);
+  return out;
+}
+
+std::vector<std::size_t> shape_of(const Eigen::MatrixXd& a) { return {std::size_t(a.rows()), std::size_t(a.cols())}; }
+
+}  // namespace
+
+ModesFileWriter::ModesFileWriter(const std::string& path, const std::string& version, const std::string& case_text)
+    : file_(H5File::create(path)) {
+  file_.set_attribute("grainwave_version", version);
+  file_.set_attribute("case", case_text);
+}
+
+void ModesFileWriter::dofs(const DofMap& dofs) {
+  std::vector<std::int64_t> particle(dofs.particle.begin(), dofs.particle.end());
+  std::vector<std::int64_t> component(dofs.component.begin(), dofs.component.end());
+  file_.write("dofs/particle", particle, {particle.size()});
+  file_.write("dofs/component", component, {component.size()});
+  file_.set_attribute("components", "0..2 = u_x, u_y, u_z [m]; 3..5 = th_x, th_y, th_z [rad]", "/dofs");
+}
+
+void ModesFileWriter::grid(const std::vector<double>& k, const std::vector<double>& frequency) {
+  file_.write(kK, k, {k.size()}, "rad/m");
+  file_.write(kFrequency, frequency, {frequency.size()}, "Hz");
+}
+
+void ModesFileWriter::spectra(const std::vector<double>& dos, const std::vector<double>& S_P,
+                              const std::vector<double>& S_S, std::size_t nk, std::size_t nb) {
+  file_.write(kDos, dos, {nb}, "1/Hz");
+  file_.write(spectral_name(Polarisation::P), S_P, {nk, nb}, "1/Hz");
+  file_.write(spectral_name(Polarisation::S), S_S, {nk, nb}, "1/Hz");
+}
+
+void ModesFileWriter::spectra(const Eigen::VectorXd& dos, const Eigen::MatrixXd& S_P, const Eigen::MatrixXd& S_S) {
+  file_.write(kDos, to_std(dos), {std::size_t(dos.size())}, "1/Hz");
+  file_.write(spectral_name(Polarisation::P), to_rows(S_P), shape_of(S_P), "1/Hz");
+  file_.write(spectral_name(Polarisation::S), to_rows(S_S), shape_of(S_S), "1/Hz");
+}
+
+void ModesFileWriter::mean_wavenumber(Polarisation p, const Eigen::VectorXd& k_mean) {
+  file_.write(mean_k_name(p), to_std(k_mean), {std::size_t(k_mean.size())}, "rad/m");
+}
+
+void ModesFileWriter::dominance(Polarisation p, const Eigen::VectorXd& dominance, double threshold) {
+  const std::string n = dominance_name(p);
+  file_.write(n, to_std(dominance), {std::size_t(dominance.size())}, "1");
+  file_.set_attribute("threshold", threshold, n);
+}
+
+void ModesFileWriter::full(const Eigen::VectorXd& frequency, const Eigen::VectorXd& participation,
+                           const Eigen::VectorXd& residual) {
+  file_.write("full/frequency", to_std(frequency), {std::size_t(frequency.size())}, "Hz");
+  file_.write("full/participation_ratio", to_std(participation), {std::size_t(participation.size())}, "1");
+  file_.write("full/residual", to_std(residual), {std::size_t(residual.size())}, "1");
+}
+
+void ModesFileWriter::window(const Eigen::VectorXd& frequency, const Eigen::VectorXd& residual,
+                             const Eigen::VectorXd& participation, const Eigen::MatrixXd& layer_amplitude,
+                             const Eigen::MatrixXd& vectors) {
+  file_.write("window/frequency", to_std(frequency), {std::size_t(frequency.size())}, "Hz");
+  file_.write("window/residual", to_std(residual), {std::size_t(residual.size())}, "1");
+  file_.write("window/participation_ratio", to_std(participation), {std::size_t(participation.size())}, "1");
+  file_.write("window/layer_amplitude", to_rows(layer_amplitude), shape_of(layer_amplitude), "1");
+  file_.write("window/vectors", to_rows(vectors), shape_of(vectors), "kg^-1/2");
+}
+
+void ModesFileWriter::ensemble_note(const std::string& text) { file_.set_attribute("ensemble", text); }
+
+ModesSpectra read_modes_spectra(const std::string& path) {
+  const H5File in = H5File::open(path);
+  ModesSpectra s;
+  s.k = in.read_doubles(kK);
+  s.frequency = in.read_doubles(kFrequency);
+  s.dos = in.read_doubles(kDos);
+  s.S_P = in.read_doubles(spectral_name(Polarisation::P));
+  s.S_S = in.read_doubles(spectral_name(Polarisation::S));
+  return s;
+}
+
+std::optional<ModesDominance> read_modes_dominance(const std::string& path, Polarisation p) {
+  const H5File in = H5File::open(path);
+  const std::string n = dominance_name(p);
+  if (!in.exists(n)) return std::nullopt;
+  return ModesDominance{in.read_doubles(n), in.read_double_attribute("threshold", n)};
+}
+
+std::optional<ModeList> read_mode_list(const std::string& path, bool* full) {
+  const H5File in = H5File::open(path);
+  for (const char* group : {"full", "window"}) {
+    const std::string fk = std::string(group) + "/frequency", pk = std::string(group) + "/participation_ratio";
+    if (!in.exists(fk) || !in.exists(pk)) continue;
+    if (full) *full = group == std::string("full");
+    return ModeList{in.read_doubles(fk), in.read_doubles(pk)};
+  }
+  return std::nullopt;
+}
+
+}  // namespace grainwave

@@ -1,0 +1,93 @@
+// The cross-check stage: the pulse's measurements beside the modes'
+// predictions, and optionally the integrator's layer signals against the
+// modal superposition (crosscheck/modal.hpp); crosscheck.h5.
+#include <algorithm>
+#include <stdexcept>
+
+#include "gap_rules.hpp"
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/crosscheck/modal.hpp"
+#include "grainwave/io/h5.hpp"
+#include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/run/stages.hpp"
+#include "grainwave/util/progress.hpp"
+#include "grainwave/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace grainwave {
+
+namespace {
+
+CrosscheckRow row(const std::string& what, double measured, double predicted, const std::string& unit) {
+  return {what, measured, predicted, unit, predicted != 0 ? (measured - predicted) / predicted : 0.0};
+}
+
+/// All modes of the frictionless packing (dense), their superposition for
+/// the case's pulse, and its relative L2 difference to DIR/pulse.h5 per layer.
+ModalSummary modal_comparison(const Case& c, const PreparedPacking& prep, const PulseSummary& pulse,
+                              const fs::path& dir, bool progress) {
+  if (c.contact.tangential) throw std::runtime_error("crosscheck: the modal superposition needs frictionless contacts");
+  const Packing& p = prep.packing;
+  const DofMap dofs = make_dof_map(p, false, prep.structure.rattler);
+  const SparseMatrix K = assemble_stiffness(p, c.contact, prep.contacts, dofs, true);
+  ModeRequest rq;
+  rq.solver = ModeSolver::dense;
+  rq.vectors = true;
+  Progress line("crosscheck: all " + std::to_string(dofs.size()) + " modes with vectors (dense)", progress);
+  line.update(0.0);
+  rq.progress = line.callback();
+  const Modes md = solve_modes(K, mass_diagonal(p, dofs), rq);
+  md.throw_if_failed();
+  const ModalResponse m = modal_pulse_response(p, c.contact, prep.contacts, dofs, md, c.pulse.source,
+                                               c.pulse.duration, c.pulse.record_interval);
+  const PulseResult r = read_pulse_h5((dir / "pulse.h5").string());
+  if (r.n_samples != m.n_samples)
+    throw std::runtime_error("crosscheck: pulse.h5 and the modal response have different samples");
+  const bool zz = c.analysis.quantity != Quantity::sigma_xz;
+  std::vector<double> diff(std::size_t(m.n_layers), 0.0);
+  for (int l = 1; l + 1 < m.n_layers; ++l)
+    diff[l] = relative_l2_difference(zz ? r.sigma_zz : r.sigma_xz, zz ? m.sigma_zz : m.sigma_xz, m.n_samples,
+                                     m.n_layers, l, zz ? r.sigma_zz_static[l] : r.sigma_xz_static[l]);
+  H5File f = H5File::create((dir / "crosscheck.h5").string());
+  f.write("modal/sigma_zz", m.sigma_zz, {m.n_samples, std::size_t(m.n_layers)}, "Pa");
+  f.write("modal/sigma_xz", m.sigma_xz, {m.n_samples, std::size_t(m.n_layers)}, "Pa");
+  f.write("modal/u_z", m.u_z, {m.n_samples, std::size_t(m.n_layers)}, "m");
+  f.write("modal/u_x", m.u_x, {m.n_samples, std::size_t(m.n_layers)}, "m");
+  f.write("relative_l2_difference", diff, {diff.size()}, "1");
+  f.set_attribute("quantity", zz ? "sigma_zz" : "sigma_xz");
+  f.set_attribute("grainwave_version", version);
+  f.set_attribute("case", c.text);
+  f.commit();
+  const int layer = std::min(c.analysis.layer, m.n_layers - 2);
+  return {long(md.frequency.size()),
+          md.seconds,
+          zz ? "sigma_zz" : "sigma_xz",
+          layer,
+          diff[layer],
+          *std::max_element(diff.begin() + 1, diff.end() - 1),
+          pulse.run ? pulse.run->clapping_contacts : 0};
+}
+
+}  // namespace
+
+CrosscheckSummary run_crosscheck_stage(const Case& c, const PreparedPacking& prep, const PulseSummary& pulse,
+                                       const ModesSummary& modes, const fs::path& dir, bool modal, bool progress) {
+  CrosscheckSummary j;
+  const PulseAnalysisSummary& an = pulse.analysis;
+  const PolarisationSummary& mp = modes.of(c.pulse.source.polarisation);
+  j.table.push_back(row("wave speed, slope of the mean wavenumber over " +
+                            std::to_string(int(c.analysis.speed_f_min / 1e3)) + "-" +
+                            std::to_string(int(c.analysis.speed_f_max / 1e3)) + " kHz",
+                        gap_rules::measured_speed(an.wave_speed_m_s, an.wave_speed_points),
+                        gap_rules::measured_speed(mp.wave_speed_m_s, mp.wave_speed_points), "m/s"));
+  const Interval* edge = gap_rules::pulse_band_gap(an.gaps);
+  j.table.push_back(row("upper edge of the low-frequency transmission band",
+                        edge ? edge->lo_khz : c.analysis.cutoff_f_max / 1e3, mp.band_edge_khz, "kHz"));
+  j.pulse_gaps = an.gaps;
+  j.modes_transmission_gaps = mp.transmission_gaps;
+  if (modal) j.modal = modal_comparison(c, prep, pulse, dir, progress);
+  return j;
+}
+
+}  // namespace grainwave

@@ -1,0 +1,77 @@
+// The packing stage: made once per parameter set, then reused from DIR/packing.h5.
+#include <stdexcept>
+
+#include "grainwave/io/atomic_file.hpp"
+#include "grainwave/io/lammps.hpp"
+#include "grainwave/io/packing_file.hpp"
+#include "grainwave/run/stages.hpp"
+
+namespace fs = std::filesystem;
+
+namespace grainwave {
+
+void write_json_atomically(const fs::path& path, const nlohmann::json& j) {
+  write_text_atomically(path, j.dump(2) + "\n");
+}
+
+namespace {
+
+PackingSummary structure_summary(const Packing& p, const Structure& s) {
+  PackingSummary j;
+  j.particles = p.size();
+  j.mobile_particles = p.mobile_count();
+  j.contacts = s.contacts;
+  j.coordination = s.coordination;
+  j.coordination_backbone = s.coordination_backbone;
+  j.rattlers = s.rattlers;
+  j.rattler_rule_min_contacts = s.min_contacts;
+  j.mean_contact_force_N = s.mean_contact_force;
+  j.max_force_N = s.max_force;
+  j.relative_residual = s.mean_contact_force > 0 ? s.max_force / s.mean_contact_force : 0.0;
+  j.sigma_zz0_Pa = std::vector<double>(s.sigma_zz.begin() + 1, s.sigma_zz.end() - 1);
+  return j;
+}
+
+}  // namespace
+
+PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const fs::path& dir, bool progress) {
+  PreparedPacking r{make_packing(c, seed), ContactList(c.skin), {}, {}, false, {}};
+  const fs::path file = dir / "packing.h5";
+  const std::string params = packing_parameters(c, seed);
+  if (fs::exists(file)) {
+    try {
+      SavedPacking saved = load_packing(file.string(), c.skin);
+      if (saved.parameters == params) {
+        r.packing = std::move(saved.packing);
+        r.contacts = std::move(saved.contacts);
+        r.reused = true;
+      }
+    } catch (const std::exception&) {
+      // unreadable or foreign file: rebuild below
+    }
+  }
+  if (!r.reused) {
+    r.contacts.build(r.packing);
+    RelaxOptions o = c.relax;
+    o.progress = progress;
+    r.relax = relax(r.packing, c.contact, r.contacts, o);
+    if (!r.relax.converged)
+      throw std::runtime_error("relaxation (" + r.relax.method + ") did not converge: max force " +
+                               std::to_string(r.relax.max_force) + " N = " +
+                               std::to_string(r.relax.relative_residual) + " of the mean contact force after " +
+                               std::to_string(r.relax.steps) + " steps; raise [relax] max_steps or force_tolerance");
+    fs::create_directories(dir);
+    save_packing(file.string(), r.packing, r.contacts, params, seed);
+    write_lammps_data((dir / "packing.data").string(), r.packing);
+  }
+  r.structure = analyse_structure(r.packing, c.contact, r.contacts);
+  r.summary = structure_summary(r.packing, r.structure);
+  r.summary.seed = seed;
+  r.summary.reused_packing = r.reused;
+  if (!r.reused)
+    r.summary.relax = RelaxSummary{r.relax.method, r.relax.steps, r.relax.force_evaluations, r.relax.energy,
+                                   r.relax.seconds};
+  return r;
+}
+
+}  // namespace grainwave

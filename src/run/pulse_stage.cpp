@@ -1,0 +1,167 @@
+// The pulse stage: the integrator's run on the relaxed packing (pulse.h5),
+// then the signal analyses (analysis.h5).
+#include "grainwave/run/pulse_stage.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "gap_rules.hpp"
+#include "grainwave/io/h5.hpp"
+#include "grainwave/run/stages.hpp"
+#include "grainwave/util/progress.hpp"
+#include "grainwave/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace grainwave {
+
+PulseResult read_pulse_h5(const std::string& path) {
+  H5File f = H5File::open(path);
+  PulseResult r;
+  std::vector<std::size_t> shape;
+  auto read = [&f](PulseResult::Samples& dst, const char* name, std::vector<std::size_t>* shp = nullptr) {
+    const std::vector<double> v = f.read_doubles(name, shp);
+    dst.assign(v.begin(), v.end());
+  };
+  read(r.sigma_zz, "sigma_zz", &shape);
+  if (shape.size() != 2) throw std::runtime_error(path + ": sigma_zz must be [n_samples][n_layers]");
+  r.n_samples = shape[0];
+  r.n_layers = int(shape[1]);
+  read(r.time, "time");
+  read(r.sigma_xz, "sigma_xz");
+  read(r.u_z, "u_z");
+  read(r.u_x, "u_x");
+  read(r.v_z, "v_z");
+  read(r.v_x, "v_x");
+  read(r.sigma_zz_static, "sigma_zz_static");
+  read(r.sigma_xz_static, "sigma_xz_static");
+  read(r.kinetic, "kinetic");
+  read(r.potential, "potential");
+  read(r.source_work, "source_work");
+  r.opened = f.read_ints("opened");
+  r.closed = f.read_ints("closed");
+  r.dt = f.read_scalar("dt");
+  r.tc = f.read_scalar("tc");
+  r.dt_limit = f.read_scalar("dt_limit");
+  r.omega_max_estimate = f.read_scalar("omega_max_estimate");
+  r.record_interval = f.read_scalar("record_interval");
+  r.layer_spacing = f.read_scalar("layer_spacing");
+  r.injected_energy = f.read_scalar("injected_energy");
+  r.max_energy_error = f.read_scalar("max_energy_error");
+  r.clapping_contacts = std::int64_t(f.read_scalar("clapping_contacts"));
+  r.contacts_initial = std::int64_t(f.read_scalar("contacts_initial"));
+  r.contacts_final = std::int64_t(f.read_scalar("contacts_final"));
+  r.steps = long(f.read_scalar("steps"));
+  r.force_evaluations = long(f.read_scalar("force_evaluations"));
+  r.completed = f.read_string_attribute("completed") == "true";
+  r.message = f.read_string_attribute("message");
+  return r;
+}
+
+PulseAnalysis analyse(const AnalysisConfig& a, const PulseResult& r) {
+  if (r.n_samples < 4)
+    throw std::runtime_error("pulse record too short to analyse (" + std::to_string(r.n_samples) + " samples)");
+  const LayerSignal sig = layer_signal(r, a.quantity);
+  TimeTransformOptions tt;
+  tt.window = a.window;
+  tt.baseline = a.baseline;
+  PulseAnalysis out;
+  AnalysisFile& f = out.file;
+  f.quantity = to_string(a.quantity);
+  f.window = to_string(a.window);
+  f.baseline = to_string(a.baseline);
+  f.unit = unit_of(a.quantity);
+  f.spectrum_layer = std::min(a.layer, r.n_layers - 2);
+  f.spectrum = power_spectrum(sig, f.spectrum_layer, tt);
+  f.frequency_map = frequency_map(sig, tt);
+  DispersionOptions dopt;
+  dopt.time = tt;
+  dopt.space = a.space;
+  f.dispersion = dispersion_map(sig, dopt);
+  MeanWavenumberOptions mo;
+  mo.cutoff_factor = a.cutoff_factor;
+  mo.mean_f_max = a.cutoff_f_max;
+  f.mean_wavenumber = mean_wavenumber(f.dispersion, mo);
+  out.speed = wave_speed(f.mean_wavenumber, a.speed_f_min, a.speed_f_max);
+  f.ridge = dispersion_ridge(f.dispersion, a.cutoff_factor);
+  if (f.ridge.k.size() >= 3) out.sine = fit_sine(f.ridge.k, f.ridge.omega, r.layer_spacing);
+  f.transmission = transmission(f.frequency_map, 1);
+  out.highest_frequency_hz = highest_frequency(f.spectrum.frequency, f.spectrum.amplitude);
+  out.gaps = gap_rules::pulse_gaps(f.mean_wavenumber.frequency, f.mean_wavenumber.k_mean,
+                                   a.cutoff_f_max > 0 ? a.cutoff_f_max : 1e300);
+  return out;
+}
+
+PulseAnalysisSummary to_summary(const AnalysisConfig& a, const PulseAnalysis& an) {
+  PulseAnalysisSummary j;
+  j.quantity = an.file.quantity;
+  j.window = an.file.window;
+  j.baseline = an.file.baseline;
+  j.space_transform = to_string(an.file.dispersion.space);
+  j.dk_rad_m = an.file.dispersion.dk;
+  j.df_hz = an.file.dispersion.df;
+  j.spectrum_layer = an.file.spectrum_layer;
+  j.highest_frequency_hz = an.highest_frequency_hz;
+  j.cutoff_factor = a.cutoff_factor;
+  j.cutoff_f_max_hz = a.cutoff_f_max;
+  j.wave_speed_m_s = an.speed.speed;
+  j.wave_speed_range_hz = {a.speed_f_min, a.speed_f_max};
+  j.wave_speed_points = an.speed.points;
+  j.wave_speed_r2 = an.speed.r2;
+  const SineDispersionFit& s = an.sine;
+  j.sine_fit = {s.omega0 / (2 * M_PI), s.h, s.speed(), s.residual, s.points, s.converged};
+  j.gaps = an.gaps;
+  return j;
+}
+
+PulseAnalysisSummary analyse_pulse(const Case& c, const PulseResult& r, const fs::path& dir) {
+  const PulseAnalysis an = analyse(c.analysis, r);
+  write_analysis_h5((dir / "analysis.h5").string(), an.file, version, c.text);
+  return to_summary(c.analysis, an);
+}
+
+namespace {
+
+PulseRunSummary run_summary(const PulseResult& r) {
+  PulseRunSummary j;
+  j.completed = r.completed;
+  j.message = r.message;
+  j.dt_s = r.dt;
+  j.tc_s = r.tc;
+  j.dt_limit_s = r.dt_limit;
+  j.steps = r.steps;
+  j.samples = r.n_samples;
+  j.wall_time_s = r.seconds;
+  j.particle_steps_per_s = r.seconds > 0 ? double(r.particles) * r.steps / r.seconds : 0.0;
+  j.max_energy_error = r.max_energy_error;
+  j.clapping_contacts = r.clapping_contacts;
+  j.contacts_initial = r.contacts_initial;
+  j.contacts_final = r.contacts_final;
+  return j;
+}
+
+}  // namespace
+
+PulseSummary run_pulse_stage(const Case& c, const PreparedPacking& prep, const fs::path& dir, bool progress) {
+  Progress line("pulse", progress);
+  PulseOptions po = c.pulse;
+  if (progress)
+    po.progress = [&line](double t, double total) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.3g of %.3g ms simulated", 1e3 * t, 1e3 * total);
+      line.update(t / total, b);
+    };
+  const PulseResult r = run_pulse(prep.packing, c.contact, po, &prep.contacts);
+  write_pulse_h5((dir / "pulse.h5").string(), r,
+                 {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path}});
+  if (!r.completed)
+    throw std::runtime_error("pulse run stopped: " + r.message + " (recorded so far: " + (dir / "pulse.h5").string() +
+                             "); lower [pulse] dt_s or raise dt_divisor");
+  PulseSummary s;
+  s.run = run_summary(r);
+  s.analysis = analyse_pulse(c, r, dir);
+  return s;
+}
+
+}  // namespace grainwave

@@ -1,0 +1,103 @@
+// One realisation of a case, read top to bottom as the story of a run.
+#include "grainwave/run/realisation.hpp"
+
+#include <cstdio>
+#include <system_error>
+
+#include "grainwave/run/figures.hpp"
+#include "grainwave/run/report.hpp"
+#include "grainwave/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace grainwave {
+
+void print_case(const Case& c) {
+  struct Flush {
+    ~Flush() { std::fflush(stdout); }
+  } flush;  // before the stages' progress lines on stderr
+  const auto& f = c.packing.fcc;
+  std::printf("case %s (%s)\n", c.name.c_str(), c.path.c_str());
+  std::printf("  packing   FCC %d x %d x %d mobile layers (+2 fixed), a0 = %g m, rho = %g kg/m^3, overlap = %g m\n",
+              f.nx, f.ny, f.nz, f.radius, f.density, f.overlap);
+  std::printf("  radii     a0 + U(-Da, Da), Da = %g m (%g overlaps), seeds:", c.packing.radius_spread,
+              c.packing.radius_spread / f.overlap);
+  for (auto s : c.packing.seeds) std::printf(" %llu", (unsigned long long)s);
+  std::printf("\n  contact   %s, k = %g N/m, k_H = %g N/m^1.5, tangential %s (k_t = %g N/m, mu = %g)\n",
+              std::string(to_string(c.contact.normal)).c_str(), c.contact.k, c.contact.k_hertz,
+              c.contact.tangential ? "on" : "off", c.contact.k_t, c.contact.mu);
+  std::printf("  relax     %s, force tolerance %g x mean contact force\n", to_string(c.relax.method).c_str(),
+              c.relax.force_tolerance);
+}
+
+RunHeader run_header(const Case& c, const std::string& command) {
+  return {version, command, fs::absolute(c.path).string(), c.name};
+}
+
+void prepare_output(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create output directory " + dir.string() + ": " + ec.message());
+}
+
+StartedRun start_run(const Case& c, const fs::path& out, const RunOptions& o) {
+  if (!o.quiet && o.describe) print_case(c);
+  prepare_output(out);
+  StartedRun r;
+  r.summary.header = run_header(c, o.command);
+  r.prep = prepare_packing(c, c.packing.seeds.front(), out, !o.quiet);
+  r.summary.packing = r.prep.summary;
+  return r;
+}
+
+void finish_run(StartedRun& r, const fs::path& out) {
+  r.summary.wall_time_s = r.clock.seconds();
+  write_json_atomically(out / "summary.json", to_json(r.summary));
+}
+
+RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions& o) {
+  auto stage = [&](const char* what) {
+    if (!o.quiet) std::fprintf(stderr, "== %s\n", what);
+  };
+
+  // The packing comes first: every other stage works on the same relaxed
+  // state.  It is made once per parameter set and seed; a second run of an
+  // unchanged case reuses DIR/packing.h5 instead of relaxing again.
+  stage("packing");
+  StartedRun run = start_run(c, out, o);
+  RunSummary& s = run.summary;
+
+  // The modes: the harmonic route.  K and M of the relaxed packing give the
+  // DOS, the spectral function S(k, f) and its band gaps -- the predictions
+  // that the pulse is checked against.  It runs before the pulse so that a
+  // failing eigensolver stops the run before the long integration.
+  stage("modes");
+  s.modes = run_modes_stage(c, run.prep, out, !o.quiet);
+
+  // The pulse: the time-domain route.  The integrator drives the bottom
+  // wall and records every layer; the analysis turns the records into the
+  // layer spectrum, the dispersion map, mean wavenumbers and gaps.
+  stage("pulse");
+  s.pulse = run_pulse_stage(c, run.prep, out, !o.quiet);
+
+  // The join of the two routes: wave speed and band edge measured by the
+  // pulse beside their prediction from the modes (and, with --modal, the
+  // recorded signals against the modal superposition).
+  stage("cross-check");
+  s.crosscheck = run_crosscheck_stage(c, run.prep, *s.pulse, *s.modes, out, o.modal, !o.quiet);
+
+  // The figures are drawn from the files just written (pulse.h5,
+  // analysis.h5, modes.h5), so that `grainwave figures DIR` redraws them
+  // alike from a finished run.
+  stage("figures");
+  const auto figures = write_figures(out, c.name);
+
+  // The report compares every measured quantity with the paper's value and
+  // embeds the figures; its table also goes into summary.json.
+  stage("report");
+  s.report = write_report(c, s, out, figures);
+  finish_run(run, out);
+  return s;
+}
+
+}  // namespace grainwave
