@@ -15,17 +15,10 @@
 #include <immintrin.h>
 #endif
 
-#include "grainwave/io/h5.hpp"
 #include "grainwave/util/memory.hpp"
 
 namespace grainwave {
 
-std::string to_string(Polarisation p) { return p == Polarisation::P ? "p" : "s"; }
-Polarisation polarisation_from_string(const std::string& s) {
-  if (s == "p" || s == "P") return Polarisation::P;
-  if (s == "s" || s == "S") return Polarisation::S;
-  throw std::invalid_argument("unknown polarisation '" + s + "' (allowed: p, s)");
-}
 std::string to_string(SourceKind k) { return k == SourceKind::velocity_pulse ? "pulse" : "tone"; }
 SourceKind source_kind_from_string(const std::string& s) {
   if (s == "pulse") return SourceKind::velocity_pulse;
@@ -93,7 +86,7 @@ double omega_max_estimate(const Packing& p, const ContactLaw& law, const Contact
   return std::sqrt(m);
 }
 
-double contact_duration(const Packing& p, const ContactLaw& law, const ContactList& cl) {
+double mean_contact_duration(const Packing& p, const ContactLaw& law, const ContactList& cl) {
   double msum = 0.0;
   std::size_t nm = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -1287,7 +1280,7 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
 
   ContactList cl(o.skin);
   cl.build(packing);
-  res.tc = contact_duration(packing, law, cl);
+  res.tc = mean_contact_duration(packing, law, cl);
   res.omega_max_estimate = omega_max_estimate(packing, law, cl);
   res.dt_limit = o.stability_margin * 2.0 / res.omega_max_estimate;
   res.dt = o.dt > 0.0 ? o.dt : res.tc / o.dt_divisor;
@@ -1572,43 +1565,6 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
                            ? res.contacts_initial + (close_prev - open_prev)  // at the last sample
                            : dem.touching();
   return res;
-}
-
-void write_pulse_h5(const std::string& path, const PulseResult& r, const std::map<std::string, std::string>& metadata) {
-  H5File f = H5File::create(path);
-  const std::size_t S = r.n_samples, L = std::size_t(r.n_layers);
-  f.write("time", r.time, {S}, "s");
-  f.write("sigma_zz", r.sigma_zz, {S, L}, "Pa");
-  f.write("sigma_xz", r.sigma_xz, {S, L}, "Pa");
-  f.write("u_z", r.u_z, {S, L}, "m");
-  f.write("u_x", r.u_x, {S, L}, "m");
-  f.write("v_z", r.v_z, {S, L}, "m/s");
-  f.write("v_x", r.v_x, {S, L}, "m/s");
-  f.write("sigma_zz_static", r.sigma_zz_static, {L}, "Pa");
-  f.write("sigma_xz_static", r.sigma_xz_static, {L}, "Pa");
-  f.write("kinetic", r.kinetic, {S}, "J");
-  f.write("potential", r.potential, {S}, "J");
-  f.write("source_work", r.source_work, {S}, "J");
-  f.write("opened", r.opened, {S}, "1");
-  f.write("closed", r.closed, {S}, "1");
-  f.write_scalar("dt", r.dt, "s");
-  f.write_scalar("tc", r.tc, "s");
-  f.write_scalar("dt_limit", r.dt_limit, "s");
-  f.write_scalar("omega_max_estimate", r.omega_max_estimate, "rad/s");
-  f.write_scalar("record_interval", r.record_interval, "s");
-  f.write_scalar("layer_spacing", r.layer_spacing, "m");
-  f.write_scalar("injected_energy", r.injected_energy, "J");
-  f.write_scalar("max_energy_error", r.max_energy_error, "1");
-  f.write_scalar("clapping_contacts", double(r.clapping_contacts), "1");
-  f.write_scalar("contacts_initial", double(r.contacts_initial), "1");
-  f.write_scalar("contacts_final", double(r.contacts_final), "1");
-  f.write_scalar("steps", double(r.steps), "1");
-  f.write_scalar("force_evaluations", double(r.force_evaluations), "1");
-  f.set_attribute("completed", r.completed ? "true" : "false");
-  f.set_attribute("message", r.message);
-  f.set_attribute("layout", "arrays [n_samples][n_layers] row-major; layer 0 = bottom wall (source side)");
-  for (const auto& [k, v] : metadata) f.set_attribute(k, v);
-  f.commit();
 }
 
 }  // namespace grainwave
