@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "grainwave/io/h5.hpp"
+#include "grainwave/io/pulse_file.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/ensemble.hpp"
 #include "grainwave/run/figures.hpp"

@@ -8,6 +8,7 @@
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/crosscheck/modal.hpp"
 #include "grainwave/io/h5.hpp"
+#include "grainwave/io/pulse_file.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
+#include <string_view>
 
 #include "grainwave/io/modes_file.hpp"
+#include "grainwave/io/pulse_file.hpp"
 #include "grainwave/run/figures.hpp"
 #include "grainwave/run/modes_stage.hpp"
 #include "grainwave/run/report.hpp"
@@ -15,6 +17,23 @@
 namespace fs = std::filesystem;
 
 namespace grainwave {
+
+namespace {
+
+/// The sample times are the realisations' shared grid (same count and
+/// interval, checked below): kept from the first, not averaged.
+bool is_sample_time(const char* name) { return std::string_view(name) == "time"; }
+
+/// The recorded signal `name` of r (for_each_signal's names).
+const PulseResult::Samples& signal_of(const PulseResult& r, const char* name) {
+  const PulseResult::Samples* found = nullptr;
+  for_each_signal(r, [&](const char* n, const char*, const PulseResult::Samples& v) {
+    if (std::string_view(n) == name) found = &v;
+  });
+  return *found;
+}
+
+}  // namespace
 
 PulseResult average_pulses(const std::vector<PulseResult>& runs) {
   if (runs.empty()) throw std::invalid_argument("average_pulses: no runs");
@@ -26,13 +45,11 @@ PulseResult average_pulses(const std::vector<PulseResult>& runs) {
                                std::to_string(r.n_samples) + " samples of " + std::to_string(r.n_layers) +
                                " layers, the first " + std::to_string(a.n_samples) + " of " +
                                std::to_string(a.n_layers) + ": an ensemble needs the same duration and lattice");
-    auto add = [](PulseResult::Samples& acc, const PulseResult::Samples& v) {
+    for_each_signal(a, [&r](const char* name, const char*, PulseResult::Samples& acc) {
+      if (is_sample_time(name)) return;
+      const PulseResult::Samples& v = signal_of(r, name);
       for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += v[k];
-    };
-    for (auto m : {&PulseResult::sigma_zz, &PulseResult::sigma_xz, &PulseResult::u_z, &PulseResult::u_x,
-                   &PulseResult::v_z, &PulseResult::v_x, &PulseResult::sigma_zz_static, &PulseResult::sigma_xz_static,
-                   &PulseResult::kinetic, &PulseResult::potential, &PulseResult::source_work})
-      add(a.*m, r.*m);
+    });
     for (std::size_t k = 0; k < a.opened.size(); ++k) {
       a.opened[k] += r.opened[k];
       a.closed[k] += r.closed[k];
@@ -48,10 +65,10 @@ PulseResult average_pulses(const std::vector<PulseResult>& runs) {
     a.completed = a.completed && r.completed;
   }
   const double inv = 1.0 / double(runs.size());
-  for (auto m : {&PulseResult::sigma_zz, &PulseResult::sigma_xz, &PulseResult::u_z, &PulseResult::u_x,
-                 &PulseResult::v_z, &PulseResult::v_x, &PulseResult::sigma_zz_static, &PulseResult::sigma_xz_static,
-                 &PulseResult::kinetic, &PulseResult::potential, &PulseResult::source_work})
-    for (double& x : a.*m) x *= inv;
+  for_each_signal(a, [inv](const char* name, const char*, PulseResult::Samples& acc) {
+    if (!is_sample_time(name))
+      for (double& x : acc) x *= inv;
+  });
   a.injected_energy *= inv;
   a.message = "coherent average of " + std::to_string(runs.size()) + " realisations (counts summed)";
   return a;

@@ -7,7 +7,8 @@
 #include <stdexcept>
 
 #include "gap_rules.hpp"
-#include "grainwave/io/h5.hpp"
+#include "grainwave/io/pulse_file.hpp"
+#include "grainwave/pulse/run_pulse.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/version.hpp"
@@ -15,49 +16,6 @@
 namespace fs = std::filesystem;
 
 namespace grainwave {
-
-PulseResult read_pulse_h5(const std::string& path) {
-  H5File f = H5File::open(path);
-  PulseResult r;
-  std::vector<std::size_t> shape;
-  auto read = [&f](PulseResult::Samples& dst, const char* name, std::vector<std::size_t>* shp = nullptr) {
-    const std::vector<double> v = f.read_doubles(name, shp);
-    dst.assign(v.begin(), v.end());
-  };
-  read(r.sigma_zz, "sigma_zz", &shape);
-  if (shape.size() != 2) throw std::runtime_error(path + ": sigma_zz must be [n_samples][n_layers]");
-  r.n_samples = shape[0];
-  r.n_layers = int(shape[1]);
-  read(r.time, "time");
-  read(r.sigma_xz, "sigma_xz");
-  read(r.u_z, "u_z");
-  read(r.u_x, "u_x");
-  read(r.v_z, "v_z");
-  read(r.v_x, "v_x");
-  read(r.sigma_zz_static, "sigma_zz_static");
-  read(r.sigma_xz_static, "sigma_xz_static");
-  read(r.kinetic, "kinetic");
-  read(r.potential, "potential");
-  read(r.source_work, "source_work");
-  r.opened = f.read_ints("opened");
-  r.closed = f.read_ints("closed");
-  r.dt = f.read_scalar("dt");
-  r.tc = f.read_scalar("tc");
-  r.dt_limit = f.read_scalar("dt_limit");
-  r.omega_max_estimate = f.read_scalar("omega_max_estimate");
-  r.record_interval = f.read_scalar("record_interval");
-  r.layer_spacing = f.read_scalar("layer_spacing");
-  r.injected_energy = f.read_scalar("injected_energy");
-  r.max_energy_error = f.read_scalar("max_energy_error");
-  r.clapping_contacts = std::int64_t(f.read_scalar("clapping_contacts"));
-  r.contacts_initial = std::int64_t(f.read_scalar("contacts_initial"));
-  r.contacts_final = std::int64_t(f.read_scalar("contacts_final"));
-  r.steps = long(f.read_scalar("steps"));
-  r.force_evaluations = long(f.read_scalar("force_evaluations"));
-  r.completed = f.read_string_attribute("completed") == "true";
-  r.message = f.read_string_attribute("message");
-  return r;
-}
 
 PulseAnalysis analyse(const AnalysisConfig& a, const PulseResult& r) {
   if (r.n_samples < 4)

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/record.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/realisation.hpp"
 #include "grainwave/run/summary.hpp"

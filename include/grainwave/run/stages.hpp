@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "grainwave/contact/list.hpp"
-#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/record.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/summary.hpp"
 #include "grainwave/statics/relax.hpp"
@@ -39,9 +39,6 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const std::fi
 /// summary.  A blow-up keeps what was recorded and throws afterwards.
 PulseSummary run_pulse_stage(const Case& c, const PreparedPacking& prepared, const std::filesystem::path& dir,
                              bool progress);
-
-/// Read a pulse.h5 written by write_pulse_h5.
-PulseResult read_pulse_h5(const std::string& path);
 
 /// Analyses of docs/theory.md section 10 with the case's [analysis]
 /// settings: writes DIR/analysis.h5 (layer spectrum, frequency-space map,
