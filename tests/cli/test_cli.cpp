@@ -47,7 +47,7 @@ TEST_CASE("pulse and analyse verbs: monodisperse crystal gives the closed-form f
   CHECK(s["packing"]["coordination"].get<double>() == 12.0);
   CHECK(s["pulse"]["completed"].get<bool>());
   CHECK(s["pulse"]["clapping_contacts"].get<long>() == 0);
-  // Closed form (PHYSICS.md section 4): f0 = 2 sqrt(2 (k - f_n/r) / m) / (2 pi).
+  // Closed form (docs/theory.md section 9): f0 = 2 sqrt(2 (k - f_n/r) / m) / (2 pi).
   const double a = 1e-3, d = 2 * a - 1e-6, m = 4.0 / 3.0 * std::numbers::pi * a * a * a * 2000;
   const double fn_r = 1e5 * 1e-6 / d;
   const double w0 = 2 * std::sqrt(2 * (1e5 - fn_r) / m);
