@@ -24,6 +24,7 @@
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/statics/relax.hpp"
+#include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
 
 #include "grainwave/statics/structure.hpp"

@@ -1,53 +1,17 @@
 #include "grainwave/modes/spectrum.hpp"
 
-#include <Eigen/Dense>
-#include <Eigen/SparseCore>
-#include <chrono>
+#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numbers>
-#include <random>
 #include <stdexcept>
+
+#include "grainwave/fit/line.hpp"
 
 namespace grainwave {
 
 namespace {
 constexpr double pi = std::numbers::pi;
-using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-std::vector<Interval> runs(const std::vector<char>& empty, const FrequencyBins& bins) {
-  std::vector<Interval> out;
-  int b = 0;
-  while (b < bins.nbins) {
-    if (!empty[b]) {
-      ++b;
-      continue;
-    }
-    int e = b;
-    while (e < bins.nbins && empty[e]) ++e;
-    out.push_back({b * bins.width() * 1e-3, e * bins.width() * 1e-3});
-    b = e;
-  }
-  return out;
-}
-
-double x_of(double f, double a, double b) {
-  const double w = 2.0 * pi * f;
-  return std::clamp((w * w - b) / a, -1.0, 1.0);
-}
-
 }  // namespace
-
-int FrequencyBins::bin(double f) const {
-  if (!(f >= 0.0) || f >= f_max) return -1;
-  return std::min(nbins - 1, int(f / width()));
-}
-
-FrequencyBins make_bins(double f_max_hz, int nbins) {
-  if (!(f_max_hz > 0.0)) throw std::invalid_argument("make_bins: f_max must be > 0 Hz");
-  if (nbins < 1) throw std::invalid_argument("make_bins: nbins must be >= 1");
-  return {f_max_hz, nbins};
-}
 
 Eigen::VectorXd dos_histogram(const Eigen::VectorXd& f, const FrequencyBins& bins) {
   Eigen::VectorXd g = Eigen::VectorXd::Zero(bins.nbins);
@@ -56,18 +20,6 @@ Eigen::VectorXd dos_histogram(const Eigen::VectorXd& f, const FrequencyBins& bin
     if (b >= 0) g[b] += 1.0;
   }
   return g / bins.width();
-}
-
-Eigen::VectorXd dos_gaussian(const Eigen::VectorXd& f, const Eigen::VectorXd& grid, double s) {
-  if (!(s > 0.0)) throw std::invalid_argument("dos_gaussian: width must be > 0 Hz");
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(grid.size());
-  const double c = 1.0 / (std::sqrt(2.0 * pi) * s);
-  for (long j = 0; j < grid.size(); ++j)
-    for (long i = 0; i < f.size(); ++i) {
-      const double x = (grid[j] - f[i]) / s;
-      if (std::abs(x) < 10.0) g[j] += c * std::exp(-0.5 * x * x);
-    }
-  return g;
 }
 
 Eigen::VectorXd participation_ratio(const DofMap& dofs, const Eigen::VectorXd& m, const Eigen::MatrixXd& v) {
@@ -108,7 +60,7 @@ Eigen::VectorXd wavenumbers(const Packing& p) {
 }
 
 Eigen::MatrixXd plane_waves(const Packing& p, const DofMap& dofs, const Eigen::VectorXd& m, Polarisation pol) {
-  const int comp = pol == Polarisation::P ? 2 : 0;
+  const int comp = component(pol);
   std::vector<double> layer_mass(p.nz + 2, 0.0);
   for (std::size_t r = 0; r < dofs.size(); ++r)
     if (dofs.component[r] == comp) layer_mass[p.layer[dofs.particle[r]]] += m[r];
@@ -143,59 +95,52 @@ SpectralFunction spectral_function(const Eigen::VectorXd& k, const Eigen::Matrix
   return s;
 }
 
+fit::KfMapView kf_map(const SpectralFunction& s, const std::vector<double>& centres) {
+  if (s.S.rows() != s.k.size() || s.S.cols() != s.bins.nbins || centres.size() != std::size_t(s.bins.nbins))
+    throw std::invalid_argument("kf_map: S must have shape (nk, nbins), with one centre per bin");
+  return {{s.k.data(), std::size_t(s.k.size())}, centres, s.S.data()};
+}
+
 Eigen::VectorXd mean_wavenumber(const SpectralFunction& s, double cutoff_factor, double f_mean_max) {
   int nb = s.bins.nbins;
   if (f_mean_max > 0.0) nb = std::clamp(int(f_mean_max / s.bins.width()), 1, s.bins.nbins);
-  const double c = cutoff_factor * s.S.leftCols(nb).mean();
-  Eigen::VectorXd km(s.bins.nbins);
-  for (int b = 0; b < s.bins.nbins; ++b) {
-    double sw = 0, swk = 0;
-    for (long n = 0; n < s.k.size(); ++n)
-      if (s.S(n, b) > c) {
-        sw += s.S(n, b);
-        swk += s.S(n, b) * s.k[n];
-      }
-    km[b] = sw > 0 ? swk / sw : std::numeric_limits<double>::quiet_NaN();
-  }
-  return km;
+  const std::vector<double> centres = s.bins.centres();
+  fit::MeanWavenumberOptions o;
+  o.cutoff_factor = cutoff_factor;
+  o.mean_f_max = centres[std::size_t(nb - 1)];  // the first nb bins
+  const fit::MeanWavenumber mk = fit::mean_wavenumber(kf_map(s, centres), o);
+  return Eigen::Map<const Eigen::VectorXd>(mk.k_mean.data(), Eigen::Index(mk.k_mean.size()));
 }
 
 SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& km, double f_lo, double f_hi) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  int n = 0;
-  std::vector<std::pair<double, double>> pts;
+  std::vector<double> x, y;
   for (int b = 0; b < s.bins.nbins; ++b) {
     const double f = s.bins.centre(b);
     if (f < f_lo || f > f_hi || std::isnan(km[b])) continue;
-    const double x = km[b], y = 2.0 * pi * f;
-    pts.emplace_back(x, y);
-    sx += x;
-    sy += y;
-    sxx += x * x;
-    sxy += x * y;
-    ++n;
+    x.push_back(km[b]);
+    y.push_back(2.0 * pi * f);
   }
+  const fit::LineFit line = fit::fit_line(x, y);
   SpeedFit fit;
-  fit.points = n;
-  if (n < 2) return fit;
-  const double den = n * sxx - sx * sx;
-  fit.speed = (n * sxy - sx * sy) / den;
-  fit.intercept = (sy - fit.speed * sx) / n;
-  double r2 = 0;
-  for (auto [x, y] : pts) r2 += std::pow(y - fit.speed * x - fit.intercept, 2);
-  fit.rms = std::sqrt(r2 / n);
+  fit.points = line.n;
+  if (!line.defined) return fit;
+  fit.speed = line.slope;
+  fit.intercept = line.intercept;
+  fit.rms = line.rms;
   return fit;
 }
 
+namespace {
+std::vector<Interval> in_khz(const std::vector<fit::Interval>& gaps) {
+  std::vector<Interval> out;
+  for (const fit::Interval& g : gaps) out.push_back({g.lo_hz * 1e-3, g.hi_hz * 1e-3});
+  return out;
+}
+}  // namespace
+
 std::vector<Interval> transmission_gaps(const Eigen::MatrixXd& w, const Eigen::VectorXd& f, const FrequencyBins& bins,
                                         double threshold) {
-  if (w.cols() != f.size()) throw std::invalid_argument("transmission_gaps: weights must have one column per mode");
-  std::vector<char> empty(bins.nbins, 1);
-  for (long j = 0; j < f.size(); ++j) {
-    const int b = bins.bin(f[j]);
-    if (b >= 0 && w.col(j).maxCoeff() >= threshold) empty[b] = 0;
-  }
-  return runs(empty, bins);
+  return in_khz(fit::transmission_gaps(w, f, bins, threshold));
 }
 
 double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins, double min_width_khz) {
@@ -205,167 +150,7 @@ double transmission_band_edge(const std::vector<Interval>& gaps, const Frequency
 }
 
 std::vector<Interval> dos_gaps(const Eigen::VectorXd& f, const FrequencyBins& bins) {
-  std::vector<char> empty(bins.nbins, 1);
-  for (long j = 0; j < f.size(); ++j) {
-    const int b = bins.bin(f[j]);
-    if (b >= 0) empty[b] = 0;
-  }
-  return runs(empty, bins);
-}
-
-SineFit fit_sine_dispersion(const Eigen::VectorXd& k, const Eigen::VectorXd& w, double h_lo, double h_hi) {
-  if (k.size() != w.size() || k.size() < 2) throw std::invalid_argument("fit_sine_dispersion: need >= 2 (k, w) points");
-  if (!(h_lo > 0 && h_hi > h_lo)) throw std::invalid_argument("fit_sine_dispersion: need 0 < h_lo < h_hi");
-  auto eval = [&](double h, double& w0) {
-    const Eigen::VectorXd s = (0.5 * h * k.array()).sin().abs().matrix();
-    w0 = s.dot(w) / s.squaredNorm();
-    return (w - w0 * s).squaredNorm();
-  };
-  double a = h_lo, b = h_hi, w0 = 0;
-  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-  double c = b - g * (b - a), d = a + g * (b - a);
-  double fc = eval(c, w0), fd = eval(d, w0);
-  for (int it = 0; it < 200 && (b - a) > 1e-15 * b; ++it) {
-    if (fc < fd) {
-      b = d; d = c; fd = fc; c = b - g * (b - a); fc = eval(c, w0);
-    } else {
-      a = c; c = d; fc = fd; d = a + g * (b - a); fd = eval(d, w0);
-    }
-  }
-  // Gauss-Newton on (w0, h) from the golden-section estimate: converges to
-  // machine precision when the data are an exact sine.
-  double h = 0.5 * (a + b);
-  eval(h, w0);
-  for (int it = 0; it < 20; ++it) {
-    Eigen::MatrixXd J(k.size(), 2);
-    Eigen::VectorXd res(k.size());
-    for (long i = 0; i < k.size(); ++i) {
-      const double x = 0.5 * h * k[i], sg = std::sin(x) >= 0 ? 1.0 : -1.0;
-      res[i] = w[i] - w0 * std::abs(std::sin(x));
-      J(i, 0) = std::abs(std::sin(x));
-      J(i, 1) = w0 * sg * std::cos(x) * 0.5 * k[i];
-    }
-    const Eigen::Vector2d step = J.colPivHouseholderQr().solve(res);
-    w0 += step[0];
-    h += step[1];
-    if (std::abs(step[1]) <= 1e-16 * std::abs(h) && std::abs(step[0]) <= 1e-16 * std::abs(w0)) break;
-  }
-  SineFit fit;
-  fit.h = h;
-  fit.omega0 = w0;
-  const double r2 = (w - w0 * (0.5 * h * k.array()).sin().abs().matrix()).squaredNorm();
-  fit.residual = std::sqrt(r2 / w.squaredNorm());
-  return fit;
-}
-
-// ---------------------------------------------------------------- KPM
-
-namespace {
-double jackson(int m, int M) {
-  const double q = pi / (M + 1);
-  return ((M - m + 1) * std::cos(q * m) + std::sin(q * m) / std::tan(q)) / (M + 1);
-}
-}  // namespace
-
-KpmResult kpm_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m,
-                      const KpmOptions& o) {
-  if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
-  if (o.dos && o.random_vectors < 1) throw std::invalid_argument("kpm_moments: random_vectors must be >= 1");
-  if (K.rows() != m.size() || long(dofs.size()) != m.size())
-    throw std::invalid_argument("kpm_moments: K, m and dofs must have the same size");
-  const auto t0 = std::chrono::steady_clock::now();
-  const long n = K.rows();
-  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  Eigen::SparseMatrix<double, Eigen::RowMajor> A = (s.asDiagonal() * K * s.asDiagonal());
-  Eigen::VectorXd row = Eigen::VectorXd::Zero(n);
-  for (long i = 0; i < A.outerSize(); ++i)
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(A, i); it; ++it) row[i] += std::abs(it.value());
-  KpmResult r;
-  r.a = r.b = 0.5 * (1.0 + 1e-3) * row.maxCoeff();
-  Eigen::SparseMatrix<double, Eigen::RowMajor> I(n, n);
-  I.setIdentity();
-  A = (A - r.b * I) / r.a;
-  A.makeCompressed();
-
-  const int nk = o.spectral ? p.nz : 0, nr = o.dos ? o.random_vectors : 0, q = nk + nr;
-  RowMatrix X0(n, q);
-  if (nk) X0.leftCols(nk) = plane_waves(p, dofs, m, o.polarisation);
-  std::mt19937_64 gen(o.seed);
-  for (long i = 0; i < n; ++i)
-    for (int c = nk; c < q; ++c) X0(i, c) = (gen() & 1) ? 1.0 : -1.0;
-  const int M = o.moments;
-  Eigen::MatrixXd mu(q, M);
-  RowMatrix X1 = A * X0;
-  const Eigen::VectorXd mu0 = X0.cwiseProduct(X0).colwise().sum().transpose();
-  const Eigen::VectorXd mu1 = X1.cwiseProduct(X0).colwise().sum().transpose();
-  mu.col(0) = mu0;
-  if (M > 1) mu.col(1) = mu1;
-  RowMatrix X2(n, q);
-  const int steps = (M - 1) / 2;  // products A X1 in the loop below
-  const int every = std::max(1, (steps + 49) / 50);
-  // X0 = T_{j-1}, X1 = T_j: mu_{2j} = 2 <T_j, T_j> - mu_0, mu_{2j+1} = 2 <T_{j+1}, T_j> - mu_1.
-  for (int j = 1; 2 * j < M; ++j) {
-    mu.col(2 * j) = 2.0 * X1.cwiseProduct(X1).colwise().sum().transpose() - mu0;
-    if (2 * j + 1 >= M) break;
-    X2.noalias() = A * X1;
-    X2 = 2.0 * X2 - X0;
-    mu.col(2 * j + 1) = 2.0 * X2.cwiseProduct(X1).colwise().sum().transpose() - mu1;
-    if (o.progress && j % every == 0 && j < steps) o.progress(double(j) / steps);
-    X0.swap(X1);
-    X1.swap(X2);
-  }
-  if (o.progress) o.progress(1.0);
-  if (nk) r.spectral_moments = mu.topRows(nk);
-  if (nr) r.dos_moments = mu.bottomRows(nr).colwise().mean().transpose();
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return r;
-}
-
-Eigen::VectorXd kpm_moments_from_eigenvalues(const Eigen::VectorXd& w2, double a, double b, int M) {
-  Eigen::VectorXd mu = Eigen::VectorXd::Zero(M);
-  for (long j = 0; j < w2.size(); ++j) {
-    const double th = std::acos(std::clamp((w2[j] - b) / a, -1.0, 1.0));
-    for (int k = 0; k < M; ++k) mu[k] += std::cos(k * th);
-  }
-  return mu;
-}
-
-Eigen::MatrixXd kpm_moments_from_weights(const Eigen::VectorXd& w2, const Eigen::MatrixXd& w, double a, double b,
-                                         int M) {
-  Eigen::MatrixXd T(w2.size(), M);
-  for (long j = 0; j < w2.size(); ++j) {
-    const double th = std::acos(std::clamp((w2[j] - b) / a, -1.0, 1.0));
-    for (int k = 0; k < M; ++k) T(j, k) = std::cos(k * th);
-  }
-  return w * T;
-}
-
-Eigen::VectorXd kpm_binned(const Eigen::VectorXd& mu, double a, double b, const FrequencyBins& bins) {
-  const int M = int(mu.size());
-  Eigen::VectorXd g(M);
-  for (int k = 0; k < M; ++k) g[k] = jackson(k, M) * mu[k];
-  Eigen::VectorXd out(bins.nbins);
-  for (int bb = 0; bb < bins.nbins; ++bb) {
-    const double t1 = std::acos(x_of(bb * bins.width(), a, b));
-    const double t2 = std::acos(x_of((bb + 1) * bins.width(), a, b));
-    double c = g[0] * (t1 - t2);
-    for (int k = 1; k < M; ++k) c += 2.0 * g[k] * (std::sin(k * t1) - std::sin(k * t2)) / k;
-    out[bb] = c / (pi * bins.width());
-  }
-  return out;
-}
-
-Eigen::VectorXd kpm_dos(const KpmResult& r, const FrequencyBins& bins) {
-  if (r.dos_moments.size() == 0) throw std::invalid_argument("kpm_dos: the moments were computed without dos");
-  return kpm_binned(r.dos_moments, r.a, r.b, bins);
-}
-
-SpectralFunction kpm_spectral_function(const KpmResult& r, const Eigen::VectorXd& k, const FrequencyBins& bins) {
-  if (r.spectral_moments.rows() != k.size())
-    throw std::invalid_argument("kpm_spectral_function: moments and k grid differ in size");
-  SpectralFunction s{k, bins, Eigen::MatrixXd(k.size(), bins.nbins)};
-  for (long n = 0; n < k.size(); ++n) s.S.row(n) = kpm_binned(r.spectral_moments.row(n).transpose(), r.a, r.b, bins).transpose();
-  return s;
+  return in_khz(fit::dos_gaps(f, bins));
 }
 
 }  // namespace grainwave

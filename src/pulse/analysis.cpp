@@ -9,6 +9,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "grainwave/fit/line.hpp"
+
 namespace grainwave {
 
 std::string to_string(Window w) { return w == Window::hann ? "hann" : "none"; }
@@ -227,58 +229,31 @@ DispersionMap dispersion_map(const LayerSignal& s, const DispersionOptions& o) {
   return dm;
 }
 
+fit::KfMapView kf_map(const DispersionMap& dm) {
+  if (dm.frequency.size() != dm.n_freq || dm.wavenumber.size() != dm.n_k || dm.amplitude.size() != dm.n_freq * dm.n_k)
+    throw std::invalid_argument("kf_map: dispersion map arrays do not match n_freq x n_k");
+  return {dm.wavenumber, dm.frequency, dm.amplitude.data()};
+}
+
 MeanWavenumber mean_wavenumber(const DispersionMap& dm, const MeanWavenumberOptions& o) {
-  if (!(o.cutoff_factor > 0.0)) throw std::invalid_argument("mean_wavenumber: cutoff_factor must be > 0");
-  const double fmax = o.mean_f_max > 0.0 ? o.mean_f_max : std::numeric_limits<double>::infinity();
-  double sum = 0.0;
-  std::size_t cnt = 0;
-  for (std::size_t m = 0; m < dm.n_freq; ++m) {
-    if (dm.frequency[m] < o.mean_f_min || dm.frequency[m] > fmax) continue;
-    for (std::size_t q = 0; q < dm.n_k; ++q) {
-      sum += dm.at(m, q);
-      ++cnt;
-    }
-  }
-  if (cnt == 0) throw std::invalid_argument("mean_wavenumber: no coefficient in the frequency range of the mean");
-  MeanWavenumber r;
-  r.cutoff = o.cutoff_factor * sum / double(cnt);
-  r.frequency = dm.frequency;
-  r.k_mean.assign(dm.n_freq, std::numeric_limits<double>::quiet_NaN());
-  r.count.assign(dm.n_freq, 0);
-  for (std::size_t m = 0; m < dm.n_freq; ++m) {
-    double wa = 0.0, wk = 0.0;
-    for (std::size_t q = 0; q < dm.n_k; ++q) {
-      const double a = dm.at(m, q);
-      if (a > r.cutoff && dm.wavenumber[q] >= o.k_min) {
-        wa += a;
-        wk += a * dm.wavenumber[q];
-        ++r.count[m];
-      }
-    }
-    if (r.count[m] > 0) r.k_mean[m] = wk / wa;
-  }
-  return r;
+  return fit::mean_wavenumber(kf_map(dm), o);
 }
 
 WaveSpeedFit wave_speed(const MeanWavenumber& mk, double f_min, double f_max) {
-  double sw = 0, sk = 0, sww = 0, swk = 0, skk = 0;
-  int n = 0;
+  std::vector<double> w, k;
   for (std::size_t m = 0; m < mk.frequency.size(); ++m) {
     const double f = mk.frequency[m];
     if (f < f_min || f > f_max || !std::isfinite(mk.k_mean[m])) continue;
-    const double w = 2.0 * std::numbers::pi * f, k = mk.k_mean[m];
-    sw += w; sk += k; sww += w * w; swk += w * k; skk += k * k;
-    ++n;
+    w.push_back(2.0 * std::numbers::pi * f);
+    k.push_back(mk.k_mean[m]);
   }
+  const fit::LineFit line = fit::fit_line(w, k);
   WaveSpeedFit r;
-  r.points = n;
-  if (n < 2) return r;
-  const double cov = swk - sw * sk / n, var = sww - sw * sw / n, vark = skk - sk * sk / n;
-  if (!(var > 0.0) || cov == 0.0) return r;
-  const double slope = cov / var;
-  r.speed = 1.0 / slope;
-  r.intercept = (sk - slope * sw) / n;
-  r.r2 = vark > 0.0 ? cov * cov / (var * vark) : 1.0;
+  r.points = line.n;
+  if (!line.defined || line.slope == 0.0) return r;
+  r.speed = 1.0 / line.slope;
+  r.intercept = line.intercept;
+  r.r2 = line.r2;
   return r;
 }
 
@@ -311,62 +286,6 @@ DispersionPoints dispersion_ridge(const DispersionMap& dm, double cutoff_factor)
   return pts;
 }
 
-SineDispersionFit fit_sine(const std::vector<double>& k, const std::vector<double>& w, double h_guess, double w0_guess) {
-  if (k.size() != w.size()) throw std::invalid_argument("fit_sine: k and omega differ in length");
-  if (!(h_guess > 0.0)) throw std::invalid_argument("fit_sine: h_guess must be > 0 m");
-  SineDispersionFit r;
-  r.points = int(k.size());
-  if (k.size() < 2) return r;
-  double w0 = w0_guess > 0.0 ? w0_guess : *std::max_element(w.begin(), w.end());
-  double h = h_guess;
-  auto cost = [&](double a, double b) {
-    double s = 0.0;
-    for (std::size_t i = 0; i < k.size(); ++i) {
-      const double e = w[i] - a * std::abs(std::sin(b * k[i] / 2.0));
-      s += e * e;
-    }
-    return s;
-  };
-  double lambda = 1e-3, c = cost(w0, h);
-  for (int it = 0; it < 200; ++it) {
-    // Normal equations of the Gauss-Newton step, with Marquardt damping.
-    double A11 = 0, A12 = 0, A22 = 0, g1 = 0, g2 = 0;
-    for (std::size_t i = 0; i < k.size(); ++i) {
-      const double x = h * k[i] / 2.0, sn = std::sin(x), sg = sn >= 0 ? 1.0 : -1.0;
-      const double j1 = std::abs(sn), j2 = w0 * sg * std::cos(x) * k[i] / 2.0;
-      const double e = w[i] - w0 * j1;
-      A11 += j1 * j1; A12 += j1 * j2; A22 += j2 * j2;
-      g1 += j1 * e; g2 += j2 * e;
-    }
-    const double B11 = A11 * (1 + lambda), B22 = A22 * (1 + lambda);
-    const double det = B11 * B22 - A12 * A12;
-    if (!(std::abs(det) > 0.0)) break;
-    const double d1 = (B22 * g1 - A12 * g2) / det, d2 = (B11 * g2 - A12 * g1) / det;
-    const double cn = cost(w0 + d1, h + d2);
-    if (cn < c) {
-      w0 += d1;
-      h += d2;
-      const bool small = std::abs(d1) < 1e-12 * std::abs(w0) && std::abs(d2) < 1e-12 * std::abs(h);
-      c = cn;
-      lambda = std::max(lambda * 0.3, 1e-12);
-      if (small) {
-        r.converged = true;
-        break;
-      }
-    } else {
-      lambda *= 10.0;
-      if (lambda > 1e12) {
-        r.converged = true;  // no further decrease possible: at the minimum within round-off
-        break;
-      }
-    }
-  }
-  r.omega0 = w0;
-  r.h = h;
-  r.residual = std::sqrt(c / double(k.size())) / w0;
-  return r;
-}
-
 Transmission transmission(const FrequencyMap& fm, int ref, int fit_first, int fit_last) {
   if (ref < 0 || ref >= fm.n_layers) throw std::invalid_argument("transmission: reference layer outside 0.." + std::to_string(fm.n_layers - 1));
   const int last = fit_last < 0 ? fm.n_layers - 2 : fit_last;
@@ -379,20 +298,20 @@ Transmission transmission(const FrequencyMap& fm, int ref, int fit_first, int fi
   t.frequency = fm.frequency;
   t.ratio.assign(fm.amplitude.size(), 0.0);
   t.decay_per_layer.assign(fm.n_freq, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> layer, log_a;
   for (std::size_t m = 0; m < fm.n_freq; ++m) {
     const double a0 = fm.at(m, ref);
     for (int l = 0; l < fm.n_layers; ++l) t.ratio[m * fm.n_layers + l] = a0 > 0.0 ? fm.at(m, l) / a0 : 0.0;
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    int n = 0;
+    layer.clear();
+    log_a.clear();
     for (int l = fit_first; l <= last; ++l) {
       const double a = fm.at(m, l);
       if (!(a > 0.0)) continue;
-      const double y = std::log(a);
-      sx += l; sy += y; sxx += double(l) * l; sxy += l * y;
-      ++n;
+      layer.push_back(double(l));
+      log_a.push_back(std::log(a));
     }
-    const double var = sxx - sx * sx / std::max(n, 1);
-    if (n >= 2 && var > 0.0) t.decay_per_layer[m] = -(sxy - sx * sy / n) / var;
+    const fit::LineFit line = fit::fit_line(layer, log_a);
+    if (line.defined) t.decay_per_layer[m] = -line.slope;
   }
   return t;
 }

@@ -13,6 +13,7 @@
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
+#include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
 #include "grainwave/version.hpp"
 

@@ -10,6 +10,7 @@
 #include "grainwave/modes/bloch.hpp"
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
 #include "grainwave/statics/structure.hpp"
 

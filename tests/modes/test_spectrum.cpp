@@ -1,17 +1,21 @@
 // Tests of the spectral analyses: normalisations, completeness, the plane-wave
-// weights of the crystal's chain modes, sine fit, wave speed, KPM against the
-// diagonalisation, and the Da = 2 delta_bar packing (printed for the docs).
+// weights of the crystal's chain modes, the sine fit of fit/sine.hpp on
+// them, wave speed, KPM (modes/kpm.hpp) against the diagonalisation, and the
+// Da = 2 delta_bar packing (printed for the docs).
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 
-#include "grainwave/modes/bloch.hpp"
 #include "grainwave/contact/stiffness.hpp"
+#include "grainwave/fit/gaps.hpp"
+#include "grainwave/fit/sine.hpp"
+#include "grainwave/modes/bloch.hpp"
 #include "grainwave/modes/eigensolver.hpp"
-#include "grainwave/statics/relax.hpp"
+#include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
+#include "grainwave/statics/relax.hpp"
 #include "grainwave/statics/structure.hpp"
 
 using namespace grainwave;
@@ -64,17 +68,17 @@ TEST_CASE("DOS normalisations and participation ratio", "[unit][spectrum]") {
   const Eigen::VectorXd g = dos_histogram(f, b);
   CHECK(g.sum() * b.width() == Approx(4.0));  // 70 kHz is outside
   CHECK(g[2] * b.width() == Approx(2.0));
-  Eigen::VectorXd grid = Eigen::VectorXd::LinSpaced(20001, -20e3, 100e3);
-  const Eigen::VectorXd gs = dos_gaussian(f, grid, 500.0);
-  CHECK(gs.sum() * (grid[1] - grid[0]) == Approx(5.0).epsilon(1e-9));
-  const auto gaps = dos_gaps(f, b);
+  // on bins that hold every mode the DOS integrates to the number of modes
+  const FrequencyBins all = make_bins(100e3, 2000);
+  CHECK(dos_histogram(f, all).sum() * all.width() == Approx(5.0).epsilon(1e-9));
+  const auto gaps = fit::dos_gaps(f, b);
   REQUIRE(gaps.size() == 2);  // bins 0 and 3..8 are empty
-  CHECK(gaps[0].lo_khz == Approx(0.0));
-  CHECK(gaps[0].hi_khz == Approx(1.0));
-  CHECK(gaps[1].lo_khz == Approx(3.0));
-  CHECK(gaps[1].hi_khz == Approx(9.0));
-  CHECK(transmission_band_edge(gaps, b, 1.0) == Approx(3.0));
-  CHECK(transmission_band_edge(gaps, b, 7.0) == Approx(10.0));  // no gap that wide: f_max
+  CHECK(gaps[0].lo_hz == Approx(0.0));
+  CHECK(gaps[0].hi_hz == Approx(1e3));
+  CHECK(gaps[1].lo_hz == Approx(3e3));
+  CHECK(gaps[1].hi_hz == Approx(9e3));
+  CHECK(fit::transmission_band_edge(gaps, b, 1e3) == Approx(3e3));
+  CHECK(fit::transmission_band_edge(gaps, b, 7e3) == Approx(10e3));  // no gap that wide: f_max
   CHECK_THROWS_AS(make_bins(0.0, 3), std::invalid_argument);
   // participation ratio: uniform motion 1, one particle 1/N
   Packing p = make_fcc({4, 4, 3});
@@ -115,7 +119,9 @@ TEST_CASE("plane waves: orthonormal, complete, and the chain modes are single pl
     om[n] = 2 * std::numbers::pi * s.modes.frequency[j];
   }
   const ChainClosedForm P = p_wave_closed_form(FccSpec{}, s.law);
-  const SineFit fit = fit_sine_dispersion(k, om, 0.5e-3, 3e-3);
+  // from the middle of [0.5, 3] mm, not from the answer
+  const fit::SineDispersionFit fit = fit::fit_sine({k.data(), std::size_t(nz)}, {om.data(), std::size_t(nz)}, 1.75e-3);
+  CHECK(fit.converged);
   CHECK(rel(fit.omega0, P.omega0) < 1e-9);
   CHECK(rel(fit.h, s.p.layer_spacing) < 1e-9);
   CHECK(fit.residual < 1e-10);
@@ -171,14 +177,14 @@ TEST_CASE("Da = 2 delta_bar: low-frequency transmission band, gaps and V_P", "[p
   const SpectralFunction sf = spectral_function(wavenumbers(s.p), w, s.modes.frequency, bins);
   const Eigen::VectorXd km = mean_wavenumber(sf, 6.0);
   const SpeedFit v = wave_speed(sf, km, 2e3, 8e3);
-  const auto gaps = transmission_gaps(w, s.modes.frequency, bins, 0.1);
-  const double edge = transmission_band_edge(gaps, bins);
+  const auto gaps = fit::transmission_gaps(w, s.modes.frequency, bins, 0.1);
+  const double edge = fit::khz(fit::transmission_band_edge(gaps, bins));
   std::printf("Da = 2 delta_bar, 4x4x200, seed 1: transmission band edge %.2f kHz, V_P %.1f m/s (%d points)\n", edge,
               v.speed, v.points);
   std::printf("transmission gaps (max_n w_n < 0.1):");
-  for (const auto& g : gaps) std::printf(" [%.2f, %.2f]", g.lo_khz, g.hi_khz);
+  for (const auto& g : gaps) std::printf(" [%.2f, %.2f]", fit::khz(g.lo_hz), fit::khz(g.hi_hz));
   std::printf(" kHz\nDOS gaps:");
-  for (const auto& g : dos_gaps(s.modes.frequency, bins)) std::printf(" [%.2f, %.2f]", g.lo_khz, g.hi_khz);
+  for (const auto& g : fit::dos_gaps(s.modes.frequency, bins)) std::printf(" [%.2f, %.2f]", fit::khz(g.lo_hz), fit::khz(g.hi_hz));
   std::printf(" kHz\n");
   const ChainClosedForm P = p_wave_closed_form(FccSpec{}, s.law);
   CHECK(edge > 2.0);          // a transmission band at low frequency

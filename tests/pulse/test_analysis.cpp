@@ -1,4 +1,4 @@
-// Tests of the signal analyses (include/grainwave/signal.hpp) on synthetic
+// Tests of the signal analyses (include/grainwave/pulse/analysis.hpp) on synthetic
 // signals with known spectra and dispersion.
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -1,5 +1,7 @@
 #pragma once
-// Analyses of recorded layer signals (PHYSICS.md section 6), with FFTW3.
+// Analyses of recorded layer signals (docs/theory.md section 10), with FFTW3;
+// the fits and the mean wavenumber are fit/'s (fit/kf_map.hpp, fit/line.hpp,
+// fit/sine.hpp), shared with the modes route.
 //
 // Conventions.  A signal x(s, l) is sampled at t_s = s dt_rec, s = 0..S-1, in
 // layers l = 0..L-1.  Before any transform the static value is removed
@@ -13,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "grainwave/fit/kf_map.hpp"
+#include "grainwave/fit/sine.hpp"
 #include "grainwave/pulse/integrator.hpp"
 
 namespace grainwave {
@@ -107,25 +111,19 @@ struct DispersionMap {
 };
 DispersionMap dispersion_map(const LayerSignal& signal, const DispersionOptions& options = {});
 
-/// Cut-off c = cutoff_factor x (mean of all coefficients with f in
-/// [mean_f_min, mean_f_max]); per frequency, the |Y|-weighted mean k of the
-/// coefficients above c (and with k >= k_min); NaN where none passes (a gap).
-struct MeanWavenumberOptions {
-  double cutoff_factor = 6.0;   ///< the paper's 6
-  double mean_f_min = 0.0;      ///< [Hz]
-  double mean_f_max = 0.0;      ///< [Hz]; 0 -> up to the Nyquist frequency (all coefficients)
-  double k_min = 0.0;           ///< [rad/m]; coefficients below are ignored (the paper's k > 12 1/m variant)
-};
-struct MeanWavenumber {
-  double cutoff = 0.0;             ///< c, same unit as the map
-  std::vector<double> frequency;   ///< [n_freq] Hz
-  std::vector<double> k_mean;      ///< [n_freq] rad/m, NaN in a gap
-  std::vector<int> count;          ///< [n_freq] coefficients above the cut-off
-};
+/// The map as a (k, f) map of fit/kf_map.hpp (a view of dm's vectors).
+fit::KfMapView kf_map(const DispersionMap& map);
+/// fit::mean_wavenumber on the map: cut-off c = cutoff_factor x (mean of all
+/// coefficients with f in [mean_f_min, mean_f_max]); per frequency, the
+/// |Y|-weighted mean k of the coefficients above c (and with k >= k_min); NaN
+/// where none passes (a gap).
+using fit::MeanWavenumber;
+using fit::MeanWavenumberOptions;
 MeanWavenumber mean_wavenumber(const DispersionMap& map, const MeanWavenumberOptions& options = {});
 
 /// Wave speed from the mean-wavenumber points in [f_min, f_max]: least squares
-/// of k = w / V + k0 (k is the measured quantity, w = 2 pi f the grid), V [m/s].
+/// (fit::fit_line) of k = w / V + k0 (k is the measured quantity, w = 2 pi f
+/// the grid), V [m/s]; all zero but points when the line is undefined or flat.
 struct WaveSpeedFit {
   double speed = 0.0;      ///< V [m/s]
   double intercept = 0.0;  ///< k0 [rad/m]
@@ -143,22 +141,14 @@ struct DispersionPoints {
 };
 DispersionPoints dispersion_ridge(const DispersionMap& map, double cutoff_factor = 6.0);
 
-/// Least-squares fit of w = w0 |sin(h k / 2)| (Levenberg-Marquardt in w0, h).
-struct SineDispersionFit {
-  double omega0 = 0.0;    ///< w0 [rad/s] (f0 = w0 / 2 pi)
-  double h = 0.0;         ///< layer spacing [m]
-  double residual = 0.0;  ///< rms(w_i - fit_i) / w0
-  int points = 0;
-  bool converged = false;
-  double speed() const { return omega0 * h / 2.0; }  ///< long-wavelength speed V = w0 h / 2 [m/s]
-};
-/// k [rad/m], omega [rad/s]; h_guess [m] > 0; omega0_guess 0 -> max(omega).
-SineDispersionFit fit_sine(const std::vector<double>& k, const std::vector<double>& omega, double h_guess, double omega0_guess = 0.0);
+/// The sine-dispersion fit w = w0 |sin(h k / 2)| of a ridge (fit/sine.hpp).
+using fit::fit_sine;
+using fit::SineDispersionFit;
 
 /// Transmission with distance from the source: ratio(f, l) = |X(l, f)| / |X(ref, f)|
 /// [n_freq][n_layers] (0 where the reference is 0), and per frequency the
-/// decay rate alpha [1/layer] of a least-squares fit ln|X(l, f)| = a - alpha l over
-/// layers fit_first..fit_last.
+/// decay rate alpha [1/layer] of a least-squares fit (fit::fit_line)
+/// ln|X(l, f)| = a - alpha l over the layers fit_first..fit_last with |X| > 0.
 struct Transmission {
   std::size_t n_freq = 0;
   int n_layers = 0;

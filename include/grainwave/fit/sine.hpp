@@ -1,0 +1,27 @@
+#pragma once
+// One fit of the sine dispersion of a chain of layers, w = w0 |sin(h k / 2)|
+// (docs/theory.md sections 9 and 10), to points (k, w) of a dispersion
+// ridge: the pulse route's (pulse/analysis.cpp dispersion_ridge) or any
+// other (k, w) set, e.g. the maxima of the modes route's S(k, f).
+#include <span>
+
+namespace grainwave::fit {
+
+/// Least-squares fit of w = w0 |sin(h k / 2)|: Levenberg-Marquardt in (w0, h)
+/// from (omega0_guess, h_guess), at most 200 steps; converged when a step
+/// changes both by less than 1e-12 relative, or when no step lowers the cost
+/// any more (the minimum within round-off).
+struct SineDispersionFit {
+  double omega0 = 0.0;    ///< w0 [rad/s] (f0 = w0 / 2 pi)
+  double h = 0.0;         ///< layer spacing [m]
+  double residual = 0.0;  ///< rms(w_i - fit_i) / w0
+  int points = 0;
+  bool converged = false;
+  double speed() const { return omega0 * h / 2.0; }  ///< long-wavelength speed V = w0 h / 2 [m/s]
+};
+/// k [rad/m], omega [rad/s] of the same length; h_guess [m] > 0; omega0_guess
+/// 0 -> max(omega).  Fewer than 2 points: nothing fitted (points set only).
+SineDispersionFit fit_sine(std::span<const double> k, std::span<const double> omega, double h_guess,
+                           double omega0_guess = 0.0);
+
+}  // namespace grainwave::fit
