@@ -12,6 +12,7 @@
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/io/vtk.hpp"
 #include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/modes/kpm.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/version.hpp"
