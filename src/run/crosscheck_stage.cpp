@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "gap_rules.hpp"
+#include "grainwave/fit/gaps.hpp"
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/crosscheck/modal.hpp"
 #include "grainwave/io/h5.hpp"
@@ -80,11 +80,10 @@ CrosscheckSummary run_crosscheck_stage(const Case& c, const PreparedPacking& pre
   j.table.push_back(row("wave speed, slope of the mean wavenumber over " +
                             std::to_string(int(c.analysis.speed_f_min / 1e3)) + "-" +
                             std::to_string(int(c.analysis.speed_f_max / 1e3)) + " kHz",
-                        gap_rules::measured_speed(an.wave_speed_m_s, an.wave_speed_points),
-                        gap_rules::measured_speed(mp.wave_speed_m_s, mp.wave_speed_points), "m/s"));
-  const Interval* edge = gap_rules::pulse_band_gap(an.gaps);
+                        fit::measured_speed(an.wave_speed_m_s, an.wave_speed_points),
+                        fit::measured_speed(mp.wave_speed_m_s, mp.wave_speed_points), "m/s"));
   j.table.push_back(row("upper edge of the low-frequency transmission band",
-                        edge ? edge->lo_khz : c.analysis.cutoff_f_max / 1e3, mp.band_edge_khz, "kHz"));
+                        fit::khz(fit::pulse_band_edge(an.gaps, c.analysis.cutoff_f_max)), mp.band_edge_khz, "kHz"));
   j.pulse_gaps = an.gaps;
   j.modes_transmission_gaps = mp.transmission_gaps;
   if (modal) j.modal = modal_comparison(c, prep, pulse, dir, progress);

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <ostream>
 
-#include "gap_rules.hpp"
+#include "grainwave/fit/gaps.hpp"
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/io/vtk.hpp"
@@ -26,21 +26,22 @@ BinsSummary to_summary(const FrequencyBins& bins) { return {bins.f_max, bins.nbi
 void analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const SpectralFunction& ss,
                                 const FrequencyBins& bins, ModesFileWriter& out, ModesSummary& summary) {
   const ModesConfig& mc = c.modes;
+  const std::vector<double> centres = bins.centres();
   for (const Polarisation pol : {Polarisation::P, Polarisation::S}) {
     const SpectralFunction& s = pol == Polarisation::P ? sp : ss;
     const Eigen::VectorXd mk = mean_wavenumber(s, c.analysis.cutoff_factor, c.analysis.cutoff_f_max);
-    const auto fit = wave_speed(s, mk, c.analysis.speed_f_min, c.analysis.speed_f_max);
+    const auto speed = wave_speed(s, mk, c.analysis.speed_f_min, c.analysis.speed_f_max);
     out.mean_wavenumber(pol, mk);
     Eigen::VectorXd dominance;
-    const auto tgaps = gap_rules::dominance_gaps(s, bins, mc.gap_threshold, 1e3, &dominance);
+    const auto tgaps = fit::dominance_gaps(kf_map(s, centres), bins, mc.gap_threshold, 1e3, &dominance);
     out.dominance(pol, dominance, mc.gap_threshold);
     PolarisationSummary& j = pol == Polarisation::P ? summary.P : summary.S;
-    j.wave_speed_m_s = fit.speed;
-    j.wave_speed_points = fit.points;
-    j.band_edge_khz = tgaps.empty() ? bins.f_max / 1e3 : tgaps.front().lo_khz;
+    j.wave_speed_m_s = speed.speed;
+    j.wave_speed_points = speed.points;
+    j.band_edge_khz = fit::khz(fit::dominance_band_edge(tgaps, bins));
     j.transmission_gaps = tgaps;
     j.dominance_threshold = mc.gap_threshold;
-    j.cutoff_gaps = gap_rules::cutoff_gaps(mk, bins);
+    j.cutoff_gaps = fit::cutoff_gaps(std::span<const double>(mk.data(), std::size_t(mk.size())), bins);
   }
 }
 
@@ -84,7 +85,7 @@ Densities full_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesFile
   d.ss = spectral_function(sys.k, wS, md.frequency, sys.bins);
   d.dos = dos_histogram(md.frequency, sys.bins);
   out.full(md.frequency, participation_ratio(sys.dofs, sys.m, md.vectors), md.residual);
-  const auto tg = transmission_gaps(wP, md.frequency, sys.bins, mc.gap_threshold);
+  const auto tg = fit::transmission_gaps(wP, md.frequency, sys.bins, mc.gap_threshold);
   s.full = FullSpectrumSummary{md.solver,
                                long(md.frequency.size()),
                                md.seconds,
@@ -92,8 +93,8 @@ Densities full_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesFile
                                md.frequency.minCoeff(),
                                md.frequency.maxCoeff(),
                                tg,
-                               transmission_band_edge(tg, sys.bins),
-                               dos_gaps(md.frequency, sys.bins)};
+                               fit::khz(fit::transmission_band_edge(tg, sys.bins)),
+                               fit::dos_gaps(md.frequency, sys.bins)};
   return d;
 }
 
@@ -181,9 +182,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
 
   ModesFileWriter out((dir / "modes.h5").string(), version, c.text);
   out.dofs(sys.dofs);
-  std::vector<double> centres(bins.nbins);
-  for (int b = 0; b < bins.nbins; ++b) centres[b] = bins.centre(b);
-  out.grid(std::vector<double>(sys.k.data(), sys.k.data() + sys.k.size()), centres);
+  out.grid(std::vector<double>(sys.k.data(), sys.k.data() + sys.k.size()), bins.centres());
 
   const Densities d = mc.spectrum == "full" ? full_spectrum(mc, sys, out, s, progress) : kpm_spectrum(mc, sys, s, progress);
   out.spectra(d.dos, d.sp.S, d.ss.S);

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "gap_rules.hpp"
+#include "grainwave/fit/gaps.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/pulse/run_pulse.hpp"
 #include "grainwave/run/stages.hpp"
@@ -46,8 +46,8 @@ PulseAnalysis analyse(const AnalysisConfig& a, const PulseResult& r) {
   if (f.ridge.k.size() >= 3) out.sine = fit_sine(f.ridge.k, f.ridge.omega, r.layer_spacing);
   f.transmission = transmission(f.frequency_map, 1);
   out.highest_frequency_hz = highest_frequency(f.spectrum.frequency, f.spectrum.amplitude);
-  out.gaps = gap_rules::pulse_gaps(f.mean_wavenumber.frequency, f.mean_wavenumber.k_mean,
-                                   a.cutoff_f_max > 0 ? a.cutoff_f_max : 1e300);
+  out.gaps = fit::cutoff_gaps(f.mean_wavenumber.frequency, f.mean_wavenumber.k_mean,
+                              a.cutoff_f_max > 0 ? a.cutoff_f_max : 1e300);
   return out;
 }
 

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "gap_rules.hpp"
+#include "grainwave/fit/gaps.hpp"
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/version.hpp"
 
@@ -72,12 +72,8 @@ std::vector<Row> report_rows(const Case& c, const Measured& s) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const PulseAnalysisSummary* an = s.pulse ? &s.pulse->analysis : nullptr;
   const PolarisationSummary* mp = s.modes ? &s.modes->of(c.pulse.source.polarisation) : nullptr;
-  const double pulse_speed = an ? gap_rules::measured_speed(an->wave_speed_m_s, an->wave_speed_points) : nan;
-  double pulse_edge = nan;
-  if (an) {
-    const Interval* g = gap_rules::pulse_band_gap(an->gaps);
-    pulse_edge = g ? 1e3 * g->lo_khz : c.analysis.cutoff_f_max;
-  }
+  const double pulse_speed = an ? fit::measured_speed(an->wave_speed_m_s, an->wave_speed_points) : nan;
+  const double pulse_edge = an ? fit::pulse_band_edge(an->gaps, c.analysis.cutoff_f_max) : nan;
   std::vector<Row> rows = {
       {"coordination number C", "", c.paper.coordination, s.coordination, nan, 1.0},
       {"highest transmitted frequency (layer spectrum, 1 % of peak)", "kHz", c.paper.highest_frequency_hz,
@@ -175,11 +171,11 @@ std::string settings(const Case& c) {
 /// below the cut-off's frequency range) and the modes' (plane-wave dominance
 /// below the threshold), in kHz.
 std::string gaps_text(const Case& c, const Measured& s) {
-  auto list = [](const std::vector<Interval>& gaps) {
+  auto list = [](const std::vector<fit::Interval>& gaps) {
     std::string t;
-    for (const Interval& g : gaps) {
+    for (const fit::Interval& g : gaps) {
       if (!t.empty()) t += ", ";
-      t += fmt(g.lo_khz, "%.1f") + "-" + fmt(g.hi_khz, "%.1f");
+      t += fmt(fit::khz(g.lo_hz), "%.1f") + "-" + fmt(fit::khz(g.hi_hz), "%.1f");
     }
     return t.empty() ? std::string("none") : t;
   };

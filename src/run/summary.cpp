@@ -4,11 +4,11 @@ using json = nlohmann::json;
 
 namespace grainwave {
 
-json to_json(const Interval& g) { return {{"lo_khz", g.lo_khz}, {"hi_khz", g.hi_khz}}; }
+json to_json(const fit::Interval& g) { return {{"lo_khz", fit::khz(g.lo_hz)}, {"hi_khz", fit::khz(g.hi_hz)}}; }
 
-json to_json(const std::vector<Interval>& gaps) {
+json to_json(const std::vector<fit::Interval>& gaps) {
   json j = json::array();
-  for (const Interval& g : gaps) j.push_back(to_json(g));
+  for (const fit::Interval& g : gaps) j.push_back(to_json(g));
   return j;
 }
 

@@ -42,7 +42,7 @@ PulseResult small_record(double scale, std::int64_t clapping) {
 TEST_CASE("summaries: the JSON of a run holds the keys the report and docs/output-files.md name", "[unit]") {
   PulseSummary p;
   p.analysis.wave_speed_points = 4;
-  p.analysis.gaps = {{1.5, 2.5}};
+  p.analysis.gaps = {{1500.0, 2500.0}};  // Hz, written in kHz
   json j = to_json(p);
   CHECK_FALSE(j.contains("clapping_contacts"));  // no run: an ensemble's coherent average
   CHECK_FALSE(j.contains("coherent_average_of"));
@@ -59,7 +59,7 @@ TEST_CASE("summaries: the JSON of a run holds the keys the report and docs/outpu
 
   ModesSummary m;
   m.S.band_edge_khz = 9.5;
-  m.S.transmission_gaps = {{9.5, 12.0}};
+  m.S.transmission_gaps = {{9500.0, 12000.0}};
   j = to_json(m);
   CHECK(j["S"]["band_edge_khz"] == 9.5);
   CHECK(j["S"]["transmission_gaps"].size() == 1);

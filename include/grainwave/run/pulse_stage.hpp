@@ -16,7 +16,7 @@ struct PulseAnalysis {
   double highest_frequency_hz = 0.0;
   WaveSpeedFit speed;       ///< slope of the mean wavenumbers over [speed_f_min, speed_f_max]
   SineDispersionFit sine;   ///< fit of the ridge (not run below 3 ridge points)
-  std::vector<Interval> gaps;  ///< runs of the mean wavenumber's NaN below cutoff_f_max [kHz]
+  std::vector<fit::Interval> gaps;  ///< runs of the mean wavenumber's NaN below cutoff_f_max
 };
 
 /// The analyses with the case's [analysis] settings; writes nothing.

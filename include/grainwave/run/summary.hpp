@@ -2,8 +2,9 @@
 // The typed summaries of a run: what each stage measured, as the report,
 // the cross-check and the command line read it.  Each struct has one
 // to_json, which writes its part of DIR/summary.json (docs/output-files.md);
-// nothing reads summary.json back by key path.  Frequencies of gaps and
-// band edges are in kHz, as in the file.
+// nothing reads summary.json back by key path.  Gaps are fit::Interval in
+// Hz (fit/gaps.hpp), written in kHz (fit::khz); the scalar band edges are
+// kept in kHz, as the file has them.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -13,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "grainwave/core/polarisation.hpp"
-#include "grainwave/modes/spectrum.hpp"
+#include "grainwave/fit/gaps.hpp"
 
 namespace grainwave {
 
@@ -70,7 +71,7 @@ struct PulseAnalysisSummary {
   int wave_speed_points = 0;
   double wave_speed_r2 = 0.0;
   SineFitSummary sine_fit;
-  std::vector<Interval> gaps;  ///< runs without a coefficient above the cut-off [kHz]
+  std::vector<fit::Interval> gaps;  ///< runs without a coefficient above the cut-off
 };
 
 struct PulseSummary {
@@ -98,9 +99,9 @@ struct FullSpectrumSummary {
   std::string solver;
   long modes = 0;
   double seconds = 0.0, max_residual = 0.0, lowest_hz = 0.0, highest_hz = 0.0;
-  std::vector<Interval> p_transmission_gaps;
+  std::vector<fit::Interval> p_transmission_gaps;
   double p_band_edge_khz = 0.0;
-  std::vector<Interval> dos_gaps;
+  std::vector<fit::Interval> dos_gaps;
 };
 
 struct KpmSummary {
@@ -121,9 +122,9 @@ struct PolarisationSummary {
   double wave_speed_m_s = 0.0;
   int wave_speed_points = 0;
   double band_edge_khz = 0.0;
-  std::vector<Interval> transmission_gaps;  ///< plane-wave dominance below the threshold
+  std::vector<fit::Interval> transmission_gaps;  ///< plane-wave dominance below the threshold
   double dominance_threshold = 0.0;
-  std::vector<Interval> cutoff_gaps;  ///< mean wavenumber undefined
+  std::vector<fit::Interval> cutoff_gaps;  ///< mean wavenumber undefined
 };
 
 struct ModesSummary {
@@ -155,7 +156,7 @@ struct ModalSummary {
 
 struct CrosscheckSummary {
   std::vector<CrosscheckRow> table;
-  std::vector<Interval> pulse_gaps, modes_transmission_gaps;
+  std::vector<fit::Interval> pulse_gaps, modes_transmission_gaps;
   std::optional<ModalSummary> modal;
 };
 
@@ -182,8 +183,9 @@ struct EnsembleSummary {
   double wall_time_s = 0.0;
 };
 
-nlohmann::json to_json(const Interval& g);
-nlohmann::json to_json(const std::vector<Interval>& gaps);
+/// {"lo_khz", "hi_khz"}.
+nlohmann::json to_json(const fit::Interval& g);
+nlohmann::json to_json(const std::vector<fit::Interval>& gaps);
 nlohmann::json to_json(const RunHeader& h);
 nlohmann::json to_json(const PackingSummary& s);
 nlohmann::json to_json(const PulseAnalysisSummary& s);
