@@ -1,7 +1,8 @@
 #pragma once
 // Minimal HDF5 reading/writing for grainwave's result files.  Every dataset
 // carries a "unit" attribute.  Files are written atomically: H5File::create
-// writes to PATH.tmp-XXXX and commit() renames it to PATH; a file never
+// writes to a temporary beside PATH (io/atomic_file.hpp temporary_path_for)
+// and commit() moves it into place (commit_temporary); a file never
 // committed is removed by the destructor, so nothing half-written remains.
 #include <cstdint>
 #include <span>
