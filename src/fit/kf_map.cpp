@@ -1,7 +1,9 @@
 #include "grainwave/fit/kf_map.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 namespace grainwave {
@@ -59,6 +61,38 @@ MeanWavenumber mean_wavenumber(const KfMapView& map, const MeanWavenumberOptions
     if (r.count[m] > 0 && wa > 0.0) r.k_mean[m] = wk / wa;
   }
   return r;
+}
+
+DispersionPoints ridge(const KfMapView& map, double cutoff_factor) {
+  const std::size_t nf = map.f.size(), nk = map.k.size(), size = nf * nk;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < size; ++i) sum += map.amplitude[i];
+  const double c = cutoff_factor * sum / double(std::max<std::size_t>(1, size));
+  const double df = nf > 1 ? map.f[1] - map.f[0] : 0.0, f0 = nf > 0 ? map.f[0] : 0.0;
+  constexpr double pi = std::numbers::pi;
+  DispersionPoints pts;
+  for (std::size_t q = 0; q < nk; ++q) {
+    std::size_t best = 0;
+    double amax = -1.0;
+    for (std::size_t m = 0; m < nf; ++m)
+      if (map.at(m, q) > amax) {
+        amax = map.at(m, q);
+        best = m;
+      }
+    if (!(amax > c) || map.k[q] <= 0.0) continue;
+    double frac = 0.0;
+    if (best > 0 && best + 1 < nf) {
+      const double a = map.at(best - 1, q), b = map.at(best, q), e = map.at(best + 1, q);
+      if (a > 0.0 && e > 0.0) {
+        const double la = std::log(a), lb = std::log(b), le = std::log(e);
+        const double den = la - 2.0 * lb + le;
+        if (den < 0.0) frac = 0.5 * (la - le) / den;
+      }
+    }
+    pts.k.push_back(map.k[q]);
+    pts.omega.push_back(2.0 * pi * (double(best) + frac) * df + 2.0 * pi * f0);
+  }
+  return pts;
 }
 
 }  // namespace grainwave::fit

@@ -258,32 +258,7 @@ WaveSpeedFit wave_speed(const MeanWavenumber& mk, double f_min, double f_max) {
 }
 
 DispersionPoints dispersion_ridge(const DispersionMap& dm, double cutoff_factor) {
-  double sum = 0.0;
-  for (double a : dm.amplitude) sum += a;
-  const double c = cutoff_factor * sum / double(std::max<std::size_t>(1, dm.amplitude.size()));
-  DispersionPoints pts;
-  for (std::size_t q = 0; q < dm.n_k; ++q) {
-    std::size_t best = 0;
-    double amax = -1.0;
-    for (std::size_t m = 0; m < dm.n_freq; ++m)
-      if (dm.at(m, q) > amax) {
-        amax = dm.at(m, q);
-        best = m;
-      }
-    if (!(amax > c) || dm.wavenumber[q] <= 0.0) continue;
-    double frac = 0.0;
-    if (best > 0 && best + 1 < dm.n_freq) {
-      const double a = dm.at(best - 1, q), b = dm.at(best, q), e = dm.at(best + 1, q);
-      if (a > 0.0 && e > 0.0) {
-        const double la = std::log(a), lb = std::log(b), le = std::log(e);
-        const double den = la - 2.0 * lb + le;
-        if (den < 0.0) frac = 0.5 * (la - le) / den;
-      }
-    }
-    pts.k.push_back(dm.wavenumber[q]);
-    pts.omega.push_back(2.0 * std::numbers::pi * (double(best) + frac) * dm.df);
-  }
-  return pts;
+  return fit::ridge(kf_map(dm), cutoff_factor);
 }
 
 Transmission transmission(const FrequencyMap& fm, int ref, int fit_first, int fit_last) {

@@ -67,3 +67,22 @@ TEST_CASE("mean wavenumber: cut-off, weighted mean, gaps, k_min, range of the me
   o.cutoff_factor = 0.0;
   CHECK_THROWS_AS(fit::mean_wavenumber(map, o), std::invalid_argument);
 }
+
+TEST_CASE("ridge: the log-parabola vertex is exact for a Gaussian line shape", "[unit][fit]") {
+  // per k_q a Gaussian in f centred between grid points at f_q = (10 + 3 q + 0.3) df;
+  // ln of a Gaussian is a parabola, so the refined frequency is exact
+  const double df = 100.0, f0 = 50.0;
+  const std::vector<double> k = {0.0, 5.0, 10.0, 15.0};
+  std::vector<double> f, a;
+  for (int m = 0; m < 40; ++m) f.push_back(f0 + m * df);
+  for (int m = 0; m < 40; ++m)
+    for (std::size_t q = 0; q < k.size(); ++q) {
+      const double x = (m - (10.0 + 3.0 * double(q) + 0.3)) / 2.0;
+      a.push_back(q == 3 ? 1e-3 : std::exp(-0.5 * x * x));  // k_3: flat, below the cut-off
+    }
+  const fit::DispersionPoints p = fit::ridge({k, f, a.data()}, 2.0);
+  REQUIRE(p.k.size() == 2);  // k = 0 is no wave; k_3 stays below 2 x the mean
+  CHECK(p.k[0] == 5.0);
+  CHECK(p.omega[0] / (2 * 3.141592653589793) == Approx(f0 + 13.3 * df).epsilon(1e-12));
+  CHECK(p.omega[1] / (2 * 3.141592653589793) == Approx(f0 + 16.3 * df).epsilon(1e-12));
+}

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "grainwave/fit/gaps.hpp"
 #include "grainwave/pulse/analysis.hpp"
 
 using namespace grainwave;
@@ -133,6 +134,14 @@ TEST_CASE("mean wavenumber, gaps and wave speed of a known dispersion", "[unit][
   CHECK(std::isnan(mk.k_mean[mg]));
   CHECK(mk.count[mg] == 0);
   CHECK_FALSE(std::isnan(mk.k_mean[std::size_t(std::lround(10e3 / df))]));
+  // the summary's gaps (fit/gaps.hpp): one of them covers 13.5 kHz, none 10 kHz
+  const std::vector<fit::Interval> gaps = fit::cutoff_gaps(mk.frequency, mk.k_mean, 20e3);
+  int covers = 0;
+  for (const fit::Interval& g : gaps) {
+    CHECK_FALSE((g.lo_hz <= 10e3 && 10e3 <= g.hi_hz));
+    if (g.lo_hz <= 13.5e3 && 13.5e3 <= g.hi_hz) ++covers;
+  }
+  CHECK(covers == 1);
   // the cut-off depends on the frequency range of the mean (stated choice)
   MeanWavenumberOptions band;
   band.mean_f_max = 25e3;

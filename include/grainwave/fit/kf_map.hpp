@@ -5,7 +5,8 @@
 // |Y(k, f)| on the frequencies of the time transform (pulse/analysis.hpp
 // DispersionMap).  Both store the nk values of one frequency together; a
 // KfMapView looks at either without copying.  The cut-off weighted mean
-// wavenumber is computed here for both.
+// wavenumber and the ridge (the points for fit/sine.hpp) are computed here
+// for both.
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -58,5 +59,16 @@ struct MeanWavenumber {
 /// Throws std::invalid_argument unless cutoff_factor > 0 and some
 /// coefficient lies in the frequency range of the mean.
 MeanWavenumber mean_wavenumber(const KfMapView& map, const MeanWavenumberOptions& options = {});
+
+/// Ridge of a map on equally spaced frequencies (df = f[1] - f[0]): for every
+/// k > 0 whose largest coefficient exceeds cutoff_factor x (mean of the whole
+/// map), the frequency of that maximum, m, refined by the vertex delta of a
+/// parabola through the logarithms of the coefficients at m - 1, m, m + 1
+/// (when all are > 0 and it is concave): w = 2 pi (m + delta) df + 2 pi f[0].
+/// k [rad/m], omega [rad/s], same length.
+struct DispersionPoints {
+  std::vector<double> k, omega;
+};
+DispersionPoints ridge(const KfMapView& map, double cutoff_factor = 6.0);
 
 }  // namespace grainwave::fit

@@ -1,7 +1,7 @@
 #pragma once
 // Analyses of recorded layer signals (docs/theory.md section 10), with FFTW3;
-// the fits and the mean wavenumber are fit/'s (fit/kf_map.hpp, fit/line.hpp,
-// fit/sine.hpp), shared with the modes route.
+// the fits, the mean wavenumber and the ridge are fit/'s (fit/kf_map.hpp,
+// fit/line.hpp, fit/sine.hpp), shared with the modes route.
 //
 // Conventions.  A signal x(s, l) is sampled at t_s = s dt_rec, s = 0..S-1, in
 // layers l = 0..L-1.  Before any transform the static value is removed
@@ -132,13 +132,11 @@ struct WaveSpeedFit {
 };
 WaveSpeedFit wave_speed(const MeanWavenumber& mk, double f_min = 2e3, double f_max = 8e3);
 
-/// Ridge of a dispersion map: for every k column whose largest coefficient
-/// exceeds cutoff_factor x (mean of the whole map), the frequency of that
-/// maximum refined by a Gaussian (log-parabola) through the three bins around
-/// it.  k [rad/m], omega [rad/s], same length.
-struct DispersionPoints {
-  std::vector<double> k, omega;
-};
+/// Ridge of a dispersion map (fit::ridge on kf_map(map)): for every k column
+/// whose largest coefficient exceeds cutoff_factor x (mean of the whole map),
+/// the frequency of that maximum refined by a Gaussian (log-parabola) through
+/// the three bins around it.  k [rad/m], omega [rad/s], same length.
+using fit::DispersionPoints;
 DispersionPoints dispersion_ridge(const DispersionMap& map, double cutoff_factor = 6.0);
 
 /// The sine-dispersion fit w = w0 |sin(h k / 2)| of a ridge (fit/sine.hpp).
