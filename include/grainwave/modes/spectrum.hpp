@@ -74,7 +74,8 @@ Eigen::VectorXd mean_wavenumber(const SpectralFunction& s, double cutoff_factor 
 
 /// Straight-line fit w = V k + b (fit::fit_line) through the (mean k, 2 pi f)
 /// points with bin centres f in [f_lo, f_hi] [Hz] (NaN points skipped);
-/// all zero but points when the line is undefined (fewer than 2 points).
+/// all zero but points when the line is undefined (fewer than 2 points, or
+/// all mean k equal).
 struct SpeedFit {
   double speed = 0.0;      ///< V [m/s]
   double intercept = 0.0;  ///< b [rad/s]
