@@ -1,9 +1,9 @@
 #pragma once
 // One least-squares straight line y = slope x + intercept (docs/theory.md
 // sections 8 and 10).  It is the fit behind the modes route's wave speed
-// (w on the mean k, modes/spectrum.cpp wave_speed), the pulse route's (the
-// mean k on w, pulse/analysis.cpp wave_speed) and the decay of the pulse with
-// depth (ln |X| on the layer, pulse/analysis.cpp transmission).
+// (w on the mean k, src/modes/spectrum.cpp wave_speed), the pulse route's (the
+// mean k on w, src/pulse/analysis.cpp wave_speed) and the decay of the pulse with
+// depth (ln |X| on the layer, src/pulse/analysis.cpp transmission).
 #include <limits>
 #include <span>
 

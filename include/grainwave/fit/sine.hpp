@@ -1,8 +1,8 @@
 #pragma once
 // One fit of the sine dispersion of a chain of layers, w = w0 |sin(h k / 2)|
 // (docs/theory.md sections 9 and 10), to points (k, w) of a dispersion
-// ridge: the pulse route's (pulse/analysis.cpp dispersion_ridge) or any
-// other (k, w) set, e.g. the maxima of the modes route's S(k, f).
+// ridge: fit::ridge of fit/kf_map.hpp on the pulse route's map or any
+// other (k, f) map (the modes route's S(k, f)), or any (k, w) set.
 #include <span>
 
 namespace grainwave::fit {

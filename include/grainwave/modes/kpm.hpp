@@ -15,8 +15,9 @@ namespace grainwave {
 
 /// Kernel polynomial method on the scaled A~ = (A - b)/a, A = M^-1/2 K M^-1/2,
 /// spectrum mapped into [-1, 1] with a = b = (1 + 1e-3) lambda_G / 2
-/// (lambda_G = gershgorin_bound(K, m) of contact/stiffness.hpp).  Moments mu_m, m = 0..moments-1, with the
-/// Jackson kernel; bin contents are integrated exactly over each bin.
+/// (lambda_G = gershgorin_bound(K, m) of contact/stiffness.hpp).  Moments
+/// mu_m, m = 0..moments-1, with the Jackson kernel; bin contents are
+/// integrated exactly over each bin.
 struct KpmOptions {
   int moments = 1024;        ///< >= 2; resolution in w^2 ~ pi a / moments
   int random_vectors = 16;   ///< Rademacher vectors for the DOS trace (>= 1)
@@ -25,8 +26,9 @@ struct KpmOptions {
   bool spectral = true;      ///< compute S(k, f) (nz deterministic plane-wave vectors)
   Polarisation polarisation = Polarisation::P;
   /// Called with the fraction of the moment recursion done, in (0, 1],
-  /// at most ~50 times (every ~2 % of the matrix products), the last time
-  /// with 1.0; on the calling thread.  Empty: not called.
+  /// nondecreasing, at most ~50 times (steps of >= 2 %, util/progress.hpp
+  /// ProgressThrottle), the last time with 1.0; on the calling thread.
+  /// Empty: not called.
   std::function<void(double fraction_done)> progress;
 };
 struct KpmResult {
