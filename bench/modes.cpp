@@ -23,6 +23,7 @@
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/statics/relax.hpp"
+#include "grainwave/fit/gaps.hpp"
 #include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
 
@@ -125,9 +126,9 @@ void full() {
               d.seconds / b.seconds, (b.omega2 - d.omega2).cwiseAbs().maxCoeff() / d.omega2.maxCoeff());
 }
 
-void print_gaps(const char* what, const std::vector<Interval>& g) {
+void print_gaps(const char* what, const std::vector<fit::Interval>& g) {
   std::printf("%s:", what);
-  for (const Interval& i : g) std::printf(" [%.2f, %.2f]", i.lo_khz, i.hi_khz);
+  for (const fit::Interval& i : g) std::printf(" [%.2f, %.2f]", fit::khz(i.lo_hz), fit::khz(i.hi_hz));
   std::printf(" kHz\n");
 }
 
@@ -189,11 +190,11 @@ void kpm() {
   const SpeedFit vk = wave_speed(ks, kmk, 2e3, 8e3);
   std::printf("V_P (slope of mean k, 2-8 kHz): modes %.1f m/s (%d points), KPM %.1f m/s\n", v.speed, v.points, vk.speed);
   for (double th : {0.05, 0.1, 0.2, 0.3}) {
-    const auto g = transmission_gaps(w, md.frequency, bins, th);
-    std::printf("threshold %.2f: band edge %.2f kHz; ", th, transmission_band_edge(g, bins));
+    const auto g = fit::transmission_gaps(w, md.frequency, bins, th);
+    std::printf("threshold %.2f: band edge %.2f kHz; ", th, fit::khz(fit::transmission_band_edge(g, bins)));
     print_gaps("transmission gaps", g);
   }
-  print_gaps("DOS gaps (0.25 kHz bins)", dos_gaps(md.frequency, bins));
+  print_gaps("DOS gaps (0.25 kHz bins)", fit::dos_gaps(md.frequency, bins));
   std::printf("mean-k gaps (no S above 6 x mean):");
   for (int b = 0; b < bins.nbins; ++b)
     if (std::isnan(km[b])) std::printf(" %.2f", bins.centre(b) * 1e-3);

@@ -130,27 +130,4 @@ SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& km, double
   return fit;
 }
 
-namespace {
-std::vector<Interval> in_khz(const std::vector<fit::Interval>& gaps) {
-  std::vector<Interval> out;
-  for (const fit::Interval& g : gaps) out.push_back({g.lo_hz * 1e-3, g.hi_hz * 1e-3});
-  return out;
-}
-}  // namespace
-
-std::vector<Interval> transmission_gaps(const Eigen::MatrixXd& w, const Eigen::VectorXd& f, const FrequencyBins& bins,
-                                        double threshold) {
-  return in_khz(fit::transmission_gaps(w, f, bins, threshold));
-}
-
-double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins, double min_width_khz) {
-  for (const Interval& g : gaps)
-    if (g.lo_khz > 0.0 && g.hi_khz - g.lo_khz >= min_width_khz) return g.lo_khz;
-  return bins.f_max * 1e-3;
-}
-
-std::vector<Interval> dos_gaps(const Eigen::VectorXd& f, const FrequencyBins& bins) {
-  return in_khz(fit::dos_gaps(f, bins));
-}
-
 }  // namespace grainwave

@@ -84,16 +84,4 @@ struct SpeedFit {
 };
 SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& mean_k, double f_lo_hz, double f_hi_hz);
 
-/// Gaps in kHz, as they were before the gap rules moved to fit/gaps.hpp (Hz):
-/// for src/run/modes_stage.cpp and bench/modes.cpp until they call fit/
-/// directly; the values are those of fit/ times 1e-3, as before.
-struct Interval {
-  double lo_khz = 0.0, hi_khz = 0.0;
-};
-std::vector<Interval> transmission_gaps(const Eigen::MatrixXd& weights, const Eigen::VectorXd& frequency_hz,
-                                        const FrequencyBins& bins, double threshold = 0.1);
-double transmission_band_edge(const std::vector<Interval>& gaps, const FrequencyBins& bins,
-                              double min_width_khz = 1.0);
-std::vector<Interval> dos_gaps(const Eigen::VectorXd& frequency_hz, const FrequencyBins& bins);
-
 }  // namespace grainwave
