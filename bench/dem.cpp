@@ -13,7 +13,8 @@
 // (Sampling::split: the step containing a sample time is split there, ~1.4
 // force evaluations per regular step at dt = tc/50).  The table gives both
 // counts.  The frictionless force loops run with the widest instruction set
-// the CPU has (AVX-512, AVX2 or generic; see dem.hpp); the rows marked "AVX2
+// the CPU has (AVX-512, AVX2 or generic; see pulse/integrator.hpp and
+// util/simd.hpp: GRAINWAVE_SIMD limits it); the rows marked "AVX2
 // loops" and "generic loops" force a narrower one (same signals to the bit).
 //
 // Usage: bench_dem [repeats (default 3)] [--quick]
@@ -25,7 +26,8 @@
 #include <string>
 #include <vector>
 
-#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/run_pulse.hpp"
+#include "grainwave/util/simd.hpp"
 #include "grainwave/util/threads.hpp"
 
 using namespace grainwave;
@@ -46,8 +48,8 @@ double cpu_time() {
 }
 
 Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
-            double dt = 0.0, Sampling sampling = Sampling::interpolate, DemSimd simd = DemSimd::avx512) {
-  const DemSimd before = set_dem_simd(simd);
+            double dt = 0.0, Sampling sampling = Sampling::interpolate, Isa simd = Isa::avx512) {
+  const Isa before = set_isa_limit(simd);
   FccSpec spec;
   spec.nx = spec.ny = nxy;
   const Packing p = make_fcc(spec);
@@ -65,7 +67,7 @@ Row measure(const std::string& name, int nxy, double duration, const ContactLaw&
     if (!r.completed) std::fprintf(stderr, "%s: %s\n", name.c_str(), r.message.c_str());
     t.push_back(r.seconds);
   }
-  set_dem_simd(before);
+  set_isa_limit(before);
   const double sec = *std::min_element(t.begin(), t.end());
   const double cpu = *std::min_element(c.begin(), c.end());
   const double work = double(r.particles) * double(r.steps);
@@ -104,7 +106,7 @@ int main(int argc, char** argv) {
   hertz.normal = NormalModel::hertz;
   friction.tangential = true;
 
-  const char* simd = dem_simd() == DemSimd::avx512 ? "AVX-512" : dem_simd() == DemSimd::avx2 ? "AVX2" : "generic";
+  const char* simd = active_isa() == Isa::avx512 ? "AVX-512" : active_isa() == Isa::avx2 ? "AVX2" : "generic";
   std::printf("Force loops: %s (the best this CPU has; rows marked otherwise force a narrower set)\n\n", simd);
   std::printf("| run | particles | steps | force evaluations | wall s (best of %d) | particle-steps/s (wall) | CPU s (best, incl. setup) | particle-steps/s (CPU) |\n", repeats);
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
@@ -118,11 +120,11 @@ int main(int argc, char** argv) {
   print(measure("4x4x200 linear, recording, dt = 1e-6/3 s", 4, T, linear, true, repeats, 1e-6 / 3.0));
   print(measure("4x4x200 linear, recording, split sampling", 4, T, linear, true, repeats, 0.0, Sampling::split));
   print(measure("4x4x200 linear, recording, AVX2 loops", 4, T, linear, true, repeats, 0.0, Sampling::interpolate,
-                DemSimd::avx2));
+                Isa::avx2));
   print(measure("4x4x200 linear, recording, generic loops", 4, T, linear, true, repeats, 0.0, Sampling::interpolate,
-                DemSimd::generic));
+                Isa::generic));
   print(measure("4x4x200 Hertz, recording, AVX2 loops", 4, T, hertz, true, repeats, 0.0, Sampling::interpolate,
-                DemSimd::avx2));
+                Isa::avx2));
   print(measure("4x4x200 Hertz, recording, split sampling", 4, T, hertz, true, repeats, 0.0, Sampling::split));
   if (!quick)
     for (int nxy : {8, 16, 32}) {

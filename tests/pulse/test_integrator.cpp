@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "grainwave/pulse/integrator.hpp"
+#include "grainwave/util/simd.hpp"
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/io/h5.hpp"
 #include "grainwave/statics/relax.hpp"
@@ -542,9 +543,9 @@ TEST_CASE("the AVX-512, AVX2 and generic force loops record the same signals to 
   // A packing out of equilibrium (contacts open and close every few steps)
   // with the linear and Hertz laws, and bonded contacts: every recorded array
   // but the potential energy (summed in another order) must be identical.
-  const DemSimd best = dem_simd();
-  if (best != DemSimd::avx512)
-    WARN("this CPU lacks AVX-512" << (best == DemSimd::generic ? " and AVX2" : "") << ": those loops are not compared");
+  const Isa best = active_isa();
+  if (best != Isa::avx512)
+    WARN("this CPU lacks AVX-512" << (best == Isa::generic ? " and AVX2" : "") << ": those loops are not compared");
   struct Run {
     NormalModel model;
     bool unilateral;
@@ -560,10 +561,10 @@ TEST_CASE("the AVX-512, AVX2 and generic force loops record the same signals to 
     o.check_stability = false;  // the packing is not relaxed: its w_max bound is not the point here
     o.energy_tolerance = 1e9;   // nor its energy balance
     PulseResult r[3];
-    for (DemSimd simd : {DemSimd::generic, DemSimd::avx2, DemSimd::avx512}) {
-      const DemSimd before = set_dem_simd(simd);
+    for (Isa simd : {Isa::generic, Isa::avx2, Isa::avx512}) {
+      const Isa before = set_isa_limit(simd);
       r[int(simd)] = run_pulse(p, law, o);
-      set_dem_simd(before);
+      set_isa_limit(before);
     }
     for (int v : {1, 2}) {
       INFO("model " << int(run.model) << ", unilateral " << run.unilateral << ", generic against "

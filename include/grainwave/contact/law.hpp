@@ -1,5 +1,5 @@
 #pragma once
-// Contact laws (PHYSICS.md section 2): the one place where force, stiffness
+// Contact laws (docs/theory.md section 2): the one place where force, stiffness
 // and energy of a contact are defined.  The integrator, the relaxation and
 // the dynamical matrix all call these functions.
 //
@@ -54,13 +54,28 @@ struct ContactLaw {
     if (normal == NormalModel::linear) {
       r.force = k * delta;
       r.stiffness = k;
-      r.energy = 0.5 * k * delta * delta;
+      r.energy = energy_coefficient(NormalModel::linear) * k * delta * delta;
     } else {
       const double s = std::sqrt(delta);
       r.force = k_hertz * delta * s;
       r.stiffness = 1.5 * k_hertz * s;
-      r.energy = 0.4 * k_hertz * delta * delta * s;
+      r.energy = energy_coefficient(NormalModel::hertz) * k_hertz * delta * delta * s;
     }
+    return r;
+  }
+
+  /// The energy U = c k delta^2 (linear) or c k_H delta^(5/2) (Hertz) of
+  /// normal_response: c = 1/2 or 2/5 (the force loops of src/pulse/forces
+  /// form U with the same products).
+  static constexpr double energy_coefficient(NormalModel m) { return m == NormalModel::linear ? 0.5 : 0.4; }
+
+  /// The linear law continued through delta <= 0 (bonded contacts, tension
+  /// included): f_n = k delta, k_n = k, U = 1/2 k delta^2, whatever `normal`.
+  NormalResponse normal_response_bonded(double delta) const {
+    NormalResponse r;
+    r.force = k * delta;
+    r.stiffness = k;
+    r.energy = energy_coefficient(NormalModel::linear) * k * delta * delta;
     return r;
   }
 

@@ -83,18 +83,14 @@ namespace grainwave {
 void dem_forces(const Packing& p, const ContactLaw& law, ContactList& contacts, ForceField& out,
                 const SpringRates* rates = nullptr);
 
+/// Sums over the particles of each layer [n_layers] of u_z, u_x [m] and
+/// v_z, v_x [m/s] (divide by the layer's particle count for the means).
+struct LayerSums {
+  std::vector<double> u_z, u_x, v_z, v_x;
+};
+
 /// The integrator on its own (run_pulse uses it).  Holds a copy of the
 /// packing; positions, velocities and springs live in arrays inside.
-/// Instruction sets of the frictionless force loops (see above).
-enum class DemSimd { generic = 0, avx2 = 1, avx512 = 2 };
-/// The widest set the loops may use (default avx512: the best this CPU has);
-/// returns the previous setting.  For tests and benchmarks: the results are
-/// the same whichever runs.
-DemSimd set_dem_simd(DemSimd allowed);
-/// The set the loops use now: the allowed one or, if this CPU lacks it, the
-/// best it has.
-DemSimd dem_simd();
-
 class Dem {
  public:
   /// dt [s] > 0.  Builds the contact list (skin [m]) and the initial forces
@@ -110,7 +106,6 @@ class Dem {
   std::size_t size() const;
 
   void set_velocity(std::size_t i, const Vec3& v);
-  void set_angular_velocity(std::size_t i, const Vec3& w);
   /// Prescribed displacement u(t) [m] of the given fixed particles (the
   /// others stay put); the function is called once per step.
   void drive(std::vector<std::uint32_t> particles, std::function<Vec3(double)> displacement);
@@ -120,10 +115,18 @@ class Dem {
   /// linear law continued through zero overlap; no other pair exerts a force.
   /// Throws std::invalid_argument for Hertz contacts or with reference_forces.
   void bond_contacts();
-  bool bonded() const;
 
-  /// One Verlet step of length tau (0 < tau <= dt).  With record, the force
-  /// evaluation at the end also accumulates energy and layer stress.
+  /// One velocity Verlet step of length tau (see the header comment).
+  /// [in]  tau: the step [s], 0 < tau <= dt; record: also evaluate the
+  ///       recorded quantities at the end of the step.
+  /// [in]  the state at time(): displacements, velocities, springs, and the
+  ///       forces of the last evaluation (at time()).
+  /// [out] the state at time() + tau, the forces there, time() += tau; the
+  ///       Verlet list rebuilt if a particle moved more than skin/2 since the
+  ///       last build (never for bonded contacts).  With record:
+  ///       potential_energy(), sigma_zz(), sigma_xz() and, from the
+  ///       frictionless loop, the layer sums (take_layer_sums) of t + tau.
+  ///       Without record those keep the values of the last recorded step.
   void advance(double tau, bool record = false);
   /// Advance to time t_end with regular steps of dt (the last one shortened).
   void run_to(double t_end);
@@ -140,6 +143,15 @@ class Dem {
   /// Layer stress of the last recorded evaluation [Pa], [n_layers] (analyse_structure convention).
   const std::vector<double>& sigma_zz() const;
   const std::vector<double>& sigma_xz() const;
+  /// The layer sums of the last advance(..., true) if the force loop formed
+  /// them (frictionless loop) and nothing changed the state since: swapped
+  /// into `sums`, returns true, once.  Otherwise false (sum them from
+  /// displacement() and velocity()).
+  bool take_layer_sums(LayerSums& sums);
+  /// The layer sums of the current state, summed here.
+  void sum_layers(LayerSums& sums) const;
+  /// Layer of every particle (as in the packing).
+  const std::vector<int>& layers() const;
   std::int64_t opened() const;     ///< contact openings since construction
   std::int64_t closed() const;     ///< contact closings since construction
   std::int64_t clapping_contacts() const;
@@ -149,10 +161,10 @@ class Dem {
   /// Copy of the packing with the current displacements (springs in `contacts` if given).
   Packing packing(ContactList* contacts = nullptr) const;
 
- private:
-  friend PulseResult run_pulse(const Packing&, const ContactLaw&, const PulseOptions&, const ContactList*);
-  friend void dem_forces(const Packing&, const ContactLaw&, ContactList&, ForceField&, const SpringRates*);
+  /// The state (opaque; src/pulse/state.hpp).
   struct Impl;
+
+ private:
   Impl* impl_;
   double dt_, t_ = 0.0;
 };

@@ -1,7 +1,9 @@
-// Pass 1 of the frictionless force loop (see dem.hpp), written once for
-// every instruction set.  src/dem.cpp includes this fragment three times, in
+// Pass 1 of the frictionless force loop (see pulse/integrator.hpp), written
+// once for every instruction set.  frictionless.cpp includes this fragment
+// three times, in
 // the namespaces generic, avx2 and avx512 (the last two inside #pragma GCC
-// target regions), each after defining its lane type:
+// target regions), each after its lane type (lanes_generic.hpp,
+// lanes_avx2.hpp, lanes_avx512.hpp):
 //
 //   struct Lanes {
 //     using V = ...;                          // `width` doubles
@@ -16,7 +18,7 @@
 //   };
 //
 // with +, -, *, / on V.  Every version does the same floating-point
-// operations in the same order (dem.cpp is compiled without FMA
+// operations in the same order (src/pulse is compiled without FMA
 // contraction), so the forces and the recorded signals are the same to the
 // bit whichever runs; only the energy is summed in another order.
 
@@ -31,7 +33,7 @@ __attribute__((always_inline)) inline void pair_step(const PairPass& a, std::siz
   const V inv_r = Lanes::set1(1.0) / r;
   const V delta = Lanes::load(a.rsum + c) - r;
   const V k = Lanes::set1(a.k);
-  const V ek = Lanes::set1((M == NormalModel::linear ? 0.5 : 0.4) * a.k);  // energy = ek delta^2 (linear), ek delta^5/2
+  const V ek = Lanes::set1(a.ek);  // energy = ek delta^2 (linear), ek delta^5/2 (Hertz)
   V fn, en;
   if constexpr (Bond) {
     const V t = Lanes::load(a.bond + c);
@@ -62,7 +64,7 @@ __attribute__((always_inline)) inline void pair_step(const PairPass& a, std::siz
 template <NormalModel M, bool Rec, bool Bond>
 void pair_pass(PairPass& a) {
   if constexpr (Lanes::width == 1) {
-    // vectorised by the compiler (dem.cpp is compiled with -fno-math-errno,
+    // vectorised by the compiler (src/pulse is compiled with -fno-math-errno,
     // the square roots being of non-negative numbers)
     double e = 0.0, ch = 0.0;
     const PairPass local = a;  // a local copy: its pointers are known not to change in the loop
