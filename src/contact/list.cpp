@@ -1,5 +1,7 @@
 #include "grainwave/contact/list.hpp"
 
+#include "grainwave/contact/geometry.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
@@ -14,9 +16,9 @@ std::uint64_t key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t(i) <
 
 void ContactList::build(const Packing& p) {
   const std::size_t n = p.size();
-  std::unordered_map<std::uint64_t, Vec3> history;
-  for (std::size_t c = 0; c < pairs.size(); ++c)
-    if (xi[c].squaredNorm() > 0.0) history.emplace(key(pairs[c].i, pairs[c].j), xi[c]);
+  ContactList history(skin_);  // the pairs and springs before the build
+  history.pairs.swap(pairs);
+  history.xi.swap(xi);
 
   // Cell list: cells at least as wide as the largest possible interaction
   // distance 2 a_max + skin; periodic in x, y; open in z.
@@ -85,12 +87,22 @@ void ContactList::build(const Packing& p) {
   std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return key(x.i, x.j) < key(y.i, y.j); });
   xi.assign(pairs.size(), Vec3::Zero());
   touching.assign(pairs.size(), 0);
+  copy_springs_from(history);
+  u_at_build_ = p.u;
+  ++builds_;
+}
+
+void ContactList::copy_springs_from(const ContactList& other) {
+  xi.resize(pairs.size(), Vec3::Zero());
+  std::unordered_map<std::uint64_t, Vec3> history;
+  const std::size_t m = std::min(other.pairs.size(), other.xi.size());
+  for (std::size_t c = 0; c < m; ++c)
+    if (other.xi[c].squaredNorm() > 0.0) history.emplace(key(other.pairs[c].i, other.pairs[c].j), other.xi[c]);
+  if (history.empty()) return;
   for (std::size_t c = 0; c < pairs.size(); ++c) {
     auto it = history.find(key(pairs[c].i, pairs[c].j));
     if (it != history.end()) xi[c] = it->second;
   }
-  u_at_build_ = p.u;
-  ++builds_;
 }
 
 bool ContactList::update(const Packing& p) {
@@ -120,17 +132,15 @@ void compute_forces(const Packing& p, const ContactLaw& law, ContactList& cl, Fo
   cl.xi.resize(cl.pairs.size(), Vec3::Zero());
   for (std::size_t c = 0; c < cl.pairs.size(); ++c) {
     const auto [i, j] = cl.pairs[c];
-    const Vec3 d = p.separation(i, j);
-    const double r = d.norm();
-    const double delta = p.radius[i] + p.radius[j] - r;
-    if (delta <= 0.0) {
+    ContactGeometry g;
+    if (!touching_geometry(p, i, j, g)) {
       cl.touching[c] = 0;
       cl.xi[c].setZero();
       continue;
     }
     cl.touching[c] = 1;
-    const Vec3 nrm = d / r;
-    const NormalResponse nr = law.normal_response(delta);
+    const Vec3& nrm = g.n;
+    const NormalResponse nr = law.normal_response(g.delta);
     Vec3 fj = nr.force * nrm;
     out.energy += nr.energy;
     out.normal_force_sum += nr.force;

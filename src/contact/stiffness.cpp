@@ -1,5 +1,7 @@
 #include "grainwave/contact/stiffness.hpp"
 
+#include "grainwave/contact/geometry.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -33,27 +35,12 @@ Eigen::Matrix3d cross_matrix(const Vec3& n) {
 
 }  // namespace
 
-namespace {
-
-/// Blocks of one contact's stiffness, in the order (u_i, th_i, u_j, th_j):
-/// k(6a+r, 6b+c) for slots a, b in {i, j}.
-/// With D = (u_j - u_i) + a_i N th_i + a_j N th_j (N th = n x th), the energy
-/// 1/2 D.S D - f_n/(2r) |P (u_j - u_i)|^2, S = k_n nn + k_t P; S N = k_t N and
-/// N^T S N = k_t P give
-///   (u_x, u_y) = s_x s_y (S + G),  (u_x, th_y) = s_x a_y k_t N,
-///   (th_x, th_y) = a_x a_y k_t P,  s_i = -1, s_j = +1, G = -(f_n/r) P.
-struct ContactBlocks {
-  Eigen::Matrix3d uu, N, P;
-  double kt = 0.0;
-};
-
 bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pr, double prestress, ContactBlocks& b) {
-  const Vec3 d = p.separation(pr.i, pr.j);
-  const double r = d.norm();
-  const double delta = p.radius[pr.i] + p.radius[pr.j] - r;
-  if (delta <= 0.0) return false;
-  const Vec3 n = d / r;
-  const NormalResponse nr = law.normal_response(delta);
+  ContactGeometry geo;
+  if (!touching_geometry(p, pr.i, pr.j, geo)) return false;
+  const double r = geo.r;
+  const Vec3& n = geo.n;
+  const NormalResponse nr = law.normal_response(geo.delta);
   const Eigen::Matrix3d nn = n * n.transpose();
   b.P = Eigen::Matrix3d::Identity() - nn;
   b.kt = law.tangential ? law.k_t : 0.0;
@@ -63,7 +50,19 @@ bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pr, dou
   return true;
 }
 
-}  // namespace
+Eigen::Matrix<double, 12, 12> ContactBlocks::local(double a_i, double a_j) const {
+  Eigen::Matrix<double, 12, 12> K = Eigen::Matrix<double, 12, 12>::Zero();
+  const double sign[2] = {-1.0, 1.0}, a[2] = {a_i, a_j};
+  for (int x = 0; x < 2; ++x)
+    for (int y = 0; y < 2; ++y) {
+      K.block<3, 3>(6 * x, 6 * y) = sign[x] * sign[y] * uu;
+      if (kt == 0.0) continue;
+      K.block<3, 3>(6 * x, 6 * y + 3) = sign[x] * a[y] * kt * N;
+      K.block<3, 3>(6 * x + 3, 6 * y) = sign[y] * a[x] * kt * N.transpose();
+      K.block<3, 3>(6 * x + 3, 6 * y + 3) = a[x] * a[y] * kt * P;
+    }
+  return K;
+}
 
 StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, const DofMap& dofs)
     : dofs_(&dofs), pairs_(cl.size()) {

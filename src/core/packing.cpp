@@ -26,13 +26,6 @@ void Packing::update_masses() {
   }
 }
 
-void Packing::absorb_displacement() {
-  for (std::size_t i = 0; i < size(); ++i) {
-    ref[i] += u[i];
-    u[i].setZero();
-  }
-}
-
 Packing make_fcc(const FccSpec& s) {
   auto fail = [](const std::string& what) { throw std::invalid_argument("FCC packing: " + what); };
   if (s.nx < 3 || s.ny < 3) fail("nx and ny must be >= 3 (minimum image), got " + std::to_string(s.nx) + " x " + std::to_string(s.ny));

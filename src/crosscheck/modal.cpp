@@ -1,5 +1,8 @@
 #include "grainwave/crosscheck/modal.hpp"
 
+#include "grainwave/contact/geometry.hpp"
+#include "grainwave/contact/virial.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -21,7 +24,7 @@ ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, cons
   const Eigen::VectorXd m = mass_diagonal(p, dofs);
   // Initial velocity of the source layer.
   Eigen::VectorXd v0 = Eigen::VectorXd::Zero(n);
-  const int comp = src.polarisation == Polarisation::P ? 2 : 0;
+  const int comp = component(src.polarisation);
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.layer[i] == src.layer && dofs.first_dof[i] >= 0) v0[dofs.first_dof[i] + comp] = src.velocity;
   const Eigen::VectorXd a = md.vectors.transpose() * (m.asDiagonal() * v0);  // modal amplitudes [kg^1/2 m/s]
@@ -39,28 +42,23 @@ ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, cons
     Mx(p.layer[i], d + 0) += 1.0 / layer_count[p.layer[i]];
   }
   const double volume = p.box.lx * p.box.ly * p.layer_spacing;
-  std::vector<double> s0zz(L, 0.0), s0xz(L, 0.0);
-  for (std::size_t c = 0; c < cl.size(); ++c) {
-    const auto [i, j] = cl.pairs[c];
-    const Vec3 r = p.separation(i, j);
-    const double dist = r.norm();
-    const double delta = p.radius[i] + p.radius[j] - dist;
-    if (delta <= 0) continue;
-    const Vec3 nv = r / dist;
-    const NormalResponse nr = law.normal_response(delta);
-    const Vec3 f = nr.force * nv;
-    // d(f_a r_b)/d(du) for (a, b) = (z, z) and (x, z): row vectors over du.
-    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - nv * nv.transpose();
-    const Eigen::Matrix3d dfdu = -nr.stiffness * nv * nv.transpose() + (nr.force / dist) * P;
-    Eigen::RowVector3d gzz = r.z() * dfdu.row(2);
+  LayerVirial s0{std::vector<double>(L, 0.0), std::vector<double>(L, 0.0)};
+  ContactBlocks blk;
+  for_each_touching(p, cl, [&](std::size_t c, std::uint32_t i, std::uint32_t j, const ContactGeometry& g) {
+    const NormalResponse nr = law.normal_response(g.delta);
+    const Vec3 f = nr.force * g.n;
+    add_contact_virial(p, i, j, g.d, f, volume, s0);
+    // d(f_a r_b)/d(du) for (a, b) = (z, z) and (x, z): row vectors over du;
+    // df/du = -(k_n nn - (f_n/r) P), the contact's uu block with the sign of (j, i).
+    contact_blocks(p, law, cl.pairs[c], 1.0, blk);
+    const Eigen::Matrix3d dfdu = -blk.uu;
+    Eigen::RowVector3d gzz = g.d.z() * dfdu.row(2);
     gzz(2) += f.z();
-    Eigen::RowVector3d gxz = r.z() * dfdu.row(0);
+    Eigen::RowVector3d gxz = g.d.z() * dfdu.row(0);
     gxz(2) += f.x();
     for (auto k : {i, j}) {
       const int l = p.layer[k];
       if (l < 0 || l >= L) continue;
-      s0zz[l] += 0.5 * f.z() * r.z() / volume;
-      s0xz[l] += 0.5 * f.x() * r.z() / volume;
       for (auto [q, sign] : {std::pair{j, 1.0}, std::pair{i, -1.0}}) {
         const int d = dofs.first_dof[q];
         if (d < 0) continue;
@@ -68,7 +66,9 @@ ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, cons
         Jxz.block(l, d, 1, 3) += (0.5 * sign / volume) * gxz;
       }
     }
-  }
+  });
+  const std::vector<double>& s0zz = s0.zz;
+  const std::vector<double>& s0xz = s0.xz;
   // Project the maps on the modes once: layer signal(t) = static + (J Phi) q(t).
   const Eigen::MatrixXd Azz = Jzz * md.vectors, Axz = Jxz * md.vectors;
   const Eigen::MatrixXd Bz = Mz * md.vectors, Bx = Mx * md.vectors;
@@ -100,17 +100,6 @@ ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, cons
     }
   }
   return out;
-}
-
-double relative_l2_difference(std::span<const double> a, std::span<const double> b, std::size_t n_samples,
-                              int n_layers, int layer, double b_static) {
-  double num = 0.0, den = 0.0;
-  for (std::size_t s = 0; s < n_samples; ++s) {
-    const double x = a[s * n_layers + layer], y = b[s * n_layers + layer];
-    num += (x - y) * (x - y);
-    den += (y - b_static) * (y - b_static);
-  }
-  return den > 0 ? std::sqrt(num / den) : 0.0;
 }
 
 }  // namespace grainwave

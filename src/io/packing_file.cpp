@@ -74,15 +74,12 @@ SavedPacking load_packing(const std::string& path, double skin) {
   // Restore the spring history of the stored pairs.
   const auto pairs = f.read_ints("contacts/pairs");
   const auto xi = f.read_doubles("contacts/xi");
-  std::size_t c = 0;
-  for (std::size_t k = 0; 2 * k < pairs.size(); ++k) {
-    const Pair want{std::uint32_t(pairs[2 * k]), std::uint32_t(pairs[2 * k + 1])};
-    while (c < s.contacts.size() && (s.contacts.pairs[c].i < want.i ||
-                                     (s.contacts.pairs[c].i == want.i && s.contacts.pairs[c].j < want.j)))
-      ++c;
-    if (c < s.contacts.size() && s.contacts.pairs[c].i == want.i && s.contacts.pairs[c].j == want.j)
-      s.contacts.xi[c] = Vec3(xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]);
+  ContactList stored;
+  for (std::size_t k = 0; 2 * k + 1 < pairs.size() && 3 * k + 2 < xi.size(); ++k) {
+    stored.pairs.push_back({std::uint32_t(pairs[2 * k]), std::uint32_t(pairs[2 * k + 1])});
+    stored.xi.emplace_back(xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]);
   }
+  s.contacts.copy_springs_from(stored);
   s.parameters = f.read_string_attribute("parameters");
   s.seed = std::stoull(f.read_string_attribute("seed"));
   return s;

@@ -179,15 +179,7 @@ Dem::Dem(const Packing& packing, const ContactLaw& law, double dt, double skin, 
     s.reference = reference_forces;
     s.init_particles();
     s.cl.build(s.p);
-    if (contacts && law.tangential) {
-      std::unordered_map<std::uint64_t, Vec3> hist;
-      for (std::size_t c = 0; c < contacts->pairs.size() && c < contacts->xi.size(); ++c)
-        hist.emplace(pair_key(contacts->pairs[c].i, contacts->pairs[c].j), contacts->xi[c]);
-      for (std::size_t c = 0; c < s.cl.pairs.size(); ++c) {
-        auto it = hist.find(pair_key(s.cl.pairs[c].i, s.cl.pairs[c].j));
-        if (it != hist.end()) s.cl.xi[c] = it->second;
-      }
-    }
+    if (contacts && law.tangential) s.cl.copy_springs_from(*contacts);
     s.load_pairs();
     // Initial touching state, so that the first evaluation counts no clapping.
     s.touch.assign(s.pi.size(), 0);

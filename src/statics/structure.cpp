@@ -1,5 +1,7 @@
 #include "grainwave/statics/structure.hpp"
 
+#include "grainwave/contact/virial.hpp"
+
 namespace grainwave {
 
 int default_min_contacts(const ContactLaw& law) { return law.tangential ? 2 : 4; }
@@ -59,28 +61,9 @@ Structure analyse_structure(const Packing& p, const ContactLaw& law, ContactList
   s.coordination_backbone = backbone ? zbb / backbone : 0.0;
 
   // Static stress per lattice layer.
-  const int layers = p.nz + 2;
-  s.sigma_zz.assign(layers, 0.0);
-  s.sigma_xz.assign(layers, 0.0);
-  s.sigma_xx.assign(layers, 0.0);
-  const double volume = p.box.lx * p.box.ly * p.layer_spacing;
-  for (std::size_t c = 0; c < cl.size(); ++c) {
-    if (!cl.touching[c]) continue;
-    const auto [i, j] = cl.pairs[c];
-    const Vec3 d = p.separation(i, j);
-    const double r = d.norm();
-    const Vec3 nrm = d / r;
-    Vec3 fj = law.normal_response(p.radius[i] + p.radius[j] - r).force * nrm;
-    if (law.tangential) fj += -law.k_t * cl.xi[c];
-    // sum over both particles of 1/2 f r: (f^(j) r_ij) is the same seen from either end.
-    for (auto k : {i, j}) {
-      const int l = p.layer[k];
-      if (l < 0 || l >= layers) continue;
-      s.sigma_zz[l] += 0.5 * fj.z() * d.z() / volume;
-      s.sigma_xz[l] += 0.5 * fj.x() * d.z() / volume;
-      s.sigma_xx[l] += 0.5 * fj.x() * d.x() / volume;
-    }
-  }
+  LayerVirial v = layer_virial(p, law, cl);
+  s.sigma_zz = std::move(v.zz);
+  s.sigma_xz = std::move(v.xz);
   return s;
 }
 

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "grainwave/crosscheck/compare.hpp"
 #include "grainwave/crosscheck/modal.hpp"
+#include "grainwave/pulse/run_pulse.hpp"
 #include "grainwave/statics/relax.hpp"
 #include "grainwave/statics/structure.hpp"
 
@@ -166,7 +168,7 @@ TEST_CASE("bonded contacts: refused for Hertz, no clapping, contacts continue in
 }
 
 TEST_CASE("interpolated and split-step sampling against the modal superposition", "[physics][modal]") {
-  // The two sampling routes of run_pulse (dem.hpp) follow slightly different
+  // The two sampling routes of run_pulse (pulse/run_pulse.hpp) follow slightly different
   // trajectories (split steps change the phase error); both are O(dt^2) away
   // from the exact linear response, by about as much.
   const Setup x = make_setup(0.0, 40);

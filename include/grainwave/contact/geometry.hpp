@@ -11,10 +11,10 @@
 namespace grainwave {
 
 struct ContactGeometry {
-  Vec3 d;        ///< r_j - r_i (minimum image) [m]
-  double r;      ///< |d| [m]
-  double delta;  ///< overlap a_i + a_j - r [m] (> 0: touching)
-  Vec3 n;        ///< d / r, the unit normal from i to j
+  Vec3 d = Vec3::Zero();  ///< r_j - r_i (minimum image) [m]
+  double r = 0.0;         ///< |d| [m]
+  double delta = 0.0;     ///< overlap a_i + a_j - r [m] (> 0: touching)
+  Vec3 n = Vec3::Zero();  ///< d / r, the unit normal from i to j
 };
 
 inline ContactGeometry contact_geometry(const Packing& p, std::uint32_t i, std::uint32_t j) {
@@ -26,15 +26,25 @@ inline ContactGeometry contact_geometry(const Packing& p, std::uint32_t i, std::
   return g;
 }
 
+/// d, r and delta of the pair, and n only if it touches (delta > 0): the
+/// prologue of loops that skip the other pairs.  Returns delta > 0.
+inline bool touching_geometry(const Packing& p, std::uint32_t i, std::uint32_t j, ContactGeometry& g) {
+  g.d = p.separation(i, j);
+  g.r = g.d.norm();
+  g.delta = p.radius[i] + p.radius[j] - g.r;
+  if (g.delta <= 0.0) return false;
+  g.n = g.d / g.r;
+  return true;
+}
+
 /// Calls f(c, i, j, geometry) for every pair c of `contacts` whose overlap is
 /// positive (whatever the stored touching flags say).
 template <class F>
 void for_each_touching(const Packing& p, const ContactList& contacts, F&& f) {
   for (std::size_t c = 0; c < contacts.pairs.size(); ++c) {
     const auto [i, j] = contacts.pairs[c];
-    const ContactGeometry g = contact_geometry(p, i, j);
-    if (g.delta <= 0.0) continue;
-    f(c, i, j, g);
+    ContactGeometry g;
+    if (touching_geometry(p, i, j, g)) f(c, i, j, g);
   }
 }
 

@@ -27,6 +27,10 @@ class ContactList {
   /// Rebuild only if a particle moved more than skin/2 since the last build.
   /// Returns true when it rebuilt.
   bool update(const Packing& p);
+  /// The springs of the pairs of `other` that are also pairs here (by (i, j));
+  /// the other pairs keep theirs.  The one transfer of spring history
+  /// (rebuilds, the integrator's own list, a packing read from a file).
+  void copy_springs_from(const ContactList& other);
 
   double skin() const { return skin_; }
   std::size_t size() const { return pairs.size(); }
@@ -54,7 +58,7 @@ struct ForceField {
 };
 
 /// Velocities that advance the tangential springs: xi += P v_rel dt, with
-/// v_rel = v_j - v_i - (a_i w_i + a_j w_j) x n (PHYSICS.md section 2).
+/// v_rel = v_j - v_i - (a_i w_i + a_j w_j) x n (docs/theory.md section 2).
 struct SpringRates {
   const std::vector<Vec3>& velocity;          ///< [m/s], shape (N)
   const std::vector<Vec3>& angular_velocity;  ///< [rad/s], shape (N)

@@ -1,5 +1,5 @@
 #pragma once
-// Dynamical matrix of a packing (PHYSICS.md section 3): sparse stiffness K and
+// Dynamical matrix of a packing (docs/theory.md section 4): sparse stiffness K and
 // mass M for small displacements u_i and rotations th_i around the current
 // state, all contacts sticking.  For one contact with normal n, distance r,
 // normal stiffness k_n, normal force f_n and tangential stiffness k_t,
@@ -8,6 +8,7 @@
 //   P = I - n n^T.
 // The last (prestress) term is switchable.  Fixed particles are removed
 // (Dirichlet); particles flagged as excluded (rattlers) get no DOF.
+#include <Eigen/Dense>
 #include <Eigen/SparseCore>
 #include <cstdint>
 #include <vector>
@@ -27,10 +28,24 @@ struct DofMap {
   std::size_t size() const { return particle.size(); }
 };
 
-struct DynmatOptions {
-  bool prestress = true;   ///< include the -f_n/r |P du|^2 term
-  int rotations = -1;      ///< 1 on, 0 off, -1: on iff the law has tangential springs
+/// Blocks of one contact's stiffness, in the order (u_i, th_i, u_j, th_j).
+/// With D = (u_j - u_i) + a_i N th_i + a_j N th_j (N th = n x th), the energy
+/// 1/2 D.S D - f_n/(2r) |P (u_j - u_i)|^2, S = k_n nn + k_t P; S N = k_t N and
+/// N^T S N = k_t P give
+///   (u_x, u_y) = s_x s_y (S + G),  (u_x, th_y) = s_x a_y k_t N,
+///   (th_x, u_y) = s_y a_x k_t N^T, (th_x, th_y) = a_x a_y k_t P,
+///   s_i = -1, s_j = +1, G = -(f_n/r) P  (uu = S + G below).
+struct ContactBlocks {
+  Eigen::Matrix3d uu, N, P;
+  double kt = 0.0;  ///< k_t with tangential springs, else 0
+  /// The 12 x 12 local matrix (u_i, th_i, u_j, th_j) for radii a_i, a_j.
+  Eigen::Matrix<double, 12, 12> local(double a_i, double a_j) const;
 };
+
+/// The blocks of pair `pair` at the packing's current positions, the
+/// prestress term G multiplied by `prestress` (1 exact, 0 none); false if the
+/// pair does not touch.
+bool contact_blocks(const Packing& p, const ContactLaw& law, const Pair& pair, double prestress, ContactBlocks& b);
 
 /// DOFs of all mobile particles not flagged in `exclude` (may be empty),
 /// numbered in particle order (particles are stored layer by layer, so K is

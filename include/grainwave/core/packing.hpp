@@ -16,7 +16,7 @@
 
 namespace grainwave {
 
-/// Parameters of the FCC packing of square layers (PHYSICS.md section 1).
+/// Parameters of the FCC packing of square layers (docs/theory.md section 1).
 struct FccSpec {
   int nx = 4, ny = 4;        ///< particles per layer along x, y (>= 3)
   int nz = 200;              ///< mobile layers (>= 1); plus one fixed layer below and above
@@ -50,8 +50,6 @@ struct Packing {
   double max_radius() const;
   /// Recompute mass and inertia from radius and density.
   void update_masses();
-  /// Move the displacement into the reference (ref += u, u = 0); keeps r.
-  void absorb_displacement();
 };
 
 /// FCC of square layers: in a layer neighbours at (+-d,0,0), (0,+-d,0); layer l

@@ -14,12 +14,13 @@
 //   df = -k_n (n.du) n + (f_n / r) P du   (the force on j, to first order).
 // Frictionless contacts (3 DOFs per particle) only: with tangential springs
 // the response needs the rotations and the spring forces in J.
-#include <span>
 #include <vector>
 
-#include "grainwave/pulse/integrator.hpp"
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/pulse/source.hpp"
+// Transitional: relative_l2_difference lived here; include it directly.
+#include "grainwave/crosscheck/compare.hpp"
 
 namespace grainwave {
 
@@ -40,10 +41,5 @@ struct ModalResponse {
 ModalResponse modal_pulse_response(const Packing& p, const ContactLaw& law, const ContactList& contacts,
                                    const DofMap& dofs, const Modes& modes, const SourceOptions& source,
                                    double duration, double interval);
-
-/// Relative L2 difference of one layer's signal, static value removed:
-/// |a - b| / |b - b_static| over the samples both have ([n_samples][n_layers] arrays).
-double relative_l2_difference(std::span<const double> a, std::span<const double> b, std::size_t n_samples,
-                              int n_layers, int layer, double b_static);
 
 }  // namespace grainwave

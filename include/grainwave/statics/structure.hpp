@@ -18,16 +18,16 @@ struct Structure {
   double coordination_backbone = 0.0;      ///< mean contacts per mobile non-rattler, counting only non-rattler contacts
   double mean_contact_force = 0.0;         ///< mean f_n over touching contacts [N]
   double max_force = 0.0;                  ///< largest |force| on a mobile particle [N]
-  /// Static virial stress per lattice layer l = 0..nz+1 [Pa]:
+  /// Static virial stress per lattice layer l = 0..nz+1 [Pa] (contact/virial.hpp):
   /// sigma_ab(l) = 1/(lx ly h) sum_{i in l} sum_{c of i} 1/2 f^(j)_a r_b, with
   /// f^(j) the force on the other particle and r = r_j - r_i (compression > 0).
-  std::vector<double> sigma_zz, sigma_xz, sigma_xx;
+  std::vector<double> sigma_zz, sigma_xz;
 };
 
 /// Rattler rule: particles with fewer than min_contacts contacts to fixed or
 /// non-rattler particles are rattlers, applied recursively until none is
 /// left; fixed particles are never rattlers.  min_contacts: 4 frictionless,
-/// 2 with tangential springs (PHYSICS.md section 1).
+/// 2 with tangential springs (docs/theory.md section 1).
 int default_min_contacts(const ContactLaw& law);
 
 /// Analyse the packing as it is (evaluates forces with the stored springs).
