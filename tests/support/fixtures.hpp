@@ -1,8 +1,13 @@
 #pragma once
-// Small shared fixtures for the tests.
+// Small shared fixtures for the tests: named systems, the paper's runs
+// cached per process (mono_p, mono_s).
 #include "grainwave/contact/law.hpp"
 #include "grainwave/contact/list.hpp"
 #include "grainwave/core/packing.hpp"
+#include "grainwave/pulse/run_pulse.hpp"
+
+#include <cmath>
+#include <numbers>
 
 namespace grainwave::test {
 
@@ -36,5 +41,80 @@ inline ContactLaw hertz() {
   l.normal = NormalModel::hertz;
   return l;
 }
+
+inline constexpr double kPi = std::numbers::pi;
+
+// Closed forms of the monodisperse crystal with the paper's parameters.
+struct Crystal {
+  double a = 1e-3, rho = 2000.0, delta = 1e-6, k = 1e5;
+  double m() const { return 4.0 / 3.0 * kPi * a * a * a * rho; }
+  double r() const { return 2 * a - delta; }
+  double h() const { return r() / std::numbers::sqrt2; }
+  double fr() const { return k * delta / r(); }  // f_n / r = 50.03 N/m
+  double w0_p() const { return 2.0 * std::sqrt(2.0 * (k - fr()) / m()); }
+  double w0_s() const { return 2.0 * std::sqrt((k - 3.0 * fr()) / m()); }
+};
+
+// Two spheres on the z axis, touching (delta = 0), approaching at relative speed v.
+inline Packing two_spheres(double v_unused = 0.0) {
+  (void)v_unused;
+  Packing p;
+  p.box.lx = p.box.ly = 0.1;
+  p.density = 2000.0;
+  const double a = 1e-3;
+  p.ref = {Vec3(0.05, 0.05, 0.01), Vec3(0.05, 0.05, 0.01 + 2 * a)};
+  p.u.assign(2, Vec3::Zero());
+  p.radius = {a, a};
+  p.fixed = {0, 0};
+  p.layer = {1, 2};
+  p.nz = 2;
+  p.layer_spacing = 2 * a;
+  p.update_masses();
+  return p;
+}
+
+// One mobile layer between the two walls: a harmonic oscillator in z with
+// K = 4 (k - f_n/r) per particle, angular frequency harmonic_layer_omega().
+inline Packing harmonic_layer() {
+  FccSpec spec;
+  spec.nz = 1;
+  return make_fcc(spec);
+}
+inline double harmonic_layer_omega() {
+  const Crystal c;
+  return std::sqrt(4.0 * (c.k - c.fr()) / c.m());
+}
+
+// Small disordered packing: radii spread, random displacements (some contacts
+// open), used to compare force loops.
+inline Packing disordered(std::uint64_t seed, int nz = 6) {
+  FccSpec spec;
+  spec.nz = nz;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, seed);
+  Random rng(seed + 7);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.fixed[i]) p.u[i] = Vec3(rng.uniform(-3e-7, 3e-7), rng.uniform(-3e-7, 3e-7), rng.uniform(-3e-7, 3e-7));
+  return p;
+}
+
+inline PulseResult paper_run(Polarisation pol, NormalModel model = NormalModel::linear) {
+  Packing p = make_fcc({});
+  ContactLaw law;
+  law.normal = model;
+  PulseOptions o;
+  o.source.polarisation = pol;
+  return run_pulse(p, law, o);
+}
+
+inline const PulseResult& mono_p() {
+  static const PulseResult r = paper_run(Polarisation::P);
+  return r;
+}
+inline const PulseResult& mono_s() {
+  static const PulseResult r = paper_run(Polarisation::S);
+  return r;
+}
+
 
 }  // namespace grainwave::test
