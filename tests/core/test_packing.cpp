@@ -48,7 +48,7 @@ TEST_CASE("FCC geometry: neighbour distance, layer spacing, box", "[unit][packin
   CHECK_THAT(p.layer_spacing, WithinRel(d / std::numbers::sqrt2, 1e-15));
   CHECK_THAT(p.box.lx, WithinRel(4 * d, 1e-15));
   CHECK_THAT(p.mass[0], WithinRel(8.3776e-6, 1e-4));
-  // tc = pi sqrt(m / (2k)) = 2.03e-5 s (PHYSICS.md section 1)
+  // tc = pi sqrt(m / (2k)) = 2.03e-5 s (docs/theory.md section 1)
   CHECK_THAT(ContactLaw{}.contact_duration(p.mass[0], 1e-6), WithinRel(2.03e-5, 2e-3));
   CHECK_THROWS_AS(make_fcc({2, 4, 10}), std::invalid_argument);
 }

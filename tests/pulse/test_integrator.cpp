@@ -108,7 +108,7 @@ TEST_CASE("interpolated samples follow the closed-form Verlet trajectory of a ha
   // v_0 = v, gives exactly u_n = v dt sin(n theta) / sin(theta) with
   // cos(theta) = 1 - (w1 dt)^2 / 2: the regular-grid trajectory, defined at
   // every t by t = n dt.  The interpolated samples must follow it to far below
-  // the integrator's own error (bound 2e-2 (w dt)^6 = 1e-8 here, dem.hpp); the
+  // the integrator's own error (bound 2e-2 (w dt)^6 = 1e-8 here, pulse/run_pulse.hpp); the
   // split-step samples follow a different trajectory.  Small v, so that the
   // geometric nonlinearity (u/r ~ 2.5e-8) stays out of the comparison.
   const Packing p = harmonic_layer();

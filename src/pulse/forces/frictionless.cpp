@@ -52,13 +52,6 @@ struct PairPass {
   double energy = 0.0, changes = 0.0;
 };
 
-// Pass 1 in three versions from one text (src/dem_pair_pass.inc): generic
-// (x86-64 baseline, vectorised by the compiler), AVX2 (four pairs at a time)
-// and AVX-512 (eight), chosen at run time.  The wide versions read the
-// displacements as one 32-byte row (u_x, u_y, u_z, 0) per particle (a.u4)
-// and transpose them in registers, and transpose the pair records back to
-// store whole rows: the compiler's version of the generic loop moves every
-
 // Pass 2 over the particles [q0, q1): the force on q is the sum of the pair
 // records with j = q minus those with i = q; with Rec also twice the
 // virials, the sums of (f_x r_z, f_z r_z); kick != 0 applies the second half
