@@ -92,6 +92,16 @@ class Section {
     }
     return v;
   }
+  /// An enum by its name in EnumNames<E> (run/case.hpp); refused values get
+  /// the table's "allowed:" list.
+  template <class E>
+  E choice(const std::string& key, E fallback) {
+    const toml::node* n = node(key);
+    if (!n) return fallback;
+    if (!n->is_string()) fail(key, "must be a string");
+    if (const auto e = parse<E>(n->value<std::string>().value())) return *e;
+    fail(key, "allowed: " + allowed_names<E>());
+  }
   std::vector<std::uint64_t> seeds(const std::string& key) {
     const toml::node* n = node(key);
     std::vector<std::uint64_t> out;
@@ -130,29 +140,13 @@ const toml::table* section_table(const toml::table& root, const std::string& nam
   return n->as_table();
 }
 
-}  // namespace
+Section open_section(const toml::table& root, const std::string& name, const std::string& file) {
+  return Section(section_table(root, name, file), name, file);
+}
 
-Case parse_case(const std::string& text, const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream s;
-    s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
-    throw CaseError(s.str());
-  }
-  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis", "modes"};
-  for (auto&& [k, v] : root) {
-    if (!sections.count(std::string(k.str())))
-      throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
-                      "] (allowed: case, packing, contact, relax, pulse, analysis, modes)");
-  }
-
-  Case c;
-  c.path = path;
-  c.name = std::filesystem::path(path).stem().string();
-
-  Section meta(section_table(root, "case", path), "case", path);
+/// [case]: name, description and the paper's values the report compares with.
+void read_case_meta(const toml::table& root, Case& c) {
+  Section meta = open_section(root, "case", c.path);
   c.name = meta.string("name", c.name);
   c.description = meta.string("description", "");
   auto paper = [&](const std::string& key, PaperValue& v, double scale) {
@@ -168,8 +162,34 @@ Case parse_case(const std::string& text, const std::string& path) {
   paper("paper_band_edge_khz", c.paper.band_edge_hz, 1e3);
   paper("paper_clapping_contacts", c.paper.clapping, 1.0);
   meta.finish();
+}
 
-  Section pk(section_table(root, "packing", path), "packing", path);
+/// Da from radius_spread_overlaps (x overlap_m) or radius_spread_m; radii stay positive.
+double read_radius_spread(Section& pk, const FccSpec& f) {
+  if (pk.has("radius_spread_overlaps") && pk.has("radius_spread_m"))
+    pk.fail("radius_spread_m", "give either radius_spread_overlaps or radius_spread_m, not both");
+  const double da_over = pk.number("radius_spread_overlaps", 0.0, 0.0, 1e300, ">= 0 (Da in units of overlap_m)");
+  const double da = pk.number("radius_spread_m", da_over * f.overlap, 0.0, 1e300, ">= 0 m");
+  if (da >= f.radius)
+    pk.fail(pk.has("radius_spread_m") ? "radius_spread_m" : "radius_spread_overlaps",
+            "the radius spread Da = " + std::to_string(da) + " m must be smaller than radius_m (radii must stay positive)");
+  return da;
+}
+
+/// lammps_data, relative to the case file's folder; the file must exist.
+std::string read_lammps_path(Section& pk, const std::string& case_path) {
+  namespace fs = std::filesystem;
+  const std::string given = pk.string("lammps_data", "");
+  if (given.empty()) return given;
+  fs::path lp(given);
+  if (lp.is_relative()) lp = fs::path(case_path).parent_path() / lp;
+  if (!fs::exists(lp)) pk.fail("lammps_data", "file not found: " + lp.string());
+  return lp.string();
+}
+
+/// [packing]: the fcc lattice, the radius spread, the seeds or a LAMMPS file.
+void read_packing(const toml::table& root, Case& c) {
+  Section pk = open_section(root, "packing", c.path);
   FccSpec& f = c.packing.fcc;
   f.nx = int(pk.integer("nx", f.nx, 3, 100000));
   f.ny = int(pk.integer("ny", f.ny, 3, 100000));
@@ -178,31 +198,19 @@ Case parse_case(const std::string& text, const std::string& path) {
   f.density = pk.positive("density_kg_m3", f.density, "kg/m^3");
   f.overlap = pk.number("overlap_m", f.overlap, 0.0, 1e300, ">= 0 m and < radius_m");
   if (f.overlap >= f.radius) pk.fail("overlap_m", "must be smaller than radius_m = " + std::to_string(f.radius) + " m");
-  if (pk.has("radius_spread_overlaps") && pk.has("radius_spread_m"))
-    pk.fail("radius_spread_m", "give either radius_spread_overlaps or radius_spread_m, not both");
-  const double da_over = pk.number("radius_spread_overlaps", 0.0, 0.0, 1e300, ">= 0 (Da in units of overlap_m)");
-  c.packing.radius_spread = pk.number("radius_spread_m", da_over * f.overlap, 0.0, 1e300, ">= 0 m");
-  if (c.packing.radius_spread >= f.radius)
-    pk.fail(pk.has("radius_spread_m") ? "radius_spread_m" : "radius_spread_overlaps",
-            "the radius spread Da = " + std::to_string(c.packing.radius_spread) +
-                " m must be smaller than radius_m (radii must stay positive)");
+  c.packing.radius_spread = read_radius_spread(pk, f);
   if (pk.has("seed") && pk.has("seeds")) pk.fail("seeds", "give either seed or seeds, not both");
   if (pk.has("seeds")) c.packing.seeds = pk.seeds("seeds");
   else c.packing.seeds = {std::uint64_t(pk.integer("seed", 1, 0, std::numeric_limits<long>::max()))};
-  c.packing.lammps_data = pk.string("lammps_data", "");
-  if (!c.packing.lammps_data.empty()) {
-    namespace fs = std::filesystem;
-    fs::path lp(c.packing.lammps_data);
-    if (lp.is_relative()) lp = fs::path(path).parent_path() / lp;
-    if (!fs::exists(lp)) pk.fail("lammps_data", "file not found: " + lp.string());
-    c.packing.lammps_data = lp.string();
-  }
+  c.packing.lammps_data = read_lammps_path(pk, c.path);
   pk.finish();
+}
 
-  Section ct(section_table(root, "contact", path), "contact", path);
+/// [contact]: the normal law, its stiffness, friction.
+void read_contact(const toml::table& root, Case& c) {
+  Section ct = open_section(root, "contact", c.path);
   ContactLaw& law = c.contact;
-  const std::string model = ct.string("model", "linear", {"linear", "hertz"});
-  law.normal = normal_model_from_string(model);
+  law.normal = ct.choice("model", NormalModel::linear);
   law.k = ct.positive("k_N_m", law.k, "N/m");
   law.k_hertz = ct.positive("k_hertz_N_m1_5", law.k_hertz, "N/m^1.5");
   law.tangential = ct.boolean("tangential", false);
@@ -211,25 +219,29 @@ Case parse_case(const std::string& text, const std::string& path) {
   law.k_t = ct.positive("kt_N_m", ratio * law.k, "N/m");
   law.mu = ct.number("mu", law.mu, 0.0, 1e300, ">= 0");
   ct.finish();
+}
 
-  Section rx(section_table(root, "relax", path), "relax", path);
-  const std::string method = rx.string("method", "auto", {"auto", "newton", "fire"});
-  c.relax.method = relax_method_from_string(method);
-  if (c.relax.method == RelaxMethod::newton && law.tangential)
+/// [relax]: method, tolerance, steps and the Verlet skin.
+void read_relax(const toml::table& root, Case& c) {
+  Section rx = open_section(root, "relax", c.path);
+  c.relax.method = rx.choice("method", RelaxMethod::automatic);
+  if (c.relax.method == RelaxMethod::newton && c.contact.tangential)
     rx.fail("method", "Newton needs an energy; with tangential = true use \"fire\" or \"auto\"");
   c.relax.force_tolerance = rx.number("force_tolerance", 1e-10, 1e-15, 1.0, "in [1e-15, 1] (relative to the mean contact force)");
   c.relax.max_steps = rx.integer("max_steps", c.relax.max_steps, 1, 1000000000);
-  c.skin = rx.number("skin_m", 0.05 * f.radius, 0.0, f.radius, "in [0, radius_m] m");
+  const double radius = c.packing.fcc.radius;
+  c.skin = rx.number("skin_m", 0.05 * radius, 0.0, radius, "in [0, radius_m] m");
   rx.finish();
+}
 
-  Section pu(section_table(root, "pulse", path), "pulse", path);
+/// [pulse]: the source, the time span and step, contacts and sampling.
+void read_pulse(const toml::table& root, Case& c) {
+  Section pu = open_section(root, "pulse", c.path);
   PulseOptions& po = c.pulse;
-  const std::string pol = pu.string("polarisation", "P", {"P", "S"});
-  po.source.polarisation = pol == "P" ? Polarisation::P : Polarisation::S;
-  const std::string src = pu.string("source", "pulse", {"pulse", "tone"});
-  po.source.kind = src == "pulse" ? SourceKind::velocity_pulse : SourceKind::tone_burst;
+  po.source.polarisation = pu.choice("polarisation", Polarisation::P);
+  po.source.kind = pu.choice("source", SourceKind::velocity_pulse);
   po.source.velocity = pu.positive("velocity_m_s", po.source.velocity, "m/s");
-  po.source.layer = int(pu.integer("source_layer", 1, 1, f.nz));
+  po.source.layer = int(pu.integer("source_layer", 1, 1, c.packing.fcc.nz));
   po.source.frequency = pu.positive("tone_frequency_hz", po.source.frequency, "Hz");
   po.source.amplitude = pu.positive("tone_amplitude_m", po.source.amplitude, "m");
   po.source.cycles = pu.positive("tone_cycles", po.source.cycles, "periods");
@@ -243,31 +255,47 @@ Case parse_case(const std::string& text, const std::string& path) {
   if (!po.unilateral && c.contact.normal == NormalModel::hertz)
     pu.fail("contacts", "bonded contacts continue the linear law through zero overlap; Hertz has no such "
                         "continuation (use [contact] model = \"linear\")");
-  po.sampling = pu.string("sampling", "interpolate", {"interpolate", "split"}) == "interpolate" ? Sampling::interpolate
-                                                                                                 : Sampling::split;
+  po.sampling = pu.choice("sampling", Sampling::interpolate);
   po.skin = c.skin;
   pu.finish();
+}
 
-  Section an(section_table(root, "analysis", path), "analysis", path);
+/// [analysis]: window, baseline, transforms, cut-off, speed range, layer and
+/// quantity (by default the stress the source's polarisation drives).
+void read_analysis(const toml::table& root, Case& c) {
+  Section an = open_section(root, "analysis", c.path);
   AnalysisConfig& a = c.analysis;
-  a.window = an.string("window", "hann", {"hann", "none"}) == "hann" ? Window::hann : Window::none;
-  const std::string base = an.string("baseline", "static", {"static", "none", "first_sample", "time_mean"});
-  a.baseline = base == "static" ? Baseline::given : base == "none" ? Baseline::none
-             : base == "first_sample" ? Baseline::first_sample : Baseline::time_mean;
-  a.space = space_transform_from_string(an.string("space_transform", "sine", {"sine", "fft", "zero_pad"}));
+  a.window = an.choice("window", Window::hann);
+  a.baseline = an.choice("baseline", Baseline::given);
+  a.space = an.choice("space_transform", SpaceTransform::sine);
   a.cutoff_factor = an.positive("cutoff_factor", a.cutoff_factor, "(the paper: 6)");
   a.cutoff_f_max = an.number("cutoff_f_max_hz", a.cutoff_f_max, 0.0, 1e12, ">= 0 Hz (0: up to Nyquist)");
   a.speed_f_min = an.number("speed_f_min_hz", a.speed_f_min, 0.0, 1e12, ">= 0 Hz");
   a.speed_f_max = an.positive("speed_f_max_hz", a.speed_f_max, "Hz");
   if (a.speed_f_max <= a.speed_f_min) an.fail("speed_f_max_hz", "must exceed speed_f_min_hz");
-  a.layer = int(an.integer("layer", std::min(10, f.nz), 1, f.nz));
-  const std::string q = an.string("quantity", po.source.polarisation == Polarisation::P ? "sigma_zz" : "sigma_xz",
-                                  {"sigma_zz", "sigma_xz", "u_z", "u_x", "v_z", "v_x"});
-  a.quantity = q == "sigma_zz" ? Quantity::sigma_zz : q == "sigma_xz" ? Quantity::sigma_xz : q == "u_z" ? Quantity::u_z
-             : q == "u_x" ? Quantity::u_x : q == "v_z" ? Quantity::v_z : Quantity::v_x;
+  const int nz = c.packing.fcc.nz;
+  a.layer = int(an.integer("layer", std::min(10, nz), 1, nz));
+  a.quantity = an.choice("quantity", *parse<Quantity>(stress_name(c.pulse.source.polarisation)));
   an.finish();
+}
 
-  Section md(section_table(root, "modes", path), "modes", path);
+/// vtk_modes: indices into the window, each in [0, nev).
+std::vector<int> read_vtk_modes(Section& md, int nev) {
+  std::vector<int> out;
+  const toml::node* n = md.node("vtk_modes");
+  if (!n) return out;
+  if (!n->is_array()) md.fail("vtk_modes", "must be an array of mode indices (0-based, in the window)");
+  for (auto& e : *n->as_array()) {
+    if (!e.is_integer() || e.value<std::int64_t>().value() < 0 || e.value<std::int64_t>().value() >= nev)
+      md.fail("vtk_modes", "indices must be integers in [0, nev)");
+    out.push_back(int(e.value<std::int64_t>().value()));
+  }
+  return out;
+}
+
+/// [modes]: the spectrum route and its solver, the window, the bins, KPM.
+void read_modes(const toml::table& root, Case& c) {
+  Section md = open_section(root, "modes", c.path);
   ModesConfig& m = c.modes;
   m.spectrum = md.string("spectrum", m.spectrum, {"kpm", "full"});
   m.solver = md.string("solver", m.solver, {"auto", "dense", "banded", "spectra", "arpack", "block"});
@@ -285,15 +313,46 @@ Case parse_case(const std::string& text, const std::string& path) {
   m.kpm_moments = int(md.integer("kpm_moments", m.kpm_moments, 16, 1000000));
   m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 100000));
   m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
-  if (const toml::node* n = md.node("vtk_modes")) {
-    if (!n->is_array()) md.fail("vtk_modes", "must be an array of mode indices (0-based, in the window)");
-    for (auto& e : *n->as_array()) {
-      if (!e.is_integer() || e.value<std::int64_t>().value() < 0 || e.value<std::int64_t>().value() >= m.nev)
-        md.fail("vtk_modes", "indices must be integers in [0, nev)");
-      m.vtk_modes.push_back(int(e.value<std::int64_t>().value()));
-    }
-  }
+  m.vtk_modes = read_vtk_modes(md, m.nev);
   md.finish();
+}
+
+/// The TOML tree, with syntax errors and unknown sections refused.
+toml::table read_root(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
+    throw CaseError(s.str());
+  }
+  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis", "modes"};
+  for (auto&& [k, v] : root) {
+    if (!sections.count(std::string(k.str())))
+      throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
+                      "] (allowed: case, packing, contact, relax, pulse, analysis, modes)");
+  }
+  return root;
+}
+
+}  // namespace
+
+// The order matters where a section's defaults or checks use another's
+// values: the skin and the layers use [packing], [relax] and [pulse] use
+// [contact], the default quantity uses the pulse's polarisation.
+Case parse_case(const std::string& text, const std::string& path) {
+  const toml::table root = read_root(text, path);
+  Case c;
+  c.path = path;
+  c.name = std::filesystem::path(path).stem().string();
+  read_case_meta(root, c);
+  read_packing(root, c);
+  read_contact(root, c);
+  read_relax(root, c);
+  read_pulse(root, c);
+  read_analysis(root, c);
+  read_modes(root, c);
   c.text = text;
   return c;
 }
@@ -313,9 +372,6 @@ Packing make_packing(const Case& c, std::uint64_t seed) {
   return p;
 }
 
-}  // namespace grainwave
-
-namespace grainwave {
 std::string packing_parameters(const Case& c, std::uint64_t seed) {
   std::ostringstream s;
   s.precision(17);
@@ -323,9 +379,9 @@ std::string packing_parameters(const Case& c, std::uint64_t seed) {
   s << "fcc nx=" << f.nx << " ny=" << f.ny << " nz=" << f.nz << " radius_m=" << f.radius
     << " density_kg_m3=" << f.density << " overlap_m=" << f.overlap << "; radius_spread_m=" << c.packing.radius_spread
     << " seed=" << seed << " generator=" << Random::name << "; lammps_data=" << c.packing.lammps_data
-    << "; contact model=" << to_string(c.contact.normal) << " k_N_m=" << c.contact.k
+    << "; contact model=" << name(c.contact.normal) << " k_N_m=" << c.contact.k
     << " k_hertz=" << c.contact.k_hertz << " tangential=" << c.contact.tangential << " kt_N_m=" << c.contact.k_t
-    << " mu=" << c.contact.mu << "; relax method=" << to_string(c.relax.method)
+    << " mu=" << c.contact.mu << "; relax method=" << name(c.relax.method)
     << " force_tolerance=" << c.relax.force_tolerance;
   return s.str();
 }

@@ -141,3 +141,59 @@ TEST_CASE("pulse contacts and sampling keys", "[unit][case]") {
   CHECK(contains(e, "Hertz"));
   CHECK(contains(error_of("[pulse]\ncontacts = \"glued\"\n"), "unilateral"));
 }
+
+TEST_CASE("every enum of the case file round-trips through its name, spelt as its owner writes it", "[unit][case][enum_names]") {
+  for (auto v : {NormalModel::linear, NormalModel::hertz}) {
+    CHECK(parse<NormalModel>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  for (auto v : {RelaxMethod::automatic, RelaxMethod::newton, RelaxMethod::fire}) {
+    CHECK(parse<RelaxMethod>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  for (auto v : {SourceKind::velocity_pulse, SourceKind::tone_burst}) {
+    CHECK(parse<SourceKind>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  for (auto v : {Sampling::interpolate, Sampling::split}) CHECK(parse<Sampling>(name(v)) == v);
+  for (auto v : {Window::hann, Window::none}) {
+    CHECK(parse<Window>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  for (auto v : {Baseline::given, Baseline::none, Baseline::first_sample, Baseline::time_mean}) {
+    CHECK(parse<Baseline>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  for (auto v : {SpaceTransform::sine, SpaceTransform::fft, SpaceTransform::zero_pad}) {
+    CHECK(parse<SpaceTransform>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  for (auto v : {Quantity::sigma_zz, Quantity::sigma_xz, Quantity::u_z, Quantity::u_x, Quantity::v_z, Quantity::v_x}) {
+    CHECK(parse<Quantity>(name(v)) == v);
+    CHECK(name(v) == to_string(v));
+  }
+  CHECK(name(Baseline::given) == "static");
+}
+
+TEST_CASE("enum keys: the value read, the default, and the table's allowed list in the error", "[unit][case][enum_names]") {
+  const Case d = parse_case("", "t.toml");
+  CHECK(d.analysis.baseline == Baseline::given);
+  CHECK(d.analysis.quantity == Quantity::sigma_zz);
+  CHECK(d.relax.method == RelaxMethod::automatic);
+  const Case s = parse_case("[pulse]\npolarisation = \"S\"\nsource = \"tone\"\n"
+                            "[analysis]\nbaseline = \"time_mean\"\nspace_transform = \"zero_pad\"\nwindow = \"none\"\n",
+                            "t.toml");
+  CHECK(s.pulse.source.polarisation == Polarisation::S);
+  CHECK(s.pulse.source.kind == SourceKind::tone_burst);
+  CHECK(s.analysis.quantity == Quantity::sigma_xz);  // the S default
+  CHECK(s.analysis.baseline == Baseline::time_mean);
+  CHECK(s.analysis.space == SpaceTransform::zero_pad);
+  CHECK(s.analysis.window == Window::none);
+  const std::string e = error_of("[analysis]\nbaseline = \"given\"\n");
+  CHECK(contains(e, "bad.toml:2"));
+  CHECK(contains(e, "[analysis] baseline = \"given\""));
+  CHECK(contains(e, "allowed: " + allowed_names<Baseline>()));
+  CHECK(contains(e, "allowed: static, none, first_sample, time_mean"));
+  CHECK(contains(error_of("[pulse]\npolarisation = \"p\"\n"), "allowed: P, S"));
+  CHECK(contains(error_of("[relax]\nmethod = 3\n"), "must be a string"));
+}

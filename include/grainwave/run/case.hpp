@@ -15,12 +15,66 @@
 #include <vector>
 
 #include "grainwave/contact/law.hpp"
-#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/core/enum_names.hpp"
 #include "grainwave/core/packing.hpp"
-#include "grainwave/statics/relax.hpp"
 #include "grainwave/pulse/analysis.hpp"
+#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/statics/relax.hpp"
 
 namespace grainwave {
+
+// The case file's spelling of each enum it sets (core/enum_names.hpp); the
+// table's order is the order of the "allowed:" list in error messages.  The
+// same names go into analysis.h5, summary.json and packing_parameters().
+template <>
+struct EnumNames<NormalModel> {
+  static constexpr std::array<EnumName<NormalModel>, 2> table{
+      {{NormalModel::linear, "linear"}, {NormalModel::hertz, "hertz"}}};
+};
+template <>
+struct EnumNames<RelaxMethod> {
+  static constexpr std::array<EnumName<RelaxMethod>, 3> table{
+      {{RelaxMethod::automatic, "auto"}, {RelaxMethod::newton, "newton"}, {RelaxMethod::fire, "fire"}}};
+};
+template <>
+struct EnumNames<SourceKind> {
+  static constexpr std::array<EnumName<SourceKind>, 2> table{
+      {{SourceKind::velocity_pulse, "pulse"}, {SourceKind::tone_burst, "tone"}}};
+};
+template <>
+struct EnumNames<Sampling> {
+  static constexpr std::array<EnumName<Sampling>, 2> table{
+      {{Sampling::interpolate, "interpolate"}, {Sampling::split, "split"}}};
+};
+template <>
+struct EnumNames<Window> {
+  static constexpr std::array<EnumName<Window>, 2> table{{{Window::hann, "hann"}, {Window::none, "none"}}};
+};
+/// Baseline::given is spelt "static": the given baseline is the static stress.
+template <>
+struct EnumNames<Baseline> {
+  static constexpr std::array<EnumName<Baseline>, 4> table{{{Baseline::given, "static"},
+                                                            {Baseline::none, "none"},
+                                                            {Baseline::first_sample, "first_sample"},
+                                                            {Baseline::time_mean, "time_mean"}}};
+};
+template <>
+struct EnumNames<SpaceTransform> {
+  static constexpr std::array<EnumName<SpaceTransform>, 3> table{
+      {{SpaceTransform::sine, "sine"}, {SpaceTransform::fft, "fft"}, {SpaceTransform::zero_pad, "zero_pad"}}};
+};
+template <>
+struct EnumNames<Quantity> {
+  static constexpr std::array<EnumName<Quantity>, 6> table{{{Quantity::sigma_zz, "sigma_zz"},
+                                                            {Quantity::sigma_xz, "sigma_xz"},
+                                                            {Quantity::u_z, "u_z"},
+                                                            {Quantity::u_x, "u_x"},
+                                                            {Quantity::v_z, "v_z"},
+                                                            {Quantity::v_x, "v_x"}}};
+};
+static_assert(distinct_names<NormalModel>() && distinct_names<RelaxMethod>() && distinct_names<SourceKind>() &&
+              distinct_names<Sampling>() && distinct_names<Window>() && distinct_names<Baseline>() &&
+              distinct_names<SpaceTransform>() && distinct_names<Quantity>());
 
 class CaseError : public std::runtime_error {
  public:
@@ -34,8 +88,8 @@ struct PackingConfig {
   std::string lammps_data;           ///< if set: read the packing from this LAMMPS data file instead
 };
 
-/// Signal analysis of a pulse run (PHYSICS.md section 6); every pitfall there
-/// is a setting here.
+/// Signal analysis of a pulse run (docs/theory.md section 10); every pitfall
+/// there is a setting here.
 struct AnalysisConfig {
   Window window = Window::hann;                ///< time window before the FFT
   Baseline baseline = Baseline::given;         ///< subtract the static stress first
@@ -101,9 +155,6 @@ Case parse_case(const std::string& text, const std::string& path);
 /// Build the packing of one seed (generate, randomise; or read LAMMPS data).
 Packing make_packing(const Case& c, std::uint64_t seed);
 
-}  // namespace grainwave
-
-namespace grainwave {
 /// Canonical text of every key that determines the relaxed packing (lattice,
 /// radii, seed, contact law, relaxation); two runs with the same text make
 /// the same packing, so a saved packing can be reused.
