@@ -1,12 +1,19 @@
 #include "grainwave/run/figures.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
+#include <optional>
+#include <ostream>
+#include <sstream>
 #include <stdexcept>
 
+#include "grainwave/core/polarisation.hpp"
+#include "grainwave/io/atomic_file.hpp"
 #include "grainwave/io/h5.hpp"
+#include "grainwave/run/case.hpp"
 
 namespace fs = std::filesystem;
 
@@ -14,34 +21,73 @@ namespace grainwave {
 
 namespace {
 
-void run_gnuplot(const fs::path& script) {
-  const std::string cmd = "gnuplot " + script.string() + " 2> " + script.string() + ".log";
-  if (std::system(cmd.c_str()) != 0) {
-    std::ifstream log(script.string() + ".log");
-    const std::string text((std::istreambuf_iterator<char>(log)), {});
-    throw std::runtime_error("gnuplot failed on " + script.string() +
-                             (text.empty() ? " (is gnuplot installed? apt-get install gnuplot-nox)" : ": " + text));
+/// Top of the frequency axis of the pulse figures (the paper's Figs. 2-4).
+constexpr double kPlotMaxHz = 70e3;
+
+/// One PNG: a gnuplot script FIG/SCRIPT that draws FIG/PNG from data files
+/// written beside it.  script() starts with the terminal and output lines;
+/// draw() writes the script and runs gnuplot on it.
+class GnuplotFigure {
+ public:
+  GnuplotFigure(const fs::path& fig, const std::string& script, const std::string& png, int width = 900,
+                int height = 650)
+      : fig_(fig), script_(fig / script), png_(fig / png) {
+    text_ << "set terminal pngcairo size " << width << "," << height << " font 'Sans,11'\nset output '"
+          << png_.string() << "'\n";
   }
-}
+
+  /// FIG/NAME (a data file of this or another figure).
+  fs::path file(const std::string& name) const { return fig_ / name; }
+  /// Writes FIG/NAME through `write` (atomically); returns its path.
+  fs::path data(const std::string& name, const std::function<void(std::ostream&)>& write) const {
+    write_file_atomically(file(name), write);
+    return file(name);
+  }
+  std::ostream& script() { return text_; }
+
+  /// Writes the script, runs gnuplot on it (its messages go to SCRIPT.log)
+  /// and returns the PNG.
+  fs::path draw() {
+    write_text_atomically(script_, text_.str());
+    const std::string log = script_.string() + ".log";
+    if (gnuplot(script_.string() + " 2> " + log) != 0) {
+      std::ifstream in(log);
+      const std::string text((std::istreambuf_iterator<char>(in)), {});
+      throw std::runtime_error("gnuplot failed on " + script_.string() +
+                               (text.empty() ? " (is gnuplot installed? apt-get install gnuplot-nox)" : ": " + text));
+    }
+    return png_;
+  }
+
+  /// Throws unless a gnuplot is on the PATH.
+  static void require_gnuplot() {
+    if (shell("command -v gnuplot > /dev/null 2>&1") != 0)
+      throw std::runtime_error("figures need gnuplot (Debian package gnuplot-nox; scripts/setup.sh installs it)");
+  }
+
+ private:
+  /// The one place gnuplot is started: `gnuplot ARGUMENTS` through the shell.
+  static int gnuplot(const std::string& arguments) { return shell("gnuplot " + arguments); }
+  static int shell(const std::string& command) { return std::system(command.c_str()); }
+
+  fs::path fig_, script_, png_;
+  std::ostringstream text_;
+};
 
 /// Matrix data for `plot ... matrix nonuniform`: first row = x values,
 /// first column = y values.  a is [ny][nx] row-major.
 void write_matrix(const fs::path& path, const std::vector<double>& x, const std::vector<double>& y,
                   const std::vector<double>& a, double scale_y = 1.0, double scale_x = 1.0) {
-  std::ofstream out(path);
-  out << x.size();
-  for (double v : x) out << " " << v * scale_x;
-  out << "\n";
-  for (std::size_t r = 0; r < y.size(); ++r) {
-    out << y[r] * scale_y;
-    for (std::size_t c = 0; c < x.size(); ++c) out << " " << a[r * x.size() + c];
+  write_file_atomically(path, [&](std::ostream& out) {
+    out << x.size();
+    for (double v : x) out << " " << v * scale_x;
     out << "\n";
-  }
-}
-
-std::string header(const fs::path& png, int w = 900, int h = 650) {
-  return "set terminal pngcairo size " + std::to_string(w) + "," + std::to_string(h) + " font 'Sans,11'\nset output '" +
-         png.string() + "'\n";
+    for (std::size_t r = 0; r < y.size(); ++r) {
+      out << y[r] * scale_y;
+      for (std::size_t c = 0; c < x.size(); ++c) out << " " << a[r * x.size() + c];
+      out << "\n";
+    }
+  });
 }
 
 /// Text for a gnuplot '...' string in enhanced mode: _ ^ @ & ~ escaped (they
@@ -56,197 +102,220 @@ std::string gnuplot_text(const std::string& text) {
   return out;
 }
 
+/// The grey image lines shared by the (k, w) and (layer, f) maps.
+const char* const kGreyLogPalette = "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\n";
+
+/// Fig. 2: the stress at one layer against time, and its power spectrum.
+fs::path fig2_stress_spectrum(const H5File& pulse, const H5File& an, const fs::path& fig, const std::string& title) {
+  const auto time = pulse.read_doubles("time");
+  const std::string quantity = an.read_string_attribute("quantity");
+  // The stress shown is sigma_xz when that is the analysed quantity, else sigma_zz.
+  const std::string stress = stress_name(parse<Quantity>(quantity) == Quantity::sigma_xz ? Polarisation::S : Polarisation::P);
+  std::vector<std::size_t> shape;
+  const auto sig = pulse.read_doubles(stress, &shape);
+  const auto stat = pulse.read_doubles(stress + "_static");
+  const std::size_t L = shape[1];
+  const int layer = int(an.read_double_attribute("layer", "/spectrum"));
+  const double ref = stat[layer] != 0 ? stat[layer] : 1.0;
+  GnuplotFigure g(fig, "fig2.gp", "fig2_stress_and_spectrum.png", 1200, 500);
+  const fs::path st = g.data("stress_time.dat", [&](std::ostream& d) {
+    for (std::size_t s = 0; s < time.size(); ++s) d << time[s] * 1e3 << " " << sig[s * L + layer] / ref << "\n";
+  });
+  const auto f = an.read_doubles("spectrum/frequency"), a = an.read_doubles("spectrum/amplitude");
+  const fs::path sp = g.data("spectrum.dat", [&](std::ostream& d) {
+    for (std::size_t k = 0; k < f.size(); ++k) d << f[k] / 1e3 << " " << a[k] * a[k] << "\n";
+  });
+  g.script() << "set multiplot layout 1,2 title '" << title << ": layer " << layer << "'\n"
+             << "set xlabel 'time t [ms]'\nset ylabel '" << gnuplot_text(quantity) << " / " << gnuplot_text(quantity)
+             << "^0'\nset grid\n"
+             << "plot '" << st.string() << "' w l lw 1 lc rgb 'black' notitle\n"
+             << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 (unnormalised) ["
+             << an.unit("spectrum/amplitude") << "^2]'\nset logscale y\nset xrange [0:" << kPlotMaxHz / 1e3 << "]\n"
+             << "plot '" << sp.string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
+  return g.draw();
+}
+
+/// Fig. 3: the frequency-space diagram (darkness = amplitude).
+fs::path fig3_frequency_space(const H5File& an, const fs::path& fig, const std::string& title) {
+  std::vector<std::size_t> shape;
+  const auto f = an.read_doubles("frequency_map/frequency");
+  const auto a = an.read_doubles("frequency_map/amplitude", &shape);
+  std::vector<double> layers(shape[1]);
+  for (std::size_t l = 0; l < layers.size(); ++l) layers[l] = double(l);
+  GnuplotFigure g(fig, "fig3.gp", "fig3_frequency_space.png");
+  write_matrix(g.file("frequency_map.dat"), layers, f, a, 1e-3);
+  g.script() << "set title '" << title << ": frequency-space diagram (darker = larger |FFT|)'\n"
+             << "set xlabel 'layer'\nset ylabel 'frequency f [kHz]'\nset yrange [0:" << kPlotMaxHz / 1e3
+             << "]\nset xrange [0:" << shape[1] - 1 << "]\n"
+             << kGreyLogPalette << "set cblabel '|FFT| (unnormalised) [" << an.unit("frequency_map/amplitude") << "]'\n"
+             << "plot '" << g.file("frequency_map.dat").string() << "' matrix nonuniform with image notitle\n";
+  return g.draw();
+}
+
+/// Fig. 4: the dispersion map, the mean wavenumbers (white dots).  Its data
+/// files are also the left half of compare_dispersion.
+fs::path fig4_dispersion(const H5File& an, const fs::path& fig, const std::string& title) {
+  const auto f = an.read_doubles("dispersion/frequency");
+  const auto k = an.read_doubles("dispersion/wavenumber");
+  const auto a = an.read_doubles("dispersion/amplitude");
+  GnuplotFigure g(fig, "fig4.gp", "fig4_dispersion.png");
+  write_matrix(g.file("dispersion.dat"), k, f, a, 2 * M_PI);
+  const auto mf = an.read_doubles("mean_wavenumber/frequency"), mk = an.read_doubles("mean_wavenumber/k_mean");
+  const fs::path mean_k = g.data("mean_k.dat", [&](std::ostream& d) {
+    for (std::size_t m = 0; m < mf.size(); ++m)
+      if (!std::isnan(mk[m])) d << mk[m] << " " << 2 * M_PI * mf[m] << "\n";
+  });
+  g.script() << "set title '" << title << ": dispersion (darker = larger |2D FFT|; dots: cut-off mean k)'\n"
+             << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
+             << "set yrange [0:" << 2 * M_PI * kPlotMaxHz << "]\nset xrange [0:" << k.back() << "]\n"
+             << kGreyLogPalette << "set cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
+             << "plot '" << g.file("dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
+             << mean_k.string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
+  return g.draw();
+}
+
+/// What the modes figures share: the bins, the k values, and the
+/// polarisation of the pulse analysed beside them.
+struct ModesData {
+  std::vector<double> f, dos, k;
+  std::string pol;             ///< "P" or "S"
+  std::vector<double> S;       ///< S(k, f) of `pol`, [nk][nbins]
+  std::vector<std::size_t> shape;
+};
+
+/// S when the pulse beside the modes analysed an x component (sigma_xz,
+/// u_x, v_x), else P.
+Polarisation analysed_polarisation(const fs::path& dir) {
+  if (!fs::exists(dir / "analysis.h5")) return Polarisation::P;
+  const auto q = parse<Quantity>(H5File::open((dir / "analysis.h5").string()).read_string_attribute("quantity"));
+  const bool x = q == Quantity::sigma_xz || q == Quantity::u_x || q == Quantity::v_x;
+  return x ? Polarisation::S : Polarisation::P;
+}
+
+ModesData read_modes_data(const H5File& md, const fs::path& dir) {
+  ModesData m;
+  m.f = md.read_doubles("spectral/frequency");
+  m.dos = md.read_doubles("dos");
+  m.k = md.read_doubles("spectral/k");
+  m.pol = name(analysed_polarisation(dir));
+  m.S = md.read_doubles("spectral/S_" + m.pol, &m.shape);
+  return m;
+}
+
+/// The DOS above the plane-wave dominance, with the gaps shaded: red where
+/// the dominance is below the threshold (no transmission), blue where the
+/// DOS is zero (no modes).
+fs::path modes_dos(const H5File& md, const ModesData& m, const fs::path& fig, const std::string& title) {
+  const auto& f = m.f;
+  const std::string dom = "spectral/dominance_" + m.pol;
+  const bool have_dominance = md.exists(dom);
+  const std::vector<double> r = have_dominance ? md.read_doubles(dom) : std::vector<double>{};
+  const double threshold = have_dominance ? md.read_double_attribute("threshold", dom) : 0.1;
+  const std::size_t n_dominance = have_dominance ? f.size() : 0;  // empty files without a dominance
+  GnuplotFigure g(fig, "dos.gp", "modes_dos.png", 1000, 650);
+  const fs::path dos = g.data("dos.dat", [&](std::ostream& d) {
+    for (std::size_t b = 0; b < f.size(); ++b) d << f[b] / 1e3 << " " << m.dos[b] * 1e3 << "\n";
+  });
+  const fs::path dominance = g.data("dominance.dat", [&](std::ostream& d) {
+    for (std::size_t b = 0; b < n_dominance; ++b) d << f[b] / 1e3 << " " << r[b] << "\n";
+  });
+  const fs::path gaps = g.data("gaps.dat", [&](std::ostream& d) {
+    for (std::size_t b = 0; b < n_dominance; ++b)
+      d << f[b] / 1e3 << " " << (r[b] < threshold ? 1 : 0) << " " << (m.dos[b] <= 0 ? 1 : 0) << "\n";
+  });
+  const double width = f.size() > 1 ? (f[1] - f[0]) / 1e3 : 1.0;
+  g.script() << "set multiplot layout 2,1 title '" << title << ": modes'\n"
+             << "set xlabel 'frequency f [kHz]'\nset ylabel 'DOS [modes/kHz]'\nset grid\nset xrange [0:" << f.back() / 1e3 << "]\n"
+             << "set style fill transparent solid 0.25 noborder\nset boxwidth " << width << " absolute\n"
+             << "stats '" << dos.string() << "' u 2 nooutput\nymax = STATS_max * 1.05\nset yrange [0:ymax]\n"
+             << "plot '" << gaps.string() << "' u 1:($2 * ymax) w boxes lc rgb 'red' title 'no plane-wave transmission (dominance < " << threshold << ")', "
+             << "'" << gaps.string() << "' u 1:($3 * ymax) w boxes lc rgb 'blue' title 'no modes (DOS = 0)', "
+             << "'" << dos.string() << "' w l lc rgb 'black' title 'DOS'\n"
+             << "set ylabel '" << m.pol << " plane-wave dominance'\nset yrange [0:1.05]\n"
+             << "plot '" << gaps.string() << "' u 1:($2 * 1.05) w boxes lc rgb 'red' notitle, "
+             << "'" << dominance.string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', " << threshold << " w l dt 2 lc rgb 'red' title 'threshold'\n"
+             << "unset multiplot\n";
+  return g.draw();
+}
+
+/// The spectral function S(k, f) of the modes as a (k, w) image.
+fs::path modes_spectral_function(const ModesData& m, const fs::path& fig, const std::string& title) {
+  // S(k, f): rows k, columns f -> transpose to rows f for the image.
+  const auto& shape = m.shape;
+  std::vector<double> t(shape[0] * shape[1]);
+  for (std::size_t r = 0; r < shape[0]; ++r)
+    for (std::size_t c = 0; c < shape[1]; ++c) t[c * shape[0] + r] = std::max(m.S[r * shape[1] + c], 1e-12);
+  GnuplotFigure g(fig, "spectral.gp", "modes_spectral_function.png");
+  const fs::path data = g.file("spectral_" + m.pol + ".dat");
+  write_matrix(data, m.k, m.f, t, 2 * M_PI);
+  g.script() << "set title '" << title << ": spectral function S(k, f), " << m.pol << " (darker = larger)'\n"
+             << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
+             << "set yrange [0:" << 2 * M_PI * m.f.back() << "]\nset xrange [0:" << m.k.back() << "]\n"
+             << kGreyLogPalette << "set cbrange [" << 1e-9 << ":*]\nset cblabel 'S [1/Hz]'\n"
+             << "plot '" << data.string() << "' matrix nonuniform with image notitle\n";
+  return g.draw();
+}
+
+/// Participation ratio against frequency of the modes that were computed:
+/// all of them for a full spectrum, else the window; nothing without either.
+std::optional<fs::path> participation(const H5File& md, const fs::path& fig, const std::string& title) {
+  for (const std::string group : {"full", "window"}) {
+    const std::string fk = group + "/frequency", pk = group + "/participation_ratio";
+    if (!md.exists(fk) || !md.exists(pk)) continue;
+    const auto mf = md.read_doubles(fk), pr = md.read_doubles(pk);
+    GnuplotFigure g(fig, "participation.gp", "modes_participation_ratio.png", 900, 500);
+    const fs::path data = g.data("participation.dat", [&](std::ostream& d) {
+      for (std::size_t i = 0; i < mf.size(); ++i) d << mf[i] / 1e3 << " " << pr[i] << "\n";
+    });
+    g.script() << "set title '" << title << ": participation ratio of the " << (group == "full" ? "modes" : "window modes") << "'\n"
+               << "set xlabel 'frequency f [kHz]'\nset ylabel 'participation ratio (sum_i A_i)^2 / (N sum_i A_i^2)'\nset yrange [0:1]\nset grid\n"
+               << "plot '" << data.string() << "' w p pt 7 ps 0.5 lc rgb 'black' notitle\n";
+    return g.draw();
+  }
+  return std::nullopt;
+}
+
+/// The pulse's dispersion map (fig4's data) beside the modes' S(k, f)
+/// (modes_spectral_function's data), on the same axes.
+fs::path compare_dispersion(const H5File& an, const ModesData& m, const fs::path& fig, const std::string& title) {
+  GnuplotFigure g(fig, "compare.gp", "compare_dispersion.png", 1400, 600);
+  const double wmax = 2 * M_PI * std::min(kPlotMaxHz, m.f.back());
+  g.script() << "set multiplot layout 1,2 title '" << title << ": pulse (left) and modes (right)'\n"
+             << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
+             << "set yrange [0:" << wmax << "]\nset xrange [0:" << m.k.back() << "]\n"
+             << kGreyLogPalette
+             << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
+             << "plot '" << g.file("dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
+             << g.file("mean_k.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
+             << "set title 'modes: spectral function S(k, f), " << m.pol << "'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
+             << "plot '" << g.file("spectral_" + m.pol + ".dat").string() << "' matrix nonuniform with image notitle\n"
+             << "unset multiplot\n";
+  return g.draw();
+}
+
 }  // namespace
 
 std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name) {
   const std::string title = gnuplot_text(name);
   const fs::path fig = dir / "figures";
   fs::create_directories(fig);
+  GnuplotFigure::require_gnuplot();
   std::vector<fs::path> made;
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0)
-    throw std::runtime_error("figures need gnuplot (Debian package gnuplot-nox; scripts/setup.sh installs it)");
-
   if (fs::exists(dir / "pulse.h5") && fs::exists(dir / "analysis.h5")) {
-    H5File pulse = H5File::open((dir / "pulse.h5").string());
-    H5File an = H5File::open((dir / "analysis.h5").string());
-    std::vector<std::size_t> shape;
-    const auto time = pulse.read_doubles("time");
-    const std::string quantity = an.read_string_attribute("quantity");
-    const auto sig = pulse.read_doubles(quantity == "sigma_xz" ? "sigma_xz" : "sigma_zz", &shape);
-    const auto stat = pulse.read_doubles(quantity == "sigma_xz" ? "sigma_xz_static" : "sigma_zz_static");
-    const std::size_t L = shape[1];
-    const int layer = int(an.read_double_attribute("layer", "/spectrum"));
-    const double ref = stat[layer] != 0 ? stat[layer] : 1.0;
-    // Fig. 2: stress at one layer against time, and its spectrum.
-    {
-      std::ofstream d(fig / "stress_time.dat");
-      for (std::size_t s = 0; s < time.size(); ++s) d << time[s] * 1e3 << " " << sig[s * L + layer] / ref << "\n";
-      const auto f = an.read_doubles("spectrum/frequency"), a = an.read_doubles("spectrum/amplitude");
-      std::ofstream sp(fig / "spectrum.dat");
-      for (std::size_t k = 0; k < f.size(); ++k) sp << f[k] / 1e3 << " " << a[k] * a[k] << "\n";
-      d.close();
-      sp.close();
-      const fs::path png = fig / "fig2_stress_and_spectrum.png";
-      std::ofstream g(fig / "fig2.gp");
-      g << header(png, 1200, 500) << "set multiplot layout 1,2 title '" << title << ": layer " << layer << "'\n"
-        << "set xlabel 'time t [ms]'\nset ylabel '" << gnuplot_text(quantity) << " / " << gnuplot_text(quantity) << "^0'\nset grid\n"
-        << "plot '" << (fig / "stress_time.dat").string() << "' w l lw 1 lc rgb 'black' notitle\n"
-        << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 (unnormalised) [" << an.unit("spectrum/amplitude") << "^2]'\nset logscale y\nset xrange [0:70]\n"
-        << "plot '" << (fig / "spectrum.dat").string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
-      g.close();
-      run_gnuplot(fig / "fig2.gp");
-      made.push_back(png);
-    }
-    // Fig. 3: frequency-space diagram (darkness = amplitude).
-    {
-      const auto f = an.read_doubles("frequency_map/frequency");
-      const auto a = an.read_doubles("frequency_map/amplitude", &shape);
-      std::vector<double> layers(shape[1]);
-      for (std::size_t l = 0; l < layers.size(); ++l) layers[l] = double(l);
-      write_matrix(fig / "frequency_map.dat", layers, f, a, 1e-3);
-      const fs::path png = fig / "fig3_frequency_space.png";
-      std::ofstream g(fig / "fig3.gp");
-      g << header(png) << "set title '" << title << ": frequency-space diagram (darker = larger |FFT|)'\n"
-        << "set xlabel 'layer'\nset ylabel 'frequency f [kHz]'\nset yrange [0:70]\nset xrange [0:" << shape[1] - 1 << "]\n"
-        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cblabel '|FFT| (unnormalised) [" << an.unit("frequency_map/amplitude") << "]'\n"
-        << "plot '" << (fig / "frequency_map.dat").string() << "' matrix nonuniform with image notitle\n";
-      g.close();
-      run_gnuplot(fig / "fig3.gp");
-      made.push_back(png);
-    }
-    // Fig. 4: dispersion map, mean wavenumbers (white dots), fitted sine.
-    {
-      const auto f = an.read_doubles("dispersion/frequency");
-      const auto k = an.read_doubles("dispersion/wavenumber");
-      const auto a = an.read_doubles("dispersion/amplitude");
-      write_matrix(fig / "dispersion.dat", k, f, a, 2 * M_PI);
-      const auto mf = an.read_doubles("mean_wavenumber/frequency"), mk = an.read_doubles("mean_wavenumber/k_mean");
-      std::ofstream d(fig / "mean_k.dat");
-      for (std::size_t m = 0; m < mf.size(); ++m)
-        if (!std::isnan(mk[m])) d << mk[m] << " " << 2 * M_PI * mf[m] << "\n";
-      d.close();
-      const fs::path png = fig / "fig4_dispersion.png";
-      std::ofstream g(fig / "fig4.gp");
-      g << header(png) << "set title '" << title << ": dispersion (darker = larger |2D FFT|; dots: cut-off mean k)'\n"
-        << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
-        << "set yrange [0:" << 2 * M_PI * 70e3 << "]\nset xrange [0:" << k.back() << "]\n"
-        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
-        << "plot '" << (fig / "dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
-        << (fig / "mean_k.dat").string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
-      g.close();
-      run_gnuplot(fig / "fig4.gp");
-      made.push_back(png);
-    }
+    const H5File pulse = H5File::open((dir / "pulse.h5").string());
+    const H5File an = H5File::open((dir / "analysis.h5").string());
+    made.push_back(fig2_stress_spectrum(pulse, an, fig, title));
+    made.push_back(fig3_frequency_space(an, fig, title));
+    made.push_back(fig4_dispersion(an, fig, title));
   }
-
   if (fs::exists(dir / "modes.h5")) {
-    H5File md = H5File::open((dir / "modes.h5").string());
-    const auto f = md.read_doubles("spectral/frequency");
-    const auto dos = md.read_doubles("dos");
-    const auto k = md.read_doubles("spectral/k");
-    std::vector<std::size_t> shape;
-    // The polarisation of the pulse analysed beside it (S for sigma_xz, u_x,
-    // v_x), else P.
-    std::string pol = "P";
-    if (fs::exists(dir / "analysis.h5")) {
-      const std::string q = H5File::open((dir / "analysis.h5").string()).read_string_attribute("quantity");
-      if (!q.empty() && q.back() == 'x') pol = "S";
-    }
-    const auto S = md.read_doubles("spectral/S_" + pol, &shape);  // [nk][nbins]
-    {
-      std::ofstream d(fig / "dos.dat");
-      for (std::size_t b = 0; b < f.size(); ++b) d << f[b] / 1e3 << " " << dos[b] * 1e3 << "\n";
-      d.close();
-      std::ofstream dm(fig / "dominance.dat");
-      if (md.exists("spectral/dominance_" + pol)) {
-        const auto r = md.read_doubles("spectral/dominance_" + pol);
-        for (std::size_t b = 0; b < f.size(); ++b) dm << f[b] / 1e3 << " " << r[b] << "\n";
-      }
-      dm.close();
-      // Shade the bins that do not transmit (plane-wave dominance below the
-      // threshold) and those without any mode (DOS zero).
-      double threshold = 0.1;
-      std::ofstream gp_gaps(fig / "gaps.dat");
-      if (md.exists("spectral/dominance_" + pol)) {
-        threshold = md.read_double_attribute("threshold", "spectral/dominance_" + pol);
-        const auto r = md.read_doubles("spectral/dominance_" + pol);
-        for (std::size_t b = 0; b < f.size(); ++b) gp_gaps << f[b] / 1e3 << " " << (r[b] < threshold ? 1 : 0) << " " << (dos[b] <= 0 ? 1 : 0) << "\n";
-      }
-      gp_gaps.close();
-      const double width = f.size() > 1 ? (f[1] - f[0]) / 1e3 : 1.0;
-      const fs::path png = fig / "modes_dos.png";
-      std::ofstream g(fig / "dos.gp");
-      g << header(png, 1000, 650) << "set multiplot layout 2,1 title '" << title << ": modes'\n"
-        << "set xlabel 'frequency f [kHz]'\nset ylabel 'DOS [modes/kHz]'\nset grid\nset xrange [0:" << f.back() / 1e3 << "]\n"
-        << "set style fill transparent solid 0.25 noborder\nset boxwidth " << width << " absolute\n"
-        << "stats '" << (fig / "dos.dat").string() << "' u 2 nooutput\nymax = STATS_max * 1.05\nset yrange [0:ymax]\n"
-        << "plot '" << (fig / "gaps.dat").string() << "' u 1:($2 * ymax) w boxes lc rgb 'red' title 'no plane-wave transmission (dominance < " << threshold << ")', "
-        << "'" << (fig / "gaps.dat").string() << "' u 1:($3 * ymax) w boxes lc rgb 'blue' title 'no modes (DOS = 0)', "
-        << "'" << (fig / "dos.dat").string() << "' w l lc rgb 'black' title 'DOS'\n"
-        << "set ylabel '" << pol << " plane-wave dominance'\nset yrange [0:1.05]\n"
-        << "plot '" << (fig / "gaps.dat").string() << "' u 1:($2 * 1.05) w boxes lc rgb 'red' notitle, "
-        << "'" << (fig / "dominance.dat").string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', " << threshold << " w l dt 2 lc rgb 'red' title 'threshold'\n"
-        << "unset multiplot\n";
-      g.close();
-      run_gnuplot(fig / "dos.gp");
-      made.push_back(png);
-    }
-    {
-      // S(k, f): rows k, columns f -> transpose to rows f for the image.
-      std::vector<double> t(shape[0] * shape[1]);
-      for (std::size_t r = 0; r < shape[0]; ++r)
-        for (std::size_t c = 0; c < shape[1]; ++c) t[c * shape[0] + r] = std::max(S[r * shape[1] + c], 1e-12);
-      write_matrix(fig / ("spectral_" + pol + ".dat"), k, f, t, 2 * M_PI);
-      const fs::path png = fig / "modes_spectral_function.png";
-      std::ofstream g(fig / "spectral.gp");
-      g << header(png) << "set title '" << title << ": spectral function S(k, f), " << pol << " (darker = larger)'\n"
-        << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
-        << "set yrange [0:" << 2 * M_PI * f.back() << "]\nset xrange [0:" << k.back() << "]\n"
-        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\nset cbrange [" << 1e-9 << ":*]\nset cblabel 'S [1/Hz]'\n"
-        << "plot '" << (fig / ("spectral_" + pol + ".dat")).string() << "' matrix nonuniform with image notitle\n";
-      g.close();
-      run_gnuplot(fig / "spectral.gp");
-      made.push_back(png);
-    }
-    // Participation ratio against frequency (the modes that were computed:
-    // all of them for a full spectrum, else the window).
-    for (const char* group : {"full", "window"}) {
-      const std::string fk = std::string(group) + "/frequency", pk = std::string(group) + "/participation_ratio";
-      if (!md.exists(fk) || !md.exists(pk)) continue;
-      const auto mf = md.read_doubles(fk), pr = md.read_doubles(pk);
-      std::ofstream d(fig / "participation.dat");
-      for (std::size_t i = 0; i < mf.size(); ++i) d << mf[i] / 1e3 << " " << pr[i] << "\n";
-      d.close();
-      const fs::path png = fig / "modes_participation_ratio.png";
-      std::ofstream g(fig / "participation.gp");
-      g << header(png, 900, 500) << "set title '" << title << ": participation ratio of the " << (group == std::string("full") ? "modes" : "window modes") << "'\n"
-        << "set xlabel 'frequency f [kHz]'\nset ylabel 'participation ratio (sum_i A_i)^2 / (N sum_i A_i^2)'\nset yrange [0:1]\nset grid\n"
-        << "plot '" << (fig / "participation.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'black' notitle\n";
-      g.close();
-      run_gnuplot(fig / "participation.gp");
-      made.push_back(png);
-      break;
-    }
-    // The modes' S(k, f) beside the pulse's dispersion map, same axes.
-    if (fs::exists(fig / "dispersion.dat") && fs::exists(dir / "analysis.h5")) {
-      const fs::path png = fig / "compare_dispersion.png";
-      const H5File an = H5File::open((dir / "analysis.h5").string());
-      std::ofstream g(fig / "compare.gp");
-      const double wmax = 2 * M_PI * std::min(70e3, f.back());
-      g << header(png, 1400, 600) << "set multiplot layout 1,2 title '" << title << ": pulse (left) and modes (right)'\n"
-        << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
-        << "set yrange [0:" << wmax << "]\nset xrange [0:" << k.back() << "]\n"
-        << "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\n"
-        << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
-        << "plot '" << (fig / "dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
-        << (fig / "mean_k.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
-        << "set title 'modes: spectral function S(k, f), " << pol << "'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
-        << "plot '" << (fig / ("spectral_" + pol + ".dat")).string() << "' matrix nonuniform with image notitle\n"
-        << "unset multiplot\n";
-      g.close();
-      run_gnuplot(fig / "compare.gp");
-      made.push_back(png);
-    }
+    const H5File md = H5File::open((dir / "modes.h5").string());
+    const ModesData m = read_modes_data(md, dir);
+    made.push_back(modes_dos(md, m, fig, title));
+    made.push_back(modes_spectral_function(m, fig, title));
+    if (auto png = participation(md, fig, title)) made.push_back(*png);
+    if (fs::exists(fig / "dispersion.dat") && fs::exists(dir / "analysis.h5"))
+      made.push_back(compare_dispersion(H5File::open((dir / "analysis.h5").string()), m, fig, title));
   }
   return made;
 }
