@@ -3,42 +3,42 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 
+#include "grainwave/io/atomic_file.hpp"
+
 namespace grainwave {
 
 void write_lammps_data(const std::string& path, const Packing& p) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error("LAMMPS data " + path + ": cannot create file");
-    char line[256];
-    double zmin = 1e300, zmax = -1e300;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      zmin = std::min(zmin, p.position(i).z() - p.radius[i]);
-      zmax = std::max(zmax, p.position(i).z() + p.radius[i]);
-    }
-    std::snprintf(line, sizeof line, "grainwave packing nz=%d h=%.17g (atom_style sphere; type 1 mobile, 2 fixed)\n\n",
-                  p.nz, p.layer_spacing);
-    out << line;
-    out << p.size() << " atoms\n2 atom types\n\n";
-    std::snprintf(line, sizeof line, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n\n", 0.0,
-                  p.box.lx, 0.0, p.box.ly, zmin, zmax);
-    out << line << "Atoms # sphere\n\n";
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const Vec3 r = p.position(i);
-      std::snprintf(line, sizeof line, "%zu %d %.17g %.17g %.17g %.17g %.17g\n", i + 1, p.fixed[i] ? 2 : 1,
-                    2.0 * p.radius[i], p.density, r.x(), r.y(), r.z());
+  try {
+    write_file_atomically(path, [&](std::ostream& out) {
+      char line[256];
+      double zmin = 1e300, zmax = -1e300;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        zmin = std::min(zmin, p.position(i).z() - p.radius[i]);
+        zmax = std::max(zmax, p.position(i).z() + p.radius[i]);
+      }
+      std::snprintf(line, sizeof line, "grainwave packing nz=%d h=%.17g (atom_style sphere; type 1 mobile, 2 fixed)\n\n",
+                    p.nz, p.layer_spacing);
       out << line;
-    }
-    if (!out) throw std::runtime_error("LAMMPS data " + path + ": write failed");
+      out << p.size() << " atoms\n2 atom types\n\n";
+      std::snprintf(line, sizeof line, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n\n", 0.0,
+                    p.box.lx, 0.0, p.box.ly, zmin, zmax);
+      out << line << "Atoms # sphere\n\n";
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3 r = p.position(i);
+        std::snprintf(line, sizeof line, "%zu %d %.17g %.17g %.17g %.17g %.17g\n", i + 1, p.fixed[i] ? 2 : 1,
+                      2.0 * p.radius[i], p.density, r.x(), r.y(), r.z());
+        out << line;
+      }
+    });
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("LAMMPS data " + path + ": " + e.what());
   }
-  std::filesystem::rename(tmp, path);
 }
 
 Packing read_lammps_data(const std::string& path, const FccSpec& hint) {

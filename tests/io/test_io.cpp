@@ -52,8 +52,25 @@ TEST_CASE("LAMMPS export then import gives back the same packing bit for bit", "
   std::ifstream a(file), b(file2);
   const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
   CHECK(ta == tb);
+  // Written through a temporary beside the file, which is gone afterwards.
+  for (const auto& e : fs::directory_iterator(fs::temp_directory_path()))
+    CHECK(e.path().filename().string().rfind("grainwave-test.data.tmp", 0) == std::string::npos);
   fs::remove(file);
   fs::remove(file2);
+}
+
+TEST_CASE("LAMMPS export into a missing folder fails naming the file and leaves nothing", "[unit][io]") {
+  const fs::path dir = fs::temp_directory_path() / "grainwave-no-such-folder";
+  fs::remove_all(dir);
+  FccSpec spec;
+  spec.nz = 2;
+  try {
+    write_lammps_data((dir / "p.data").string(), make_fcc(spec));
+    FAIL("no error");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()).find("LAMMPS data " + (dir / "p.data").string()) == 0);
+  }
+  CHECK(!fs::exists(dir));
 }
 
 TEST_CASE("LAMMPS import refuses malformed files with the line", "[unit][io]") {

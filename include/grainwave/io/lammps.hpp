@@ -12,7 +12,8 @@
 
 namespace grainwave {
 
-/// Write atomically (PATH.tmp then rename).  Throws std::runtime_error.
+/// Write atomically (io/atomic_file.hpp: a temporary beside PATH, then
+/// rename).  Throws std::runtime_error naming the file.
 void write_lammps_data(const std::string& path, const Packing& p);
 
 /// Read a data file written by grainwave or LAMMPS (write_data, atom_style
