@@ -18,7 +18,7 @@
 #include "grainwave/core/enum_names.hpp"
 #include "grainwave/core/packing.hpp"
 #include "grainwave/pulse/analysis.hpp"
-#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/options.hpp"
 #include "grainwave/statics/relax.hpp"
 
 namespace grainwave {
