@@ -12,6 +12,7 @@
 #include <string>
 
 #include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/run_pulse.hpp"
 #include "grainwave/core/packing.hpp"
 #include "grainwave/statics/relax.hpp"
 #include "grainwave/util/threads.hpp"

@@ -26,9 +26,7 @@ void write_pulse_h5(const std::string& path, const PulseResult& r, const std::ma
   f.commit();
 }
 
-// Weak while src/run/stages.cpp still defines its own copy of this reader;
-// the attribute goes when that copy does.
-__attribute__((weak)) PulseResult read_pulse_h5(const std::string& path) {
+PulseResult read_pulse_h5(const std::string& path) {
   H5File f = H5File::open(path);
   PulseResult r;
   std::vector<std::size_t> shape;

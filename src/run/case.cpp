@@ -9,7 +9,6 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "grainwave/io/lammps.hpp"
 
 namespace grainwave {
 
@@ -363,13 +362,6 @@ Case load_case(const std::string& path) {
   std::stringstream buf;
   buf << in.rdbuf();
   return parse_case(buf.str(), path);
-}
-
-Packing make_packing(const Case& c, std::uint64_t seed) {
-  if (!c.packing.lammps_data.empty()) return read_lammps_data(c.packing.lammps_data, c.packing.fcc);
-  Packing p = make_fcc(c.packing.fcc);
-  if (c.packing.radius_spread > 0) randomise_radii(p, c.packing.radius_spread, seed);
-  return p;
 }
 
 std::string packing_parameters(const Case& c, std::uint64_t seed) {

@@ -6,6 +6,7 @@
 
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/contact/stiffness.hpp"
+#include "grainwave/crosscheck/compare.hpp"
 #include "grainwave/crosscheck/modal.hpp"
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"

@@ -34,6 +34,13 @@ PackingSummary structure_summary(const Packing& p, const Structure& s) {
 
 }  // namespace
 
+Packing make_packing(const Case& c, std::uint64_t seed) {
+  if (!c.packing.lammps_data.empty()) return read_lammps_data(c.packing.lammps_data, c.packing.fcc);
+  Packing p = make_fcc(c.packing.fcc);
+  if (c.packing.radius_spread > 0) randomise_radii(p, c.packing.radius_spread, seed);
+  return p;
+}
+
 PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const fs::path& dir, bool progress) {
   PreparedPacking r{make_packing(c, seed), ContactList(c.skin), {}, {}, false, {}};
   const fs::path file = dir / "packing.h5";

@@ -20,7 +20,6 @@
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/pulse/source.hpp"
 // Transitional: relative_l2_difference lived here; include it directly.
-#include "grainwave/crosscheck/compare.hpp"
 
 namespace grainwave {
 

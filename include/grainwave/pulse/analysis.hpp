@@ -17,7 +17,7 @@
 
 #include "grainwave/fit/kf_map.hpp"
 #include "grainwave/fit/sine.hpp"
-#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/record.hpp"
 
 namespace grainwave {
 

@@ -66,14 +66,6 @@
 
 #include "grainwave/contact/list.hpp"
 #include "grainwave/core/packing.hpp"
-// Transitional: the pieces that lived in this header before it held only
-// the integrator.  Include them directly.
-#include "grainwave/io/pulse_file.hpp"
-#include "grainwave/pulse/options.hpp"
-#include "grainwave/pulse/record.hpp"
-#include "grainwave/pulse/run_pulse.hpp"
-#include "grainwave/pulse/source.hpp"
-#include "grainwave/pulse/stability.hpp"
 
 namespace grainwave {
 

@@ -152,9 +152,6 @@ Case load_case(const std::string& path);
 /// Same, from a string (path is used in messages only).
 Case parse_case(const std::string& text, const std::string& path);
 
-/// Build the packing of one seed (generate, randomise; or read LAMMPS data).
-Packing make_packing(const Case& c, std::uint64_t seed);
-
 /// Canonical text of every key that determines the relaxed packing (lattice,
 /// radii, seed, contact law, relaxation); two runs with the same text make
 /// the same packing, so a saved packing can be reused.

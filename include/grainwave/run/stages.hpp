@@ -34,6 +34,10 @@ struct PreparedPacking {
 /// converge (the message says what to change).
 PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const std::filesystem::path& dir, bool progress);
 
+/// The unrelaxed packing of one seed: the FCC lattice with its radii
+/// randomised, or the particles of the case's LAMMPS data file.
+Packing make_packing(const Case& c, std::uint64_t seed);
+
 /// Run the case's pulse on the packing, write DIR/pulse.h5 (with the case
 /// text and the tool's version), analyse it (analyse_pulse) and return the
 /// summary.  A blow-up keeps what was recorded and throws afterwards.
