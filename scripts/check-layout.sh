@@ -12,6 +12,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 dirs=("$@"); ((${#dirs[@]})) || dirs=(src include tests bench)
 status=0
+command -v ctags >/dev/null || { echo "check-layout: universal-ctags is needed (scripts/setup.sh installs it)" >&2; exit 2; }
 sources() { find "$@" -type f \( -name '*.cpp' -o -name '*.hpp' -o -name '*.inc' \) | sort; }
 
 # 1. file length

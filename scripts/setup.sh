@@ -15,7 +15,7 @@ packages=(
   libeigen3-dev libspectra-dev libarpack2-dev libsuitesparse-dev
   libopenblas-dev liblapack-dev libfftw3-dev
   catch2 libtomlplusplus-dev libcli11-dev libhdf5-dev nlohmann-json3-dev
-  gnuplot-nox
+  gnuplot-nox universal-ctags
 )
 
 missing=()

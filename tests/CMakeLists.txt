@@ -16,3 +16,6 @@ add_dependencies(grainwave_tests grainwave)
 catch_discover_tests(grainwave_tests TEST_SPEC "~[slow]" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 catch_discover_tests(grainwave_tests TEST_SPEC "[slow]" TEST_PREFIX "slow: "
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES LABELS slow)
+# The layout rules of docs/ARCHITECTURE.md (file and function lengths, the
+# dependencies between areas, only io writes files).
+add_test(NAME "layout: file and function limits, area dependencies" COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-layout.sh)

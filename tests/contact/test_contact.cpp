@@ -91,7 +91,7 @@ TEST_CASE("tangential spring: force = -dE/dxi, Coulomb cap, torques balance", "[
   const double delta = 2e-3 - p.separation(0, 1).norm();
   CHECK_THAT(f.energy - 0.5 * law.k * delta * delta, WithinRel(0.5 * law.k_t * s * s, 1e-6));
   // Torques: i gets (a n) x f_t^(i), j gets (-a n) x f_t^(j).  With the
-  // lever arm a (not a - delta/2, see contact.hpp) the total moment
+  // lever arm a (not a - delta/2, see contact/law.hpp) the total moment
   // r_i x F_i + r_j x F_j + T_i + T_j is -delta n x f_t^(j), not zero.
   const Vec3 ft_j = f.force[1] - n * n.dot(f.force[1]);
   const Vec3 ti = (1e-3 * n).cross(-ft_j);

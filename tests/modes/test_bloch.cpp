@@ -75,7 +75,7 @@ TEST_CASE("Bloch branches along z equal the chain closed forms", "[physics][bloc
   }
 }
 
-TEST_CASE("closed-form numbers of PHYSICS.md section 4", "[physics][bloch]") {
+TEST_CASE("closed-form numbers of the crystal (docs/theory.md section 9)", "[physics][bloch]") {
   const FccSpec spec;
   const ChainClosedForm P0 = p_wave_closed_form(spec, ContactLaw{}, false), S0 = s_wave_closed_form(spec, ContactLaw{}, false);
   CHECK(P0.f0 == Approx(49.18e3).epsilon(2e-4));
