@@ -10,6 +10,8 @@
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/run/case.hpp"
+#include "grainwave/run/limits.hpp"
+#include "grainwave/io/atomic_file.hpp"
 #include "grainwave/run/ensemble.hpp"
 #include "grainwave/run/figures.hpp"
 #include "grainwave/run/realisation.hpp"
@@ -36,9 +38,25 @@ RunOptions options(bool quiet, bool modal = false) {
   return o;
 }
 
+/// The case, refused (CaseError) when a stage would not fit the machine.
+Case load_checked(const std::string& case_path, bool dense_crosscheck = false) {
+  Case c = load_case(case_path);
+  check_resources(c, dense_crosscheck);
+  return c;
+}
+
+void print_estimates(const Case& c) {
+  const ResourceEstimate e = estimate_resources(c);
+  std::printf("  estimates (memory of the large arrays; limit %s):\n", format_bytes(memory_limit_bytes()).c_str());
+  for (const StageEstimate& s : e.stages)
+    std::printf("    %-22s %9s  %.3g %s\n", s.stage.c_str(), format_bytes(s.bytes).c_str(), s.work, s.work_unit.c_str());
+}
+
 int cmd_check(const std::string& case_path) {
   Case c = load_case(case_path);
   print_case(c);
+  print_estimates(c);
+  check_resources(c);
   // Build (not relax) the packing: catches problems of the geometry too.
   Packing p = make_packing(c, c.packing.seeds.front());
   std::printf("  %zu particles (%zu mobile); case is valid\n", p.size(), p.mobile_count());
@@ -58,7 +76,7 @@ void print_packing(std::uint64_t seed, const PreparedPacking& r) {
 
 int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
   const Stopwatch clock;
-  Case c = load_case(case_path);
+  Case c = load_checked(case_path);
   if (!quiet) print_case(c);
   prepare_output(out);
   json top = to_json(run_header(c, command_line));
@@ -89,8 +107,8 @@ int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
 }
 
 /// A case for the verbs that analyse one realisation.
-Case load_single_case(const std::string& case_path, const std::string& verb) {
-  Case c = load_case(case_path);
+Case load_single_case(const std::string& case_path, const std::string& verb, bool dense_crosscheck = false) {
+  Case c = load_checked(case_path, dense_crosscheck);
   if (c.packing.seeds.size() != 1)
     throw CaseError(c.path + ": [packing] seeds: the " + verb + " verb works on one realisation; give a single seed");
   return c;
@@ -125,7 +143,7 @@ int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
 }
 
 int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
-  const Case c = load_single_case(case_path, "crosscheck");
+  const Case c = load_single_case(case_path, "crosscheck", modal);
   if (modal && c.contact.tangential)
     throw CaseError(c.path + ": [contact] tangential = true: the modal superposition is frictionless only; use --no-modal");
   if (modal && c.pulse.source.kind != SourceKind::velocity_pulse)
@@ -150,7 +168,7 @@ int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet
 }
 
 int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool modal) {
-  const Case c = load_case(case_path);
+  const Case c = load_checked(case_path, modal);
   if (modal && (c.contact.tangential || c.pulse.source.kind != SourceKind::velocity_pulse))
     throw CaseError(c.path + ": --modal needs frictionless contacts and the velocity pulse");
   run_case(c, out, options(quiet, modal));
@@ -209,6 +227,7 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  install_interrupt_cleanup();
   for (int i = 0; i < argc; ++i) command_line += (i ? " " : "") + std::string(argv[i]);
   CLI::App app{"grainwave " + std::string(version) +
                ": lattice dynamics and sound waves in granular packings (SI units throughout)"};
@@ -274,7 +293,7 @@ int main(int argc, char** argv) {
     if (*figures) return cmd_figures(dir);
     if (*runv) return cmd_run(case_path, out, quiet, with_modal);
     if (*validate) return cmd_validate(cases_dir, validate_out, validation_doc);
-  } catch (const CaseError& e) {
+  } catch (const InputError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;
   } catch (const std::invalid_argument& e) {

@@ -1,6 +1,7 @@
 #include "grainwave/run/case.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -111,6 +112,10 @@ class Section {
       out.push_back(std::uint64_t(e.value<std::int64_t>().value()));
     }
     if (out.empty()) fail(key, "must list at least one seed");
+    std::vector<std::uint64_t> sorted = out;
+    std::sort(sorted.begin(), sorted.end());
+    if (auto d = std::adjacent_find(sorted.begin(), sorted.end()); d != sorted.end())
+      fail(key, "seed " + std::to_string(*d) + " is listed twice; every realisation needs its own seed");
     return out;
   }
   /// Refuse keys that no getter asked for.
@@ -147,6 +152,14 @@ Section open_section(const toml::table& root, const std::string& name, const std
 void read_case_meta(const toml::table& root, Case& c) {
   Section meta = open_section(root, "case", c.path);
   c.name = meta.string("name", c.name);
+  // The name titles figures and reports and names ensemble files: plain characters only.
+  const bool plain = !c.name.empty() && c.name.size() <= 100 && c.name != "." && c.name != ".." &&
+                     std::all_of(c.name.begin(), c.name.end(), [](char ch) {
+                       return std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.' ||
+                              ch == '+' || ch == ' ';
+                     });
+  if (meta.has("name") && !plain)
+    meta.fail("name", "allowed: 1-100 letters, digits, spaces and - _ . + (no quotes, slashes or control characters)");
   c.description = meta.string("description", "");
   auto paper = [&](const std::string& key, PaperValue& v, double scale) {
     if (meta.has(key)) v.value = scale * meta.positive(key, 1.0, "(the paper's value)");
@@ -169,9 +182,10 @@ double read_radius_spread(Section& pk, const FccSpec& f) {
     pk.fail("radius_spread_m", "give either radius_spread_overlaps or radius_spread_m, not both");
   const double da_over = pk.number("radius_spread_overlaps", 0.0, 0.0, 1e300, ">= 0 (Da in units of overlap_m)");
   const double da = pk.number("radius_spread_m", da_over * f.overlap, 0.0, 1e300, ">= 0 m");
-  if (da >= f.radius)
+  if (da > 0.25 * f.radius)
     pk.fail(pk.has("radius_spread_m") ? "radius_spread_m" : "radius_spread_overlaps",
-            "the radius spread Da = " + std::to_string(da) + " m must be smaller than radius_m (radii must stay positive)");
+            "the radius spread Da = " + std::to_string(da) + " m must be at most 0.25 radius_m (weak polydispersity: the "
+            "particles must stay on their lattice sites)");
   return da;
 }
 
@@ -193,10 +207,12 @@ void read_packing(const toml::table& root, Case& c) {
   f.nx = int(pk.integer("nx", f.nx, 3, 100000));
   f.ny = int(pk.integer("ny", f.ny, 3, 100000));
   f.nz = int(pk.integer("nz", f.nz, 1, 10000000));
-  f.radius = pk.positive("radius_m", f.radius, "m");
-  f.density = pk.positive("density_kg_m3", f.density, "kg/m^3");
-  f.overlap = pk.number("overlap_m", f.overlap, 0.0, 1e300, ">= 0 m and < radius_m");
-  if (f.overlap >= f.radius) pk.fail("overlap_m", "must be smaller than radius_m = " + std::to_string(f.radius) + " m");
+  f.radius = pk.number("radius_m", f.radius, 1e-9, 10.0, "[1e-9, 10] m");
+  f.density = pk.number("density_kg_m3", f.density, 1.0, 1e5, "[1, 1e5] kg/m^3");
+  f.overlap = pk.number("overlap_m", f.overlap, 0.0, f.radius, "> 0 m and at most 0.1 radius_m");
+  if (!(f.overlap > 0.0) || f.overlap > 0.1 * f.radius)
+    pk.fail("overlap_m", "allowed: > 0 m and at most 0.1 radius_m = " + std::to_string(0.1 * f.radius) +
+                             " m (the contacts of the crystal must be compressed, and only weakly)");
   c.packing.radius_spread = read_radius_spread(pk, f);
   if (pk.has("seed") && pk.has("seeds")) pk.fail("seeds", "give either seed or seeds, not both");
   if (pk.has("seeds")) c.packing.seeds = pk.seeds("seeds");
@@ -210,12 +226,12 @@ void read_contact(const toml::table& root, Case& c) {
   Section ct = open_section(root, "contact", c.path);
   ContactLaw& law = c.contact;
   law.normal = ct.choice("model", NormalModel::linear);
-  law.k = ct.positive("k_N_m", law.k, "N/m");
-  law.k_hertz = ct.positive("k_hertz_N_m1_5", law.k_hertz, "N/m^1.5");
+  law.k = ct.number("k_N_m", law.k, 1e-6, 1e12, "[1e-6, 1e12] N/m");
+  law.k_hertz = ct.number("k_hertz_N_m1_5", law.k_hertz, 1e-6, 1e18, "[1e-6, 1e18] N/m^1.5");
   law.tangential = ct.boolean("tangential", false);
   if (ct.has("kt_N_m") && ct.has("kt_over_k")) ct.fail("kt_over_k", "give either kt_N_m or kt_over_k, not both");
   const double ratio = ct.positive("kt_over_k", 0.2, "(ratio)");
-  law.k_t = ct.positive("kt_N_m", ratio * law.k, "N/m");
+  law.k_t = ct.number("kt_N_m", ratio * law.k, 1e-9, 1e12, "(0, 1e12] N/m");
   law.mu = ct.number("mu", law.mu, 0.0, 1e300, ">= 0");
   ct.finish();
 }
@@ -308,9 +324,9 @@ void read_modes(const toml::table& root, Case& c) {
   m.lowest = md.boolean("lowest", m.lowest);
   m.prestress = md.boolean("prestress", m.prestress);
   m.f_max_hz = 1e3 * md.number("f_max_khz", 0.0, 0.0, 1e9, ">= 0 kHz (0: automatic)");
-  m.bins = int(md.integer("bins", m.bins, 4, 1000000));
-  m.kpm_moments = int(md.integer("kpm_moments", m.kpm_moments, 16, 1000000));
-  m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 100000));
+  m.bins = int(md.integer("bins", m.bins, 4, 100000));
+  m.kpm_moments = int(md.integer("kpm_moments", m.kpm_moments, 16, 65536));
+  m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 4096));
   m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
   m.vtk_modes = read_vtk_modes(md, m.nev);
   md.finish();

@@ -12,6 +12,8 @@
 
 #include "grainwave/core/polarisation.hpp"
 #include "grainwave/io/atomic_file.hpp"
+#include "grainwave/util/escape.hpp"
+#include "grainwave/util/process.hpp"
 #include "grainwave/io/h5.hpp"
 #include "grainwave/run/case.hpp"
 
@@ -32,8 +34,10 @@ class GnuplotFigure {
   GnuplotFigure(const fs::path& fig, const std::string& script, const std::string& png, int width = 900,
                 int height = 650)
       : fig_(fig), script_(fig / script), png_(fig / png) {
+    // The script names its files relative to FIG, where gnuplot runs: no path
+    // (which may hold any character) ever appears in the script.
     text_ << "set terminal pngcairo size " << width << "," << height << " font 'Sans,11'\nset output '"
-          << png_.string() << "'\n";
+          << png_.filename().string() << "'\n";
   }
 
   /// FIG/NAME (a data file of this or another figure).
@@ -49,8 +53,9 @@ class GnuplotFigure {
   /// and returns the PNG.
   fs::path draw() {
     write_text_atomically(script_, text_.str());
-    const std::string log = script_.string() + ".log";
-    if (gnuplot(script_.string() + " 2> " + log) != 0) {
+    const fs::path log = script_.string() + ".log";
+    fs::remove(log);
+    if (!run_program({"gnuplot", script_.filename().string()}, fig_, log).ok()) {
       std::ifstream in(log);
       const std::string text((std::istreambuf_iterator<char>(in)), {});
       throw std::runtime_error("gnuplot failed on " + script_.string() +
@@ -61,15 +66,11 @@ class GnuplotFigure {
 
   /// Throws unless a gnuplot is on the PATH.
   static void require_gnuplot() {
-    if (shell("command -v gnuplot > /dev/null 2>&1") != 0)
+    if (!program_available("gnuplot"))
       throw std::runtime_error("figures need gnuplot (Debian package gnuplot-nox; scripts/setup.sh installs it)");
   }
 
  private:
-  /// The one place gnuplot is started: `gnuplot ARGUMENTS` through the shell.
-  static int gnuplot(const std::string& arguments) { return shell("gnuplot " + arguments); }
-  static int shell(const std::string& command) { return std::system(command.c_str()); }
-
   fs::path fig_, script_, png_;
   std::ostringstream text_;
 };
@@ -90,16 +91,18 @@ void write_matrix(const fs::path& path, const std::vector<double>& x, const std:
   });
 }
 
-/// Text for a gnuplot '...' string in enhanced mode: _ ^ @ & ~ escaped (they
-/// would be sub/superscripts), ' doubled.
+/// Text for inside a gnuplot '...' string in enhanced mode: _ ^ @ & ~ { }
+/// escaped (they would be markup), ' doubled and control characters made
+/// spaces (gnuplot_string of util/escape.hpp without its quotes), so that
+/// nothing from a case or a file can end the string or the command.
 std::string gnuplot_text(const std::string& text) {
   std::string out;
   for (char ch : text) {
-    if (ch == '_' || ch == '^' || ch == '@' || ch == '&' || ch == '~') out += '\\';
-    if (ch == '\'') out += '\'';
+    if (ch == '_' || ch == '^' || ch == '@' || ch == '&' || ch == '~' || ch == '{' || ch == '}') out += '\\';
     out += ch;
   }
-  return out;
+  const std::string quoted = gnuplot_string(out);
+  return quoted.substr(1, quoted.size() - 2);
 }
 
 /// The grey image lines shared by the (k, w) and (layer, f) maps.
@@ -128,10 +131,10 @@ fs::path fig2_stress_spectrum(const H5File& pulse, const H5File& an, const fs::p
   g.script() << "set multiplot layout 1,2 title '" << title << ": layer " << layer << "'\n"
              << "set xlabel 'time t [ms]'\nset ylabel '" << gnuplot_text(quantity) << " / " << gnuplot_text(quantity)
              << "^0'\nset grid\n"
-             << "plot '" << st.string() << "' w l lw 1 lc rgb 'black' notitle\n"
+             << "plot '" << st.filename().string() << "' w l lw 1 lc rgb 'black' notitle\n"
              << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 (unnormalised) ["
-             << an.unit("spectrum/amplitude") << "^2]'\nset logscale y\nset xrange [0:" << kPlotMaxHz / 1e3 << "]\n"
-             << "plot '" << sp.string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
+             << gnuplot_text(an.unit("spectrum/amplitude")) << "^2]'\nset logscale y\nset xrange [0:" << kPlotMaxHz / 1e3 << "]\n"
+             << "plot '" << sp.filename().string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
   return g.draw();
 }
 
@@ -147,8 +150,8 @@ fs::path fig3_frequency_space(const H5File& an, const fs::path& fig, const std::
   g.script() << "set title '" << title << ": frequency-space diagram (darker = larger |FFT|)'\n"
              << "set xlabel 'layer'\nset ylabel 'frequency f [kHz]'\nset yrange [0:" << kPlotMaxHz / 1e3
              << "]\nset xrange [0:" << shape[1] - 1 << "]\n"
-             << kGreyLogPalette << "set cblabel '|FFT| (unnormalised) [" << an.unit("frequency_map/amplitude") << "]'\n"
-             << "plot '" << g.file("frequency_map.dat").string() << "' matrix nonuniform with image notitle\n";
+             << kGreyLogPalette << "set cblabel '|FFT| (unnormalised) [" << gnuplot_text(an.unit("frequency_map/amplitude")) << "]'\n"
+             << "plot '" << g.file("frequency_map.dat").filename().string() << "' matrix nonuniform with image notitle\n";
   return g.draw();
 }
 
@@ -168,9 +171,9 @@ fs::path fig4_dispersion(const H5File& an, const fs::path& fig, const std::strin
   g.script() << "set title '" << title << ": dispersion (darker = larger |2D FFT|; dots: cut-off mean k)'\n"
              << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
              << "set yrange [0:" << 2 * M_PI * kPlotMaxHz << "]\nset xrange [0:" << k.back() << "]\n"
-             << kGreyLogPalette << "set cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
-             << "plot '" << g.file("dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
-             << mean_k.string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
+             << kGreyLogPalette << "set cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit("dispersion/amplitude")) << "]'\n"
+             << "plot '" << g.file("dispersion.dat").filename().string() << "' matrix nonuniform with image notitle, '"
+             << mean_k.filename().string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
   return g.draw();
 }
 
@@ -227,13 +230,13 @@ fs::path modes_dos(const H5File& md, const ModesData& m, const fs::path& fig, co
   g.script() << "set multiplot layout 2,1 title '" << title << ": modes'\n"
              << "set xlabel 'frequency f [kHz]'\nset ylabel 'DOS [modes/kHz]'\nset grid\nset xrange [0:" << f.back() / 1e3 << "]\n"
              << "set style fill transparent solid 0.25 noborder\nset boxwidth " << width << " absolute\n"
-             << "stats '" << dos.string() << "' u 2 nooutput\nymax = STATS_max * 1.05\nset yrange [0:ymax]\n"
-             << "plot '" << gaps.string() << "' u 1:($2 * ymax) w boxes lc rgb 'red' title 'no plane-wave transmission (dominance < " << threshold << ")', "
-             << "'" << gaps.string() << "' u 1:($3 * ymax) w boxes lc rgb 'blue' title 'no modes (DOS = 0)', "
-             << "'" << dos.string() << "' w l lc rgb 'black' title 'DOS'\n"
+             << "stats '" << dos.filename().string() << "' u 2 nooutput\nymax = STATS_max * 1.05\nset yrange [0:ymax]\n"
+             << "plot '" << gaps.filename().string() << "' u 1:($2 * ymax) w boxes lc rgb 'red' title 'no plane-wave transmission (dominance < " << threshold << ")', "
+             << "'" << gaps.filename().string() << "' u 1:($3 * ymax) w boxes lc rgb 'blue' title 'no modes (DOS = 0)', "
+             << "'" << dos.filename().string() << "' w l lc rgb 'black' title 'DOS'\n"
              << "set ylabel '" << m.pol << " plane-wave dominance'\nset yrange [0:1.05]\n"
-             << "plot '" << gaps.string() << "' u 1:($2 * 1.05) w boxes lc rgb 'red' notitle, "
-             << "'" << dominance.string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', " << threshold << " w l dt 2 lc rgb 'red' title 'threshold'\n"
+             << "plot '" << gaps.filename().string() << "' u 1:($2 * 1.05) w boxes lc rgb 'red' notitle, "
+             << "'" << dominance.filename().string() << "' w l lc rgb 'black' title 'max_k S / sum_k S', " << threshold << " w l dt 2 lc rgb 'red' title 'threshold'\n"
              << "unset multiplot\n";
   return g.draw();
 }
@@ -252,7 +255,7 @@ fs::path modes_spectral_function(const ModesData& m, const fs::path& fig, const 
              << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
              << "set yrange [0:" << 2 * M_PI * m.f.back() << "]\nset xrange [0:" << m.k.back() << "]\n"
              << kGreyLogPalette << "set cbrange [" << 1e-9 << ":*]\nset cblabel 'S [1/Hz]'\n"
-             << "plot '" << data.string() << "' matrix nonuniform with image notitle\n";
+             << "plot '" << data.filename().string() << "' matrix nonuniform with image notitle\n";
   return g.draw();
 }
 
@@ -269,7 +272,7 @@ std::optional<fs::path> participation(const H5File& md, const fs::path& fig, con
     });
     g.script() << "set title '" << title << ": participation ratio of the " << (group == "full" ? "modes" : "window modes") << "'\n"
                << "set xlabel 'frequency f [kHz]'\nset ylabel 'participation ratio (sum_i A_i)^2 / (N sum_i A_i^2)'\nset yrange [0:1]\nset grid\n"
-               << "plot '" << data.string() << "' w p pt 7 ps 0.5 lc rgb 'black' notitle\n";
+               << "plot '" << data.filename().string() << "' w p pt 7 ps 0.5 lc rgb 'black' notitle\n";
     return g.draw();
   }
   return std::nullopt;
@@ -284,11 +287,11 @@ fs::path compare_dispersion(const H5File& an, const ModesData& m, const fs::path
              << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
              << "set yrange [0:" << wmax << "]\nset xrange [0:" << m.k.back() << "]\n"
              << kGreyLogPalette
-             << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << an.unit("dispersion/amplitude") << "]'\n"
-             << "plot '" << g.file("dispersion.dat").string() << "' matrix nonuniform with image notitle, '"
-             << g.file("mean_k.dat").string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
+             << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit("dispersion/amplitude")) << "]'\n"
+             << "plot '" << g.file("dispersion.dat").filename().string() << "' matrix nonuniform with image notitle, '"
+             << g.file("mean_k.dat").filename().string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
              << "set title 'modes: spectral function S(k, f), " << m.pol << "'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
-             << "plot '" << g.file("spectral_" + m.pol + ".dat").string() << "' matrix nonuniform with image notitle\n"
+             << "plot '" << g.file("spectral_" + m.pol + ".dat").filename().string() << "' matrix nonuniform with image notitle\n"
              << "unset multiplot\n";
   return g.draw();
 }

@@ -1,5 +1,8 @@
 #include "grainwave/run/limits.hpp"
 
+#include "grainwave/contact/list.hpp"
+#include "grainwave/pulse/stability.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -152,6 +155,26 @@ std::string format_bytes(double b) {
   return s;
 }
 
+/// An explicit time step checked on the crystal before any work: the same
+/// bound the pulse stage applies to the relaxed packing (pulse/stability.hpp),
+/// with 10 % allowance for what the relaxation and the radius spread change.
+void check_time_step(const Case& c) {
+  const PulseOptions& po = c.pulse;
+  if (!(po.dt > 0.0) || !po.check_stability || !c.packing.lammps_data.empty()) return;
+  const Packing crystal = make_fcc(c.packing.fcc);
+  ContactList contacts(c.skin);
+  contacts.build(crystal);
+  const double w = omega_max_estimate(crystal, c.contact, contacts);
+  const double limit = po.stability_margin * 2.0 / w;
+  if (!(po.dt < 1.1 * limit)) {
+    char text[320];
+    std::snprintf(text, sizeof text, "dt_s = %.4g s is beyond the stability limit, about %.4g s for this packing "
+                  "(%.2g x 2 / w_max, w_max ~ %.4g rad/s); use a smaller dt_s or 0 (tc / dt_divisor)",
+                  po.dt, limit, po.stability_margin, w);
+    throw CaseError(c.path + ": [pulse] " + text);
+  }
+}
+
 void check_resources(const Case& c, bool dense_crosscheck) {
   if (c.packing.seeds.size() > kMaxSeeds)
     throw CaseError(c.path + ": [packing] seeds: " + std::to_string(c.packing.seeds.size()) +
@@ -164,6 +187,7 @@ void check_resources(const Case& c, bool dense_crosscheck) {
                       format_bytes(limit) + " this machine allows; lower " + s.lower +
                       " (or set GRAINWAVE_MEMORY_BYTES to raise the limit)");
   }
+  check_time_step(c);
 }
 
 }  // namespace grainwave

@@ -1,6 +1,8 @@
 // One realisation of a case, read top to bottom as the story of a run.
 #include "grainwave/run/realisation.hpp"
 
+#include "grainwave/io/atomic_file.hpp"
+
 #include <cstdio>
 #include <system_error>
 
@@ -38,6 +40,8 @@ void prepare_output(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory " + dir.string() + ": " + ec.message());
+  // What a killed run left (its temporary files) goes before new work starts.
+  remove_stale_temporaries(dir);
 }
 
 StartedRun start_run(const Case& c, const fs::path& out, const RunOptions& o) {

@@ -1,5 +1,7 @@
 #include "grainwave/run/report.hpp"
 
+#include "grainwave/util/escape.hpp"
+
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -116,6 +118,25 @@ std::string with_spread(const Spread& s, const std::string& unit) {
   return fmt(s.mean) + " ± " + fmt(sd, "%.2g") + (unit.empty() ? "" : " " + unit);
 }
 
+/// Markdown text (a case string, a table cell) as HTML: everything escaped
+/// (util/escape.hpp), then `code` spans as <code>; nothing from the case or
+/// the data can become markup.
+std::string html_text(const std::string& markdown) {
+  const std::string e = html_escape(markdown);
+  std::string out;
+  bool code = false;
+  for (char ch : e) {
+    if (ch == '`') {
+      out += code ? "</code>" : "<code>";
+      code = !code;
+    } else {
+      out += ch;
+    }
+  }
+  if (code) out += "</code>";
+  return out;
+}
+
 /// report.md and report.html from a header, a table of text cells and the figures.
 void write_documents(const Case& c, const fs::path& dir, const std::string& intro,
                      const std::vector<std::string>& columns, const std::vector<std::vector<std::string>>& cells,
@@ -132,25 +153,26 @@ void write_documents(const Case& c, const fs::path& dir, const std::string& intr
     md << "\n";
   }
   md << "\n" << footer << "\n";
-  html << "<!doctype html><html><head><meta charset='utf-8'><title>" << c.name
+  html << "<!doctype html><html><head><meta charset='utf-8'><title>" << html_escape(c.name)
        << "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}"
           "td,th{border:1px solid #999;padding:4px 8px}img{max-width:100%}</style></head><body>\n"
-       << "<h1>" << c.name << "</h1><p>" << c.description << "</p><p>" << intro << "</p><table><tr>";
-  for (auto& col : columns) html << "<th>" << col << "</th>";
+       << "<h1>" << html_escape(c.name) << "</h1><p>" << html_text(c.description) << "</p><p>" << html_text(intro)
+       << "</p><table><tr>";
+  for (auto& col : columns) html << "<th>" << html_text(col) << "</th>";
   html << "</tr>\n";
   for (auto& row : cells) {
     html << "<tr>";
-    for (auto& cell : row) html << "<td>" << cell << "</td>";
+    for (auto& cell : row) html << "<td>" << html_text(cell) << "</td>";
     html << "</tr>\n";
   }
-  html << "</table><p>" << footer << "</p>\n";
+  html << "</table><p>" << html_text(footer) << "</p>\n";
   md << "\n## Figures\n\n";
   for (const auto& f : figures) {
     const std::string rel = fs::relative(f, dir).string();
     md << "![" << f.stem().string() << "](" << rel << ")\n\n";
     std::ifstream in(f, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), {});
-    html << "<h3>" << f.stem().string() << "</h3><img src='data:image/png;base64," << base64(bytes) << "'>\n";
+    html << "<h3>" << html_escape(f.stem().string()) << "</h3><img src='data:image/png;base64," << base64(bytes) << "'>\n";
   }
   html << "</body></html>\n";
   write_text_atomically(dir / "report.md", md.str());

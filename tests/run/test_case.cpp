@@ -50,10 +50,10 @@ TEST_CASE("radius spread in overlaps or metres, friction ratio", "[unit][case]")
 TEST_CASE("bad input is refused naming file, line, key, value and what is allowed", "[unit][case]") {
   struct Bad { const char* text; std::vector<const char*> parts; };
   const Bad cases[] = {
-      {"[packing]\nradius_m = -1e-3\n", {"bad.toml:2", "radius_m", "-0.001", "> 0"}},
-      {"[packing]\nradius_spread_m = 2e-3\n", {"radius_spread_m", "smaller than radius_m"}},
-      {"[packing]\nradius_spread_overlaps = 1000\n", {"radius_spread_overlaps", "smaller than radius_m"}},
-      {"[packing]\noverlap_m = 1e-3\n", {"overlap_m", "smaller than radius_m"}},
+      {"[packing]\nradius_m = -1e-3\n", {"bad.toml:2", "radius_m", "-0.001", "[1e-9, 10] m"}},
+      {"[packing]\nradius_spread_m = 2e-3\n", {"radius_spread_m", "at most 0.25 radius_m"}},
+      {"[packing]\nradius_spread_overlaps = 1000\n", {"radius_spread_overlaps", "at most 0.25 radius_m"}},
+      {"[packing]\noverlap_m = 1e-3\n", {"overlap_m", "at most 0.1 radius_m"}},
       {"[packing]\nnx = 2\n", {"bad.toml:2", "nx = 2", "[3,"}},
       {"[contact]\nmodel = \"hooke\"\n", {"model = \"hooke\"", "allowed: linear, hertz"}},
       {"[packing]\nnx = 4.5\n", {"nx", "must be an integer"}},
@@ -62,6 +62,10 @@ TEST_CASE("bad input is refused naming file, line, key, value and what is allowe
       {"[contact]\ntangential = \"yes\"\n", {"tangential", "true or false"}},
       {"[relax]\nmethod = \"newton\"\n[contact]\ntangential = true\n", {"method", "fire"}},
       {"[packing\n", {"bad.toml:1", "syntax"}},
+      {"[packing]\noverlap_m = 0\n", {"overlap_m", "> 0 m"}},
+      {"[contact]\nk_N_m = 1e300\n", {"k_N_m", "[1e-6, 1e12] N/m"}},
+      {"[packing]\nseeds = [1, 2, 1]\n", {"seeds", "seed 1 is listed twice"}},
+      {"[case]\nname = \"a;touch x;#\"\n", {"name", "letters, digits"}},
   };
   for (const auto& b : cases) {
     const std::string msg = error_of(b.text);

@@ -17,8 +17,12 @@ namespace grainwave {
 void write_lammps_data(const std::string& path, const Packing& p);
 
 /// Read a data file written by grainwave or LAMMPS (write_data, atom_style
-/// sphere; the x and y box lengths become the periodic lengths).  Throws
-/// std::runtime_error naming the file, line and what is wrong.
+/// sphere; the x and y box lengths become the periodic lengths).  Refuses
+/// (InputError, util/errors.hpp) with the file, line and what is wrong: not a
+/// regular file, counts that do not match the header, numbers that are not
+/// finite, a box that does not hold the particles, duplicate ids or positions,
+/// particles off the square layers or incomplete layers, several densities
+/// (equal within 1e-12 relative counts as one).
 Packing read_lammps_data(const std::string& path, const FccSpec& hint = {});
 
 }  // namespace grainwave

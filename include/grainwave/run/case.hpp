@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "grainwave/contact/law.hpp"
+#include "grainwave/util/errors.hpp"
 #include "grainwave/core/enum_names.hpp"
 #include "grainwave/core/packing.hpp"
 #include "grainwave/pulse/analysis.hpp"
@@ -76,9 +77,10 @@ static_assert(distinct_names<NormalModel>() && distinct_names<RelaxMethod>() && 
               distinct_names<Sampling>() && distinct_names<Window>() && distinct_names<Baseline>() &&
               distinct_names<SpaceTransform>() && distinct_names<Quantity>());
 
-class CaseError : public std::runtime_error {
+/// A refused case file (an InputError: exit code 2).
+class CaseError : public InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using InputError::InputError;
 };
 
 struct PackingConfig {

@@ -1,0 +1,57 @@
+// A run into a directory whose name has spaces, quotes, ; and $() and
+// non-ASCII letters, with markup in the case text and a case file whose name
+// tries to reach gnuplot: figures and report are made, nothing is executed,
+// the HTML shows the markup as text.
+#include <catch2/catch.hpp>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "grainwave/util/process.hpp"
+
+using namespace grainwave;
+namespace fs = std::filesystem;
+
+namespace {
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+bool has_marker(const fs::path& dir) {
+  for (auto& e : fs::recursive_directory_iterator(dir))
+    if (e.path().filename().string().rfind("MARKER", 0) == 0) return true;
+  return false;
+}
+}  // namespace
+
+TEST_CASE("run into a hostile directory name: figures and report made, nothing executed, markup escaped",
+          "[cli][safety]") {
+  const fs::path root = fs::temp_directory_path() / ("gw-safety-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  const fs::path dir = root / "a b'c \"q\" ;touch MARKER1;# $(touch MARKER2) `touch MARKER3` Grün";
+  fs::create_directories(dir);
+  // The file stem becomes the case name, which titles every figure.
+  const fs::path case_file = dir / "x'\x01set output 'MARKER4.png'; system('touch MARKER5') #.toml";
+  std::ofstream(case_file) << "[case]\ndescription = \"<b>bold</b> & `code` <script>alert(1)</script>\"\n"
+                              "[packing]\nnz = 20\nseed = 1\n[pulse]\nduration_s = 3e-4\n"
+                              "[modes]\nkpm_moments = 128\nnev = 4\n";
+  const fs::path out = dir / "out ;$(touch MARKER6)";
+  const ProgramResult r = run_program({GRAINWAVE_CLI, "run", case_file.string(), "-o", out.string(), "-q"}, root,
+                                      root / "log.txt");
+  INFO(slurp(root / "log.txt"));
+  REQUIRE(r.ok());
+  CHECK(fs::exists(out / "report.md"));
+  CHECK(fs::exists(out / "summary.json"));
+  CHECK(fs::exists(out / "figures" / "fig2_stress_and_spectrum.png"));
+  CHECK(fs::exists(out / "figures" / "modes_dos.png"));
+  CHECK_FALSE(has_marker(root));
+  const std::string html = slurp(out / "report.html");
+  CHECK(html.find("&lt;b&gt;bold&lt;/b&gt; &amp; <code>code</code> &lt;script&gt;") != std::string::npos);
+  CHECK(html.find("<script>") == std::string::npos);
+  CHECK(html.find("<b>bold</b>") == std::string::npos);
+  for (auto& e : fs::recursive_directory_iterator(out)) CHECK(e.path().string().find(".tmp-") == std::string::npos);
+  fs::remove_all(root);
+}
