@@ -1,5 +1,6 @@
 #include "grainwave/pulse/run_pulse.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -42,6 +43,35 @@ void choose_time_step(const Packing& packing, const ContactLaw& law, const Pulse
   if (!o.unilateral && o.reference_forces) bad("bonded contacts (unilateral = false) need reference_forces = false");
 }
 
+/// A tone burst must last at least two time steps, or it injects nothing.
+void check_source_duration(const SourceOptions& src, double dt) {
+  if (src.kind != SourceKind::velocity_pulse && !(src.cycles / src.frequency >= 2.0 * dt))
+    bad("the tone burst lasts " + num(src.cycles / src.frequency) + " s (cycles / frequency), less than two time steps "
+        "dt = " + num(dt) + " s, and would inject no energy; raise tone_cycles or lower tone_frequency_hz");
+}
+
+/// A run that completed is a result only if it stayed in the regime the tool
+/// describes: energy was injected, and no particle left its lattice cell
+/// (moved half a layer spacing), which a source far too strong does by
+/// pushing particles through each other or through the fixed walls.
+void check_physical(const Dem& dem, const Packing& packing, PulseResult& res) {
+  if (!(res.injected_energy > 0.0) || !std::isfinite(res.injected_energy)) {
+    res.completed = false;
+    res.message = "the source injected no energy (" + num(res.injected_energy) +
+                  " J); check the source velocity or the tone burst's amplitude and length";
+    return;
+  }
+  double largest = 0.0;
+  for (std::size_t i = 0; i < packing.size(); ++i)
+    if (!packing.fixed[i]) largest = std::max(largest, dem.displacement(i).norm());
+  if (!(largest < 0.5 * packing.layer_spacing)) {
+    res.completed = false;
+    res.message = "particles left their lattice cells: the largest displacement, " + num(largest) +
+                  " m, exceeds half the layer spacing h = " + num(packing.layer_spacing) +
+                  " m (the source is far too strong for lattice dynamics); lower velocity_m_s or tone_amplitude_m";
+  }
+}
+
 }  // namespace
 
 PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const PulseOptions& o,
@@ -53,6 +83,7 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   res.record_interval = o.record ? o.record_interval : 0.0;
   res.particles = packing.size();
   choose_time_step(packing, law, o, res);
+  check_source_duration(o.source, res.dt);
 
   Dem dem(packing, law, res.dt, o.skin, o.reference_forces, contacts);
   if (!o.unilateral) dem.bond_contacts();
@@ -75,6 +106,7 @@ PulseResult run_pulse(const Packing& packing, const ContactLaw& law, const Pulse
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   res.completed = ok;
   if (ok) res.message = "completed";
+  if (ok) check_physical(dem, packing, res);
   res.force_evaluations = dem.force_evaluations();
   res.rebuilds = dem.rebuilds();
   res.clapping_contacts = dem.clapping_contacts();

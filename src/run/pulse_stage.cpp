@@ -114,8 +114,8 @@ PulseSummary run_pulse_stage(const Case& c, const PreparedPacking& prep, const f
   write_pulse_h5((dir / "pulse.h5").string(), r,
                  {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path}});
   if (!r.completed)
-    throw std::runtime_error("pulse run stopped: " + r.message + " (recorded so far: " + (dir / "pulse.h5").string() +
-                             "); lower [pulse] dt_s or raise dt_divisor");
+    throw std::runtime_error("pulse run failed: " + r.message + " (recorded so far: " + (dir / "pulse.h5").string() +
+                             "; not analysed)");
   PulseSummary s;
   s.run = run_summary(r);
   s.analysis = analyse_pulse(c, r, dir);

@@ -268,3 +268,25 @@ TEST_CASE("monodisperse P pulse with tangential springs: K_eff = 2 (k_n + k_t - 
   CHECK(r.max_energy_error < std::pow(w0 * r.dt / 2, 2));
   CHECK(r.clapping_contacts == 0);
 }
+
+TEST_CASE("a source too strong for lattice dynamics or too short to inject energy is not a result", "[unit][dem][safety]") {
+  FccSpec spec;
+  spec.nz = 10;
+  PulseOptions o;
+  o.duration = 2e-4;
+  // 1000 m/s moves the source layer by ~1e-2 m within the run, several layer
+  // spacings: the run stops as failed with the reason.
+  o.source.velocity = 1000.0;
+  o.check_stability = true;
+  const PulseResult fast = run_pulse(make_fcc(spec), ContactLaw{}, o);
+  CHECK_FALSE(fast.completed);
+  CHECK(fast.message.find("left their lattice cells") != std::string::npos);
+  // The paper's 0.01 m/s on the same column is a result.
+  o.source.velocity = 0.01;
+  CHECK(run_pulse(make_fcc(spec), ContactLaw{}, o).completed);
+  // A tone burst of one 10 MHz cycle (1e-7 s) is shorter than two time steps.
+  o.source.kind = SourceKind::tone_burst;
+  o.source.frequency = 1e7;
+  o.source.cycles = 1.0;
+  CHECK_THROWS_WITH(run_pulse(make_fcc(spec), ContactLaw{}, o), Catch::Contains("two time steps"));
+}
