@@ -117,7 +117,7 @@ Case load_single_case(const std::string& case_path, const std::string& verb, boo
 int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
   const Case c = load_single_case(case_path, "pulse");
   StartedRun run = start_run(c, out, options(quiet));
-  const PulseSummary& p = *(run.summary.pulse = run_pulse_stage(c, run.prep, out, !quiet));
+  const PulseSummary& p = *(run.summary.pulse = run_pulse_stage_or_record_failure(run, c, out, options(quiet)));
   finish_run(run, out);
   const PulseAnalysisSummary& a = p.analysis;
   std::printf("pulse: %ld steps of %.3g s, %lld clapping contacts, energy error %.2e; highest frequency %.2f kHz, "
@@ -150,7 +150,7 @@ int cmd_crosscheck(const std::string& case_path, const fs::path& out, bool quiet
     throw CaseError(c.path + ": [pulse] source: the modal superposition needs the velocity pulse; use --no-modal");
   StartedRun run = start_run(c, out, options(quiet, modal));
   RunSummary& s = run.summary;
-  s.pulse = run_pulse_stage(c, run.prep, out, !quiet);
+  s.pulse = run_pulse_stage_or_record_failure(run, c, out, options(quiet, modal));
   s.modes = run_modes_stage(c, run.prep, out, !quiet);
   const CrosscheckSummary& x = *(s.crosscheck = run_crosscheck_stage(c, run.prep, *s.pulse, *s.modes, out, modal, !quiet));
   finish_run(run, out);

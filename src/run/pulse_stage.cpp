@@ -113,11 +113,12 @@ PulseSummary run_pulse_stage(const Case& c, const PreparedPacking& prep, const f
   const PulseResult r = run_pulse(prep.packing, c.contact, po, &prep.contacts);
   write_pulse_h5((dir / "pulse.h5").string(), r,
                  {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path}});
-  if (!r.completed)
-    throw std::runtime_error("pulse run failed: " + r.message + " (recorded so far: " + (dir / "pulse.h5").string() +
-                             "; not analysed)");
   PulseSummary s;
   s.run = run_summary(r);
+  if (!r.completed)
+    throw PulseFailed("pulse run failed: " + r.message + " (recorded so far: " + (dir / "pulse.h5").string() +
+                          "; not analysed)",
+                      s);
   s.analysis = analyse_pulse(c, r, dir);
   return s;
 }

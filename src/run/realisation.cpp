@@ -59,6 +59,17 @@ void finish_run(StartedRun& r, const fs::path& out) {
   write_json_atomically(out / "summary.json", to_json(r.summary));
 }
 
+PulseSummary run_pulse_stage_or_record_failure(StartedRun& run, const Case& c, const fs::path& out, const RunOptions& o) {
+  try {
+    return run_pulse_stage(c, run.prep, out, !o.quiet);
+  } catch (PulseFailed& e) {
+    // The run fails, but DIR/summary.json says how far it got and why.
+    run.summary.pulse = e.summary;
+    finish_run(run, out);
+    throw;
+  }
+}
+
 RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions& o) {
   auto stage = [&](const char* what) {
     if (!o.quiet) std::fprintf(stderr, "== %s\n", what);
@@ -82,7 +93,7 @@ RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions&
   // wall and records every layer; the analysis turns the records into the
   // layer spectrum, the dispersion map, mean wavenumbers and gaps.
   stage("pulse");
-  s.pulse = run_pulse_stage(c, run.prep, out, !o.quiet);
+  s.pulse = run_pulse_stage_or_record_failure(run, c, out, o);
 
   // The join of the two routes: wave speed and band edge measured by the
   // pulse beside their prediction from the modes (and, with --modal, the

@@ -82,7 +82,7 @@ json to_json(const PulseSummary& s) {
     j["contacts_final"] = r.contacts_final;
   }
   if (s.coherent_average_of > 0) j["coherent_average_of"] = s.coherent_average_of;
-  j["analysis"] = to_json(s.analysis);
+  if (!s.run || s.run->completed) j["analysis"] = to_json(s.analysis);  // a failed run is not analysed
   return j;
 }
 

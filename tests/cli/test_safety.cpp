@@ -55,3 +55,19 @@ TEST_CASE("run into a hostile directory name: figures and report made, nothing e
   for (auto& e : fs::recursive_directory_iterator(out)) CHECK(e.path().string().find(".tmp-") == std::string::npos);
   fs::remove_all(root);
 }
+
+TEST_CASE("a pulse that fails still writes summary.json with completed = false and the reason", "[cli][safety]") {
+  const fs::path root = fs::temp_directory_path() / ("gw-failed-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root);
+  std::ofstream(root / "fast.toml") << "[packing]\nnz = 20\nseed = 1\n[pulse]\nvelocity_m_s = 1000\nduration_s = 3e-4\n";
+  const ProgramResult r = run_program({GRAINWAVE_CLI, "pulse", (root / "fast.toml").string(), "-o", (root / "out").string(), "-q"},
+                                      root, root / "log.txt");
+  CHECK(r.exit_code == 1);
+  const std::string summary = slurp(root / "out" / "summary.json");
+  CHECK(summary.find("\"completed\": false") != std::string::npos);
+  CHECK(summary.find("left their lattice cells") != std::string::npos);
+  CHECK(summary.find("\"analysis\"") == std::string::npos);
+  CHECK_FALSE(fs::exists(root / "out" / "analysis.h5"));
+  fs::remove_all(root);
+}

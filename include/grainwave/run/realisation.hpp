@@ -41,6 +41,12 @@ StartedRun start_run(const Case& c, const std::filesystem::path& out, const RunO
 /// The wall time, then DIR/summary.json.
 void finish_run(StartedRun& r, const std::filesystem::path& out);
 
+/// run_pulse_stage; when the pulse fails (PulseFailed), summary.json is
+/// written with the pulse's completed = false and its message, then the
+/// failure goes on to the caller.
+PulseSummary run_pulse_stage_or_record_failure(StartedRun& run, const Case& c, const std::filesystem::path& out,
+                                               const RunOptions& o);
+
 /// Every stage of one realisation into `out`: packing, modes, pulse,
 /// cross-check, figures, report; returns its summary (also in out/summary.json).
 RunSummary run_realisation(const Case& c, const std::filesystem::path& out, const RunOptions& o);

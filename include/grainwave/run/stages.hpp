@@ -7,6 +7,7 @@
 // atomically into the output directory and returns its typed summary
 // (run/summary.hpp).
 #include <filesystem>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -37,6 +38,15 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const std::fi
 /// The unrelaxed packing of one seed: the FCC lattice with its radii
 /// randomised, or the particles of the case's LAMMPS data file.
 Packing make_packing(const Case& c, std::uint64_t seed);
+
+/// A pulse whose run stopped early or is not physical (PulseResult::completed
+/// false): the stage's summary with completed = false and the reason, so that
+/// the caller writes summary.json before it fails (exit code 1).
+class PulseFailed : public std::runtime_error {
+ public:
+  PulseFailed(const std::string& what, PulseSummary s) : std::runtime_error(what), summary(std::move(s)) {}
+  PulseSummary summary;
+};
 
 /// Run the case's pulse on the packing, write DIR/pulse.h5 (with the case
 /// text and the tool's version), analyse it (analyse_pulse) and return the
