@@ -29,6 +29,7 @@
 #include "grainwave/pulse/run_pulse.hpp"
 #include "grainwave/util/simd.hpp"
 #include "grainwave/util/threads.hpp"
+#include "grainwave/util/timer.hpp"
 
 using namespace grainwave;
 
@@ -40,12 +41,6 @@ struct Row {
   long steps, evals;
   double seconds, rate, cpu_seconds, cpu_rate;
 };
-
-double cpu_time() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
 
 Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
             double dt = 0.0, Sampling sampling = Sampling::interpolate, Isa simd = Isa::avx512) {
@@ -61,9 +56,9 @@ Row measure(const std::string& name, int nxy, double duration, const ContactLaw&
   std::vector<double> t, c;
   PulseResult r;
   for (int k = 0; k < repeats; ++k) {
-    const double c0 = cpu_time();
+    const double c0 = thread_cpu_seconds();
     r = run_pulse(p, law, o);
-    c.push_back(cpu_time() - c0);
+    c.push_back(thread_cpu_seconds() - c0);
     if (!r.completed) std::fprintf(stderr, "%s: %s\n", name.c_str(), r.message.c_str());
     t.push_back(r.seconds);
   }

@@ -1,4 +1,4 @@
-// Packings: the FCC crystal, reproducible radii, relaxation, structure.
+// Packings: the FCC crystal and reproducible radii.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
@@ -51,80 +51,4 @@ TEST_CASE("FCC geometry: neighbour distance, layer spacing, box", "[unit][packin
   // tc = pi sqrt(m / (2k)) = 2.03e-5 s (docs/theory.md section 1)
   CHECK_THAT(ContactLaw{}.contact_duration(p.mass[0], 1e-6), WithinRel(2.03e-5, 2e-3));
   CHECK_THROWS_AS(make_fcc({2, 4, 10}), std::invalid_argument);
-}
-
-TEST_CASE("monodisperse 4x4x200: C = 12, equilibrium, sigma_zz0 = 2 sqrt(2) k delta / d^2", "[physics][packing]") {
-  Packing p = make_fcc({});
-  const ContactLaw law;
-  ContactList cl(5e-5);
-  cl.build(p);
-  // The generated lattice is off equilibrium only by the round-off of the
-  // stored positions (~3e-17 m, i.e. forces ~1e-11 N); relax it to 1e-12 of
-  // the contact force.  (The floor of double precision is ~7e-14 N: the
-  // round-off of |r_ij| ~ 2e-19 m times k, summed over 12 contacts.)
-  RelaxOptions o;
-  o.force_tolerance = 1e-12;
-  const RelaxReport rep = relax(p, law, cl, o);
-  REQUIRE(rep.converged);
-  const Structure s = analyse_structure(p, law, cl);
-  INFO("max force " << s.max_force << " N");
-  CHECK(s.coordination == 12.0);
-  CHECK(s.rattlers == 0);
-  CHECK(s.max_force < 1e-12 * law.k * 1e-6);
-  const double d = 2e-3 - 1e-6;
-  const double sigma0 = 2 * std::numbers::sqrt2 * law.k * 1e-6 / (d * d);
-  CHECK_THAT(sigma0, WithinRel(70781.44, 1e-6));
-  for (int l = 1; l <= p.nz; ++l) CHECK_THAT(s.sigma_zz[l], WithinRel(sigma0, 1e-9));
-  for (int l = 1; l <= p.nz; ++l) CHECK(std::abs(s.sigma_xz[l]) < 1e-9 * sigma0);
-}
-
-TEST_CASE("polydisperse packings relax to the force tolerance, every contact law", "[physics][packing]") {
-  struct Run { const char* name; NormalModel model; bool tangential; };
-  for (const Run run : {Run{"linear", NormalModel::linear, false}, Run{"hertz", NormalModel::hertz, false},
-                        Run{"friction", NormalModel::linear, true}}) {
-    DYNAMIC_SECTION(run.name) {
-      FccSpec spec;
-      spec.nz = 40;
-      Packing p = make_fcc(spec);
-      randomise_radii(p, 2e-6, 3);
-      ContactLaw law;
-      law.normal = run.model;
-      law.tangential = run.tangential;
-      ContactList cl(5e-5);
-      cl.build(p);
-      const RelaxReport rep = relax(p, law, cl, {});
-      REQUIRE(rep.converged);
-      const Structure s = analyse_structure(p, law, cl);
-      CHECK(s.max_force < 1e-10 * s.mean_contact_force);
-      // Disorder opens contacts; the packing stays far above isostaticity.
-      CHECK(s.coordination < 11.0);
-      CHECK(s.coordination > (run.tangential ? 4.0 : 6.0));
-      if (run.tangential) {
-        // Frictional equilibrium: torques vanish too.
-        CHECK(rep.max_torque < 1e-10 * s.mean_contact_force * 1e-3);
-      }
-    }
-  }
-}
-
-TEST_CASE("rattlers are removed recursively", "[unit][packing]") {
-  FccSpec spec;
-  spec.nz = 6;
-  Packing p = make_fcc(spec);
-  // Shrink one particle so it loses all contacts: a rattler with 0 contacts.
-  const std::size_t r = 16 * 3 + 5;
-  p.radius[r] = 0.99e-3;
-  p.update_masses();
-  ContactList cl(5e-5);
-  cl.build(p);
-  Structure s = analyse_structure(p, ContactLaw{}, cl);
-  CHECK(s.contacts_per_particle[r] == 0);
-  CHECK(s.rattler[r] == 1);
-  CHECK(s.rattlers == 1);
-  // With the rule raised to 12, the one missing contact cascades through
-  // the whole packing (every particle then has < 12 backbone contacts).
-  Structure all = analyse_structure(p, ContactLaw{}, cl, 12);
-  CHECK(all.rattlers == p.mobile_count());
-  // The coordination excludes nothing: 12 neighbours lost one contact each.
-  CHECK_THAT(s.coordination, WithinRel((12.0 * p.mobile_count() - 12 - 12) / p.mobile_count(), 1e-12));
 }

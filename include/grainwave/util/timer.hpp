@@ -14,6 +14,14 @@ inline double cpu_seconds() {
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
+/// CPU seconds of the calling thread (a benchmark's own work, without the
+/// library threads it may start).
+inline double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 /// Wall-clock seconds since construction (or the last restart()).
 class Stopwatch {
  public:
