@@ -189,7 +189,8 @@ int cmd_figures(const fs::path& dir) {
   if (fs::exists(dir / "summary.json")) {
     std::ifstream in(dir / "summary.json");
     const json j = json::parse(in, nullptr, false);
-    if (!j.is_discarded() && j.contains("name")) title = j["name"].get<std::string>();
+    if (!j.is_discarded() && j.is_object() && j.contains("name") && j["name"].is_string())
+      title = j["name"].get<std::string>();
   }
   const auto made = write_figures(dir, title);
   if (made.empty()) throw CaseError(dir.string() + ": no pulse.h5 + analysis.h5 or modes.h5 to draw");
@@ -204,8 +205,11 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
   if (!case_override.empty()) {
     c = load_case(case_override);
   } else {
-    H5File f = H5File::open(pulse.string());
-    c = parse_case(f.read_string_attribute("case"), f.read_string_attribute("case_path") + " (stored in pulse.h5)");
+    const H5File f = H5File::open(pulse.string());
+    const std::string text = f.read_string_attribute("case");
+    if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+      throw InputError(pulse.string() + ": attribute case is empty (give the case with --case)");
+    c = parse_case(text, f.read_string_attribute("case_path") + " (stored in " + pulse.string() + ")");
   }
   const PulseAnalysisSummary a = analyse_pulse(c, read_pulse_h5(pulse.string()), dir);
   // The rest of an existing summary.json stays as it is.

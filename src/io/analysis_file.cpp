@@ -1,6 +1,10 @@
 #include "grainwave/io/analysis_file.hpp"
 
+#include <cmath>
+#include <stdexcept>
+
 #include "grainwave/io/h5.hpp"
+#include "grainwave/util/errors.hpp"
 
 namespace grainwave {
 
@@ -42,35 +46,75 @@ void write_analysis_h5(const std::string& path, const AnalysisFile& a, const std
   f.commit();
 }
 
+namespace {
+
+[[noreturn]] void refuse(const std::string& path, const std::string& what) {
+  throw InputError("analysis file " + path + ": " + what);
+}
+
+/// The (layer, f) map: frequency [n_freq], amplitude [n_freq][n_layers], finite, and the
+/// spectrum's layer (attribute "layer" of /spectrum) a whole number in [0, n_layers).
+void read_frequency_space(const H5File& f, AnalysisFile& a) {
+  FrequencyMap& m = a.frequency_map;
+  m.frequency = f.read_finite_doubles("frequency_map/frequency");
+  m.n_freq = m.frequency.size();
+  const auto shape = f.require_shape("frequency_map/amplitude", {m.n_freq, H5File::any});
+  if (shape[1] == 0 || shape[1] > (std::size_t(1) << 24)) refuse(f.path(), "frequency_map/amplitude has no layers");
+  m.n_layers = int(shape[1]);
+  m.amplitude = f.read_doubles("frequency_map/amplitude", shape, true);
+  const double layer = f.read_double_attribute("layer", "/spectrum");
+  if (!(layer >= 0 && layer < double(m.n_layers)) || layer != std::floor(layer))
+    refuse(f.path(), "attribute layer = " + std::to_string(layer) + " of /spectrum must be a layer in [0, " +
+                         std::to_string(m.n_layers - 1) + "]");
+  a.spectrum_layer = int(layer);
+  a.spectrum.frequency = f.read_finite_doubles("spectrum/frequency");
+  a.spectrum.amplitude = f.read_doubles("spectrum/amplitude", {a.spectrum.frequency.size()}, true);
+}
+
+/// The (k, f) map: frequency [n_freq], wavenumber [n_k], amplitude [n_freq][n_k], finite,
+/// with the mean wavenumbers and the ridge in pairs of equal length.
+void read_dispersion(const H5File& f, AnalysisFile& a) {
+  DispersionMap& d = a.dispersion;
+  d.frequency = f.read_finite_doubles("dispersion/frequency");
+  d.wavenumber = f.read_finite_doubles("dispersion/wavenumber");
+  d.n_freq = d.frequency.size();
+  d.n_k = d.wavenumber.size();
+  if (d.n_k == 0) refuse(f.path(), "dispersion/wavenumber is empty");
+  d.amplitude = f.read_doubles("dispersion/amplitude", {d.n_freq, d.n_k}, true);
+  d.space = space_transform_from_string(f.read_string_attribute("space_transform", "/dispersion"));
+  MeanWavenumber& mk = a.mean_wavenumber;
+  mk.frequency = f.read_finite_doubles("mean_wavenumber/frequency");
+  mk.k_mean = f.read_doubles("mean_wavenumber/k_mean", {mk.frequency.size()}, false);  // NaN: below the cut-off
+  mk.cutoff = f.read_scalar("mean_wavenumber/cutoff");
+  a.ridge.k = f.read_finite_doubles("ridge/k");
+  a.ridge.omega = f.read_doubles("ridge/omega", {a.ridge.k.size()}, true);
+}
+
+bool known_quantity(const std::string& text) {
+  for (Quantity q : {Quantity::sigma_zz, Quantity::sigma_xz, Quantity::u_z, Quantity::u_x, Quantity::v_z, Quantity::v_x})
+    if (to_string(q) == text) return true;
+  return false;
+}
+
+}  // namespace
+
 AnalysisFile read_analysis_h5(const std::string& path) {
   const H5File f = H5File::open(path);
   AnalysisFile a;
   a.quantity = f.read_string_attribute("quantity");
+  if (!known_quantity(a.quantity)) refuse(path, "attribute quantity = '" + a.quantity + "' is not a recorded quantity");
   a.window = f.read_string_attribute("window");
   a.baseline = f.read_string_attribute("baseline");
   a.unit = f.unit("dispersion/amplitude");
-  a.spectrum_layer = int(f.read_double_attribute("layer", "/spectrum"));
-  a.spectrum.frequency = f.read_doubles("spectrum/frequency");
-  a.spectrum.amplitude = f.read_doubles("spectrum/amplitude");
-  std::vector<std::size_t> shape;
-  a.frequency_map.frequency = f.read_doubles("frequency_map/frequency");
-  a.frequency_map.amplitude = f.read_doubles("frequency_map/amplitude", &shape);
-  a.frequency_map.n_freq = shape.size() == 2 ? shape[0] : 0;
-  a.frequency_map.n_layers = shape.size() == 2 ? int(shape[1]) : 0;
-  a.dispersion.frequency = f.read_doubles("dispersion/frequency");
-  a.dispersion.wavenumber = f.read_doubles("dispersion/wavenumber");
-  a.dispersion.amplitude = f.read_doubles("dispersion/amplitude");
-  a.dispersion.n_freq = a.dispersion.frequency.size();
-  a.dispersion.n_k = a.dispersion.wavenumber.size();
-  a.dispersion.space = space_transform_from_string(f.read_string_attribute("space_transform", "/dispersion"));
-  a.mean_wavenumber.frequency = f.read_doubles("mean_wavenumber/frequency");
-  a.mean_wavenumber.k_mean = f.read_doubles("mean_wavenumber/k_mean");
-  a.mean_wavenumber.cutoff = f.read_scalar("mean_wavenumber/cutoff");
-  a.ridge.k = f.read_doubles("ridge/k");
-  a.ridge.omega = f.read_doubles("ridge/omega");
-  a.transmission.frequency = f.read_doubles("transmission/frequency");
-  a.transmission.decay_per_layer = f.read_doubles("transmission/decay_per_layer");
+  try {
+    read_frequency_space(f, a);
+    read_dispersion(f, a);
+  } catch (const std::invalid_argument& e) {
+    refuse(path, e.what());
+  }
+  a.transmission.frequency = f.read_finite_doubles("transmission/frequency");
   a.transmission.n_freq = a.transmission.frequency.size();
+  a.transmission.decay_per_layer = f.read_doubles("transmission/decay_per_layer", {a.transmission.n_freq}, false);
   return a;
 }
 

@@ -1,12 +1,15 @@
 #include "grainwave/io/h5.hpp"
 
 #include "grainwave/io/atomic_file.hpp"
+#include "grainwave/util/errors.hpp"
 
 #include <hdf5.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
+#include <type_traits>
 
 namespace grainwave {
 
@@ -67,27 +70,94 @@ void write_dataset(hid_t file, const std::string& path, const std::string& name,
   H5Sclose(space);
 }
 
+[[noreturn]] void refuse(const std::string& path, const std::string& what) {
+  throw InputError("HDF5 file " + path + ": " + what);
+}
+
+/// An HDF5 identifier closed when it goes out of scope.
+class Id {
+ public:
+  Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Id(Id&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  Id& operator=(Id&&) = delete;
+  ~Id() {
+    if (id_ >= 0) close_(id_);
+  }
+  operator hid_t() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+std::string text_of(const std::vector<std::size_t>& dims) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < dims.size(); ++i)
+    s += (i ? ", " : "") + (dims[i] == H5File::any ? std::string("any") : std::to_string(dims[i]));
+  return s + "]";
+}
+
+Id open_dataset(hid_t file, const std::string& path, const std::string& name) {
+  if (name.empty() || H5Lexists(file, name.c_str(), H5P_DEFAULT) <= 0) refuse(path, "no dataset '" + name + "'");
+  Id set(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!set.valid()) refuse(path, "'" + name + "' is not a dataset");
+  return set;
+}
+
+/// The extents of a dataset's dataspace (empty for a scalar), with the
+/// number of values checked to fit in memory arithmetic.
+std::vector<std::size_t> dataset_shape(hid_t set, const std::string& path, const std::string& name) {
+  Id space(H5Dget_space(set), H5Sclose);
+  if (!space.valid()) refuse(path, "dataset " + name + ": no dataspace");
+  const H5S_class_t cls = H5Sget_simple_extent_type(space);
+  if (cls == H5S_SCALAR) return {};
+  if (cls != H5S_SIMPLE) refuse(path, "dataset " + name + ": holds no values (null dataspace)");
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank < 0 || rank > H5S_MAX_RANK) refuse(path, "dataset " + name + ": unreadable rank");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0)
+    refuse(path, "dataset " + name + ": unreadable extents");
+  constexpr std::size_t kMaxValues = std::size_t(1) << 40;  // 8 TiB of doubles: no real file is larger
+  std::size_t count = 1;
+  for (hsize_t d : dims) {
+    if (d != 0 && count > kMaxValues / d) refuse(path, "dataset " + name + ": extents too large");
+    count *= std::size_t(d);
+  }
+  return std::vector<std::size_t>(dims.begin(), dims.end());
+}
+
+void check_shape(const std::string& path, const std::string& name, const std::vector<std::size_t>& actual,
+                 const std::vector<std::size_t>& expected) {
+  bool ok = actual.size() == expected.size();
+  for (std::size_t i = 0; ok && i < actual.size(); ++i) ok = expected[i] == H5File::any || expected[i] == actual[i];
+  if (!ok) refuse(path, "dataset " + name + " has shape " + text_of(actual) + ", expected " + text_of(expected));
+}
+
 template <class T>
 std::vector<T> read_dataset(hid_t file, const std::string& path, const std::string& name,
                             std::vector<std::size_t>* shape, hid_t type) {
-  if (H5Lexists(file, name.c_str(), H5P_DEFAULT) <= 0) fail(path, "no dataset '" + name + "'");
-  hid_t set = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
-  hid_t space = H5Dget_space(set);
-  const int rank = H5Sget_simple_extent_ndims(space);
-  std::vector<hsize_t> dims(std::max(rank, 0));
-  if (rank > 0) H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  Id set = open_dataset(file, path, name);
+  Id stored(H5Dget_type(set), H5Tclose);
+  const H5T_class_t cls = stored.valid() ? H5Tget_class(stored) : H5T_NO_CLASS;
+  const bool integral = std::is_integral_v<T>;
+  if (cls != H5T_INTEGER && (integral || cls != H5T_FLOAT))
+    refuse(path, "dataset " + name + " does not hold " + (integral ? "integers" : "numbers"));
+  const std::vector<std::size_t> dims = dataset_shape(set, path, name);
   std::size_t count = 1;
   for (auto d : dims) count *= d;
   std::vector<T> out(count);
-  if (count && H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
-    H5Sclose(space);
-    H5Dclose(set);
-    fail(path, "cannot read dataset " + name);
-  }
-  if (shape) shape->assign(dims.begin(), dims.end());
-  H5Sclose(space);
-  H5Dclose(set);
+  if (count && H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    refuse(path, "cannot read dataset " + name);
+  if (shape) *shape = dims;
   return out;
+}
+
+void check_finite(const std::string& path, const std::string& name, const std::vector<double>& v) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i])) refuse(path, "dataset " + name + ": value " + std::to_string(i) + " is not finite");
 }
 
 hid_t open_object(hid_t file, const std::string& object) {
@@ -109,11 +179,11 @@ H5File H5File::create(const std::string& path) {
 
 H5File H5File::open(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  if (!std::filesystem::exists(path)) fail(path, "does not exist");
+  if (!std::filesystem::exists(path)) refuse(path, "does not exist");
   H5File f;
   f.path_ = path;
   f.id_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f.id_ < 0) fail(path, "not a readable HDF5 file");
+  if (f.id_ < 0) refuse(path, "not a readable HDF5 file");
   return f;
 }
 
@@ -165,6 +235,17 @@ void H5File::set_attribute(const std::string& key, double value, const std::stri
   H5Oclose(obj);
 }
 
+std::vector<std::size_t> H5File::shape(const std::string& name) const {
+  Id set = open_dataset(hid_t(id_), path_, name);
+  return dataset_shape(set, path_, name);
+}
+
+std::vector<std::size_t> H5File::require_shape(const std::string& name, const std::vector<std::size_t>& dims) const {
+  std::vector<std::size_t> actual = shape(name);
+  check_shape(path_, name, actual, dims);
+  return actual;
+}
+
 std::vector<double> H5File::read_doubles(const std::string& name, std::vector<std::size_t>* shape) const {
   return read_dataset<double>(hid_t(id_), path_, name, shape, H5T_NATIVE_DOUBLE);
 }
@@ -173,43 +254,80 @@ std::vector<std::int64_t> H5File::read_ints(const std::string& name, std::vector
   return read_dataset<std::int64_t>(hid_t(id_), path_, name, shape, H5T_NATIVE_INT64);
 }
 
+std::vector<double> H5File::read_doubles(const std::string& name, const std::vector<std::size_t>& expected,
+                                         bool finite) const {
+  require_shape(name, expected);
+  std::vector<double> v = read_doubles(name);
+  if (finite) check_finite(path_, name, v);
+  return v;
+}
+
+std::vector<std::int64_t> H5File::read_ints(const std::string& name, const std::vector<std::size_t>& expected) const {
+  require_shape(name, expected);
+  return read_ints(name);
+}
+
+std::vector<double> H5File::read_finite_doubles(const std::string& name, std::vector<std::size_t>* shape) const {
+  std::vector<double> v = read_doubles(name, shape);
+  check_finite(path_, name, v);
+  return v;
+}
+
 double H5File::read_scalar(const std::string& name) const {
   auto v = read_doubles(name);
-  if (v.size() != 1) fail(path_, "dataset " + name + " is not a scalar");
+  if (v.size() != 1) refuse(path_, "dataset " + name + " is not a scalar");
   return v[0];
 }
 
+double H5File::read_finite_scalar(const std::string& name) const {
+  const double v = read_scalar(name);
+  if (!std::isfinite(v)) refuse(path_, "dataset " + name + " is not finite");
+  return v;
+}
+
 std::string H5File::read_string_attribute(const std::string& key, const std::string& object) const {
-  hid_t obj = open_object(hid_t(id_), object);
-  if (obj < 0 || H5Aexists(obj, key.c_str()) <= 0) {
-    if (obj >= 0) H5Oclose(obj);
-    fail(path_, "no attribute '" + key + "' on " + object);
+  Id obj(open_object(hid_t(id_), object), H5Oclose);
+  if (!obj.valid() || H5Aexists(obj, key.c_str()) <= 0) refuse(path_, "no attribute '" + key + "' on " + object);
+  const std::string what = "attribute '" + key + "' on " + object;
+  Id attr(H5Aopen(obj, key.c_str(), H5P_DEFAULT), H5Aclose);
+  Id type(H5Aget_type(attr), H5Tclose);
+  Id space(H5Aget_space(attr), H5Sclose);
+  if (!attr.valid() || !type.valid() || !space.valid()) refuse(path_, "cannot open " + what);
+  if (H5Tget_class(type) != H5T_STRING) refuse(path_, what + " is not a string");
+  if (H5Sget_simple_extent_npoints(space) != 1) refuse(path_, what + " does not hold exactly one string");
+  Id mem(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_cset(mem, H5Tget_cset(type));  // the library does not convert between ASCII and UTF-8
+  if (H5Tis_variable_str(type) > 0) {
+    // Variable length (h5py's default): the library allocates the string.
+    H5Tset_size(mem, H5T_VARIABLE);
+    char* text = nullptr;
+    if (H5Aread(attr, mem, &text) < 0) refuse(path_, "cannot read " + what);
+    std::string out = text ? text : "";
+    H5Dvlen_reclaim(mem, space, H5P_DEFAULT, &text);
+    return out;
   }
-  hid_t attr = H5Aopen(obj, key.c_str(), H5P_DEFAULT);
-  hid_t type = H5Aget_type(attr);
-  std::string out(H5Tget_size(type), '\0');
-  hid_t mem = H5Tcopy(H5T_C_S1);
-  H5Tset_size(mem, out.size() + 1);
-  std::vector<char> buf(out.size() + 1, '\0');
-  H5Aread(attr, mem, buf.data());
-  H5Tclose(mem);
-  H5Tclose(type);
-  H5Aclose(attr);
-  H5Oclose(obj);
+  const std::size_t size = H5Tget_size(type);
+  if (size == 0 || size > (std::size_t(1) << 30)) refuse(path_, what + ": unreasonable length");
+  H5Tset_size(mem, size + 1);
+  H5Tset_strpad(mem, H5T_STR_NULLTERM);
+  std::vector<char> buf(size + 1, '\0');
+  if (H5Aread(attr, mem, buf.data()) < 0) refuse(path_, "cannot read " + what);
   return std::string(buf.data());
 }
 
 double H5File::read_double_attribute(const std::string& key, const std::string& object) const {
-  hid_t obj = open_object(hid_t(id_), object);
-  if (obj < 0 || H5Aexists(obj, key.c_str()) <= 0) {
-    if (obj >= 0) H5Oclose(obj);
-    fail(path_, "no attribute '" + key + "' on " + object);
-  }
-  hid_t attr = H5Aopen(obj, key.c_str(), H5P_DEFAULT);
+  Id obj(open_object(hid_t(id_), object), H5Oclose);
+  if (!obj.valid() || H5Aexists(obj, key.c_str()) <= 0) refuse(path_, "no attribute '" + key + "' on " + object);
+  const std::string what = "attribute '" + key + "' on " + object;
+  Id attr(H5Aopen(obj, key.c_str(), H5P_DEFAULT), H5Aclose);
+  Id type(H5Aget_type(attr), H5Tclose);
+  Id space(H5Aget_space(attr), H5Sclose);
+  if (!attr.valid() || !type.valid() || !space.valid()) refuse(path_, "cannot open " + what);
+  const H5T_class_t cls = H5Tget_class(type);
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) refuse(path_, what + " is not a number");
+  if (H5Sget_simple_extent_npoints(space) != 1) refuse(path_, what + " does not hold exactly one number");
   double v = 0.0;
-  H5Aread(attr, H5T_NATIVE_DOUBLE, &v);
-  H5Aclose(attr);
-  H5Oclose(obj);
+  if (H5Aread(attr, H5T_NATIVE_DOUBLE, &v) < 0) refuse(path_, "cannot read " + what);
   return v;
 }
 

@@ -237,4 +237,20 @@ Packing read_lammps_data(const std::string& path, const FccSpec& hint) {
   return p;
 }
 
+std::uint64_t file_content_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot be read");
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
+  char buf[1 << 16];
+  while (in) {
+    in.read(buf, sizeof buf);
+    for (std::streamsize i = 0; i < in.gcount(); ++i) {
+      h ^= std::uint64_t(static_cast<unsigned char>(buf[i]));
+      h *= 1099511628211ull;  // FNV 64 prime
+    }
+  }
+  if (in.bad()) throw InputError(path + ": read error");
+  return h;
+}
+
 }  // namespace grainwave

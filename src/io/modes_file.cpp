@@ -1,7 +1,10 @@
 #include "grainwave/io/modes_file.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
+
+#include "grainwave/util/errors.hpp"
 
 namespace grainwave {
 
@@ -93,11 +96,13 @@ void ModesFileWriter::ensemble_note(const std::string& text) { file_.set_attribu
 ModesSpectra read_modes_spectra(const std::string& path) {
   const H5File in = H5File::open(path);
   ModesSpectra s;
-  s.k = in.read_doubles(kK);
-  s.frequency = in.read_doubles(kFrequency);
-  s.dos = in.read_doubles(kDos);
-  s.S_P = in.read_doubles(spectral_name(Polarisation::P));
-  s.S_S = in.read_doubles(spectral_name(Polarisation::S));
+  s.k = in.read_finite_doubles(kK);
+  s.frequency = in.read_finite_doubles(kFrequency);
+  const std::size_t nk = s.k.size(), nb = s.frequency.size();
+  if (nk == 0 || nb == 0) throw InputError("modes file " + path + ": spectral/k and spectral/frequency must not be empty");
+  s.dos = in.read_doubles(kDos, {nb}, true);
+  s.S_P = in.read_doubles(spectral_name(Polarisation::P), {nk, nb}, true);
+  s.S_S = in.read_doubles(spectral_name(Polarisation::S), {nk, nb}, true);
   return s;
 }
 
@@ -105,7 +110,11 @@ std::optional<ModesDominance> read_modes_dominance(const std::string& path, Pola
   const H5File in = H5File::open(path);
   const std::string n = dominance_name(p);
   if (!in.exists(n)) return std::nullopt;
-  return ModesDominance{in.read_doubles(n), in.read_double_attribute("threshold", n)};
+  const std::size_t nb = in.require_shape(kFrequency, {H5File::any})[0];
+  // NaN where no mode falls in a bin (0 / 0): not checked finite.
+  ModesDominance d{in.read_doubles(n, {nb}, false), in.read_double_attribute("threshold", n)};
+  if (!std::isfinite(d.threshold)) throw InputError("modes file " + path + ": threshold of " + n + " is not finite");
+  return d;
 }
 
 std::optional<ModeList> read_mode_list(const std::string& path, bool* full) {
@@ -114,7 +123,10 @@ std::optional<ModeList> read_mode_list(const std::string& path, bool* full) {
     const std::string fk = std::string(group) + "/frequency", pk = std::string(group) + "/participation_ratio";
     if (!in.exists(fk) || !in.exists(pk)) continue;
     if (full) *full = group == std::string("full");
-    return ModeList{in.read_doubles(fk), in.read_doubles(pk)};
+    ModeList m;
+    m.frequency = in.read_finite_doubles(fk);
+    m.participation_ratio = in.read_doubles(pk, {m.frequency.size()}, true);
+    return m;
   }
   return std::nullopt;
 }

@@ -1,8 +1,12 @@
 #include "grainwave/io/packing_file.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <stdexcept>
 
 #include "grainwave/io/h5.hpp"
+#include "grainwave/util/errors.hpp"
 #include "grainwave/version.hpp"
 
 namespace grainwave {
@@ -43,45 +47,115 @@ void save_packing(const std::string& path, const Packing& p, const ContactList& 
   f.commit();
 }
 
-SavedPacking load_packing(const std::string& path, double skin) {
-  H5File f = H5File::open(path);
-  SavedPacking s;
-  Packing& p = s.packing;
-  std::vector<std::size_t> shape;
-  const auto ref = f.read_doubles("packing/ref", &shape);
-  if (shape.size() != 2 || shape[1] != 3) throw std::runtime_error(path + ": packing/ref must have shape [N,3]");
-  const std::size_t n = shape[0];
-  const auto u = f.read_doubles("packing/u");
-  p.radius = f.read_doubles("packing/radius");
-  const auto fixed = f.read_ints("packing/fixed");
-  const auto layer = f.read_ints("packing/layer");
-  if (u.size() != 3 * n || p.radius.size() != n || fixed.size() != n || layer.size() != n)
-    throw std::runtime_error(path + ": packing datasets disagree in length");
+namespace {
+
+[[noreturn]] void refuse(const std::string& path, const std::string& what) {
+  throw InputError("packing file " + path + ": " + what);
+}
+
+/// A scalar that must be finite and positive.
+double positive_scalar(const H5File& f, const char* name) {
+  const double v = f.read_finite_scalar(name);
+  if (!(v > 0)) refuse(f.path(), std::string(name) + " = " + std::to_string(v) + " must be positive");
+  return v;
+}
+
+/// Positions near the periodic box in x and y (within half a period, as
+/// the LAMMPS reader allows) and near the layers in z; radii below a quarter
+/// of the box (minimum image), so the contact list's cells hold every particle.
+void check_geometry(const std::string& path, const Packing& p) {
+  double zmin = INFINITY;
+  for (std::size_t i = 0; i < p.size(); ++i) zmin = std::min(zmin, p.ref[i].z());
+  const double lx = p.box.lx, ly = p.box.ly;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 x = p.ref[i] + p.u[i];
+    if (x.x() < -0.5 * lx || x.x() > 1.5 * lx || x.y() < -0.5 * ly || x.y() > 1.5 * ly)
+      refuse(path, "particle " + std::to_string(i) + " lies outside the box in x or y");
+    if (!(std::abs(x.z() - zmin) <= 1e7 * p.layer_spacing))
+      refuse(path, "particle " + std::to_string(i) + " is far from the layers (z = " + std::to_string(x.z()) + " m)");
+    if (!(p.radius[i] < 0.25 * std::min(lx, ly)))
+      refuse(path, "packing/radius[" + std::to_string(i) + "] must be less than a quarter of the periodic box");
+  }
+}
+
+/// The particles of the file: shapes [N, 3] and [N], finite positions,
+/// positive radii, fixed in {0, 1}, layers in [0, nz + 1], positions near the box.
+void read_particles(const H5File& f, Packing& p) {
+  const std::string& path = f.path();
+  const std::size_t n = f.require_shape("packing/ref", {H5File::any, 3})[0];
+  if (n == 0) refuse(path, "packing/ref holds no particles");
+  const auto ref = f.read_doubles("packing/ref", {n, 3}, true);
+  const auto u = f.read_doubles("packing/u", {n, 3}, true);
+  p.radius = f.read_doubles("packing/radius", {n}, true);
+  const auto fixed = f.read_ints("packing/fixed", {n});
+  const auto layer = f.read_ints("packing/layer", {n});
+  p.box.lx = positive_scalar(f, "packing/box_lx");
+  p.box.ly = positive_scalar(f, "packing/box_ly");
+  p.layer_spacing = positive_scalar(f, "packing/layer_spacing");
+  p.density = positive_scalar(f, "packing/density");
+  const double nz = f.read_finite_scalar("packing/nz");
+  if (nz < 1 || nz > double(n) || nz != std::floor(nz))
+    refuse(path, "packing/nz = " + std::to_string(nz) + " must be a whole number in [1, " + std::to_string(n) + "]");
+  p.nz = int(nz);
   for (std::size_t i = 0; i < n; ++i) {
+    if (!(p.radius[i] > 0)) refuse(path, "packing/radius[" + std::to_string(i) + "] must be positive");
+    if (fixed[i] != 0 && fixed[i] != 1) refuse(path, "packing/fixed[" + std::to_string(i) + "] must be 0 or 1");
+    if (layer[i] < 0 || layer[i] > p.nz + 1)
+      refuse(path, "packing/layer[" + std::to_string(i) + "] = " + std::to_string(layer[i]) + " is outside [0, nz + 1 = " +
+                       std::to_string(p.nz + 1) + "]");
     p.ref.emplace_back(ref[3 * i], ref[3 * i + 1], ref[3 * i + 2]);
     p.u.emplace_back(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
     p.fixed.push_back(std::uint8_t(fixed[i]));
     p.layer.push_back(int(layer[i]));
   }
-  p.box.lx = f.read_scalar("packing/box_lx");
-  p.box.ly = f.read_scalar("packing/box_ly");
-  p.layer_spacing = f.read_scalar("packing/layer_spacing");
-  p.density = f.read_scalar("packing/density");
-  p.nz = int(f.read_scalar("packing/nz"));
+  check_geometry(path, p);
+}
+
+/// The stored spring history: pairs [M, 2] of particles i < j < N, xi [M, 3] finite.
+ContactList read_springs(const H5File& f, std::size_t n) {
+  const std::string& path = f.path();
+  const std::size_t m = f.require_shape("contacts/pairs", {H5File::any, 2})[0];
+  const auto pairs = f.read_ints("contacts/pairs", {m, 2});
+  const auto xi = f.read_doubles("contacts/xi", {m, 3}, true);
+  ContactList stored;
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::int64_t i = pairs[2 * k], j = pairs[2 * k + 1];
+    if (i < 0 || j <= i || j >= std::int64_t(n))
+      refuse(path, "contacts/pairs[" + std::to_string(k) + "] = (" + std::to_string(i) + ", " + std::to_string(j) +
+                       ") must be particles i < j < " + std::to_string(n));
+    stored.pairs.push_back({std::uint32_t(i), std::uint32_t(j)});
+    stored.xi.emplace_back(xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]);
+  }
+  return stored;
+}
+
+std::uint64_t read_seed(const H5File& f) {
+  const std::string text = f.read_string_attribute("seed");
+  std::uint64_t seed = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), seed);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+    refuse(f.path(), "attribute seed = '" + text + "' is not a whole number");
+  return seed;
+}
+
+}  // namespace
+
+std::string read_packing_parameters(const std::string& path) {
+  return H5File::open(path).read_string_attribute("parameters");
+}
+
+SavedPacking load_packing(const std::string& path, double skin) {
+  const H5File f = H5File::open(path);
+  SavedPacking s;
+  Packing& p = s.packing;
+  read_particles(f, p);
+  const ContactList stored = read_springs(f, p.size());
+  s.parameters = f.read_string_attribute("parameters");
+  s.seed = read_seed(f);
   p.update_masses();
   s.contacts = ContactList(skin);
   s.contacts.build(p);
-  // Restore the spring history of the stored pairs.
-  const auto pairs = f.read_ints("contacts/pairs");
-  const auto xi = f.read_doubles("contacts/xi");
-  ContactList stored;
-  for (std::size_t k = 0; 2 * k + 1 < pairs.size() && 3 * k + 2 < xi.size(); ++k) {
-    stored.pairs.push_back({std::uint32_t(pairs[2 * k]), std::uint32_t(pairs[2 * k + 1])});
-    stored.xi.emplace_back(xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]);
-  }
-  s.contacts.copy_springs_from(stored);
-  s.parameters = f.read_string_attribute("parameters");
-  s.seed = std::stoull(f.read_string_attribute("seed"));
+  s.contacts.copy_springs_from(stored);  // restore the spring history of the stored pairs
   return s;
 }
 

@@ -1,5 +1,7 @@
 #include "grainwave/run/case.hpp"
 
+#include "grainwave/io/lammps.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -386,8 +388,11 @@ std::string packing_parameters(const Case& c, std::uint64_t seed) {
   const FccSpec& f = c.packing.fcc;
   s << "fcc nx=" << f.nx << " ny=" << f.ny << " nz=" << f.nz << " radius_m=" << f.radius
     << " density_kg_m3=" << f.density << " overlap_m=" << f.overlap << "; radius_spread_m=" << c.packing.radius_spread
-    << " seed=" << seed << " generator=" << Random::name << "; lammps_data=" << c.packing.lammps_data
-    << "; contact model=" << name(c.contact.normal) << " k_N_m=" << c.contact.k
+    << " seed=" << seed << " generator=" << Random::name << "; lammps_data=" << c.packing.lammps_data;
+  // The data file's content, not only its name: a changed file is a new packing.
+  if (!c.packing.lammps_data.empty())
+    s << " fnv1a64=" << std::hex << file_content_hash(c.packing.lammps_data) << std::dec;
+  s << "; contact model=" << name(c.contact.normal) << " k_N_m=" << c.contact.k
     << " k_hertz=" << c.contact.k_hertz << " tangential=" << c.contact.tangential << " kt_N_m=" << c.contact.k_t
     << " mu=" << c.contact.mu << "; relax method=" << name(c.relax.method)
     << " force_tolerance=" << c.relax.force_tolerance;

@@ -14,7 +14,10 @@
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/util/escape.hpp"
 #include "grainwave/util/process.hpp"
-#include "grainwave/io/h5.hpp"
+#include "grainwave/io/analysis_file.hpp"
+#include "grainwave/io/modes_file.hpp"
+#include "grainwave/io/pulse_file.hpp"
+#include "grainwave/util/errors.hpp"
 #include "grainwave/run/case.hpp"
 
 namespace fs = std::filesystem;
@@ -79,6 +82,9 @@ class GnuplotFigure {
 /// first column = y values.  a is [ny][nx] row-major.
 void write_matrix(const fs::path& path, const std::vector<double>& x, const std::vector<double>& y,
                   const std::vector<double>& a, double scale_y = 1.0, double scale_x = 1.0) {
+  if (a.size() != x.size() * y.size())
+    throw std::logic_error(path.string() + ": matrix of " + std::to_string(a.size()) + " values for " +
+                           std::to_string(y.size()) + " x " + std::to_string(x.size()) + " axes");
   write_file_atomically(path, [&](std::ostream& out) {
     out << x.size();
     for (double v : x) out << " " << v * scale_x;
@@ -109,22 +115,26 @@ std::string gnuplot_text(const std::string& text) {
 const char* const kGreyLogPalette = "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\n";
 
 /// Fig. 2: the stress at one layer against time, and its power spectrum.
-fs::path fig2_stress_spectrum(const H5File& pulse, const H5File& an, const fs::path& fig, const std::string& title) {
-  const auto time = pulse.read_doubles("time");
-  const std::string quantity = an.read_string_attribute("quantity");
+fs::path fig2_stress_spectrum(const fs::path& dir, const PulseResult& pulse, const AnalysisFile& an, const fs::path& fig,
+                              const std::string& title) {
+  const auto& time = pulse.time;
+  const std::string& quantity = an.quantity;
   // The stress shown is sigma_xz when that is the analysed quantity, else sigma_zz.
-  const std::string stress = stress_name(parse<Quantity>(quantity) == Quantity::sigma_xz ? Polarisation::S : Polarisation::P);
-  std::vector<std::size_t> shape;
-  const auto sig = pulse.read_doubles(stress, &shape);
-  const auto stat = pulse.read_doubles(stress + "_static");
-  const std::size_t L = shape[1];
-  const int layer = int(an.read_double_attribute("layer", "/spectrum"));
-  const double ref = stat[layer] != 0 ? stat[layer] : 1.0;
+  const bool xz = parse<Quantity>(quantity) == Quantity::sigma_xz;
+  const auto& sig = xz ? pulse.sigma_xz : pulse.sigma_zz;
+  const auto& stat = xz ? pulse.sigma_xz_static : pulse.sigma_zz_static;
+  const std::size_t L = std::size_t(pulse.n_layers);
+  const int layer = an.spectrum_layer;  // in [0, layers of analysis.h5), checked by read_analysis_h5
+  if (layer >= pulse.n_layers)
+    throw InputError((dir / "analysis.h5").string() + ": attribute layer = " + std::to_string(layer) + " of /spectrum is outside the " +
+                     std::to_string(L) + " layers of " + (dir / "pulse.h5").string());
+  const double ref = stat[std::size_t(layer)] != 0 ? stat[std::size_t(layer)] : 1.0;
   GnuplotFigure g(fig, "fig2.gp", "fig2_stress_and_spectrum.png", 1200, 500);
   const fs::path st = g.data("stress_time.dat", [&](std::ostream& d) {
-    for (std::size_t s = 0; s < time.size(); ++s) d << time[s] * 1e3 << " " << sig[s * L + layer] / ref << "\n";
+    for (std::size_t s = 0; s < time.size(); ++s) d << time[s] * 1e3 << " " << sig[s * L + std::size_t(layer)] / ref << "\n";
   });
-  const auto f = an.read_doubles("spectrum/frequency"), a = an.read_doubles("spectrum/amplitude");
+  const auto& f = an.spectrum.frequency;
+  const auto& a = an.spectrum.amplitude;
   const fs::path sp = g.data("spectrum.dat", [&](std::ostream& d) {
     for (std::size_t k = 0; k < f.size(); ++k) d << f[k] / 1e3 << " " << a[k] * a[k] << "\n";
   });
@@ -133,16 +143,16 @@ fs::path fig2_stress_spectrum(const H5File& pulse, const H5File& an, const fs::p
              << "^0'\nset grid\n"
              << "plot '" << st.filename().string() << "' w l lw 1 lc rgb 'black' notitle\n"
              << "set xlabel 'frequency f [kHz]'\nset ylabel 'power |FFT|^2 (unnormalised) ["
-             << gnuplot_text(an.unit("spectrum/amplitude")) << "^2]'\nset logscale y\nset xrange [0:" << kPlotMaxHz / 1e3 << "]\n"
+             << gnuplot_text(an.unit) << "^2]'\nset logscale y\nset xrange [0:" << kPlotMaxHz / 1e3 << "]\n"
              << "plot '" << sp.filename().string() << "' w l lw 1 lc rgb 'black' notitle\nunset multiplot\n";
   return g.draw();
 }
 
 /// Fig. 3: the frequency-space diagram (darkness = amplitude).
-fs::path fig3_frequency_space(const H5File& an, const fs::path& fig, const std::string& title) {
-  std::vector<std::size_t> shape;
-  const auto f = an.read_doubles("frequency_map/frequency");
-  const auto a = an.read_doubles("frequency_map/amplitude", &shape);
+fs::path fig3_frequency_space(const AnalysisFile& an, const fs::path& fig, const std::string& title) {
+  const auto& f = an.frequency_map.frequency;
+  const auto& a = an.frequency_map.amplitude;
+  const std::vector<std::size_t> shape = {an.frequency_map.n_freq, std::size_t(an.frequency_map.n_layers)};
   std::vector<double> layers(shape[1]);
   for (std::size_t l = 0; l < layers.size(); ++l) layers[l] = double(l);
   GnuplotFigure g(fig, "fig3.gp", "fig3_frequency_space.png");
@@ -150,20 +160,21 @@ fs::path fig3_frequency_space(const H5File& an, const fs::path& fig, const std::
   g.script() << "set title '" << title << ": frequency-space diagram (darker = larger |FFT|)'\n"
              << "set xlabel 'layer'\nset ylabel 'frequency f [kHz]'\nset yrange [0:" << kPlotMaxHz / 1e3
              << "]\nset xrange [0:" << shape[1] - 1 << "]\n"
-             << kGreyLogPalette << "set cblabel '|FFT| (unnormalised) [" << gnuplot_text(an.unit("frequency_map/amplitude")) << "]'\n"
+             << kGreyLogPalette << "set cblabel '|FFT| (unnormalised) [" << gnuplot_text(an.unit) << "]'\n"
              << "plot '" << g.file("frequency_map.dat").filename().string() << "' matrix nonuniform with image notitle\n";
   return g.draw();
 }
 
 /// Fig. 4: the dispersion map, the mean wavenumbers (white dots).  Its data
 /// files are also the left half of compare_dispersion.
-fs::path fig4_dispersion(const H5File& an, const fs::path& fig, const std::string& title) {
-  const auto f = an.read_doubles("dispersion/frequency");
-  const auto k = an.read_doubles("dispersion/wavenumber");
-  const auto a = an.read_doubles("dispersion/amplitude");
+fs::path fig4_dispersion(const AnalysisFile& an, const fs::path& fig, const std::string& title) {
+  const auto& f = an.dispersion.frequency;
+  const auto& k = an.dispersion.wavenumber;
+  const auto& a = an.dispersion.amplitude;
   GnuplotFigure g(fig, "fig4.gp", "fig4_dispersion.png");
   write_matrix(g.file("dispersion.dat"), k, f, a, 2 * M_PI);
-  const auto mf = an.read_doubles("mean_wavenumber/frequency"), mk = an.read_doubles("mean_wavenumber/k_mean");
+  const auto& mf = an.mean_wavenumber.frequency;
+  const auto& mk = an.mean_wavenumber.k_mean;
   const fs::path mean_k = g.data("mean_k.dat", [&](std::ostream& d) {
     for (std::size_t m = 0; m < mf.size(); ++m)
       if (!std::isnan(mk[m])) d << mk[m] << " " << 2 * M_PI * mf[m] << "\n";
@@ -171,7 +182,7 @@ fs::path fig4_dispersion(const H5File& an, const fs::path& fig, const std::strin
   g.script() << "set title '" << title << ": dispersion (darker = larger |2D FFT|; dots: cut-off mean k)'\n"
              << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
              << "set yrange [0:" << 2 * M_PI * kPlotMaxHz << "]\nset xrange [0:" << k.back() << "]\n"
-             << kGreyLogPalette << "set cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit("dispersion/amplitude")) << "]'\n"
+             << kGreyLogPalette << "set cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit) << "]'\n"
              << "plot '" << g.file("dispersion.dat").filename().string() << "' matrix nonuniform with image notitle, '"
              << mean_k.filename().string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
   return g.draw();
@@ -188,32 +199,36 @@ struct ModesData {
 
 /// S when the pulse beside the modes analysed an x component (sigma_xz,
 /// u_x, v_x), else P.
-Polarisation analysed_polarisation(const fs::path& dir) {
-  if (!fs::exists(dir / "analysis.h5")) return Polarisation::P;
-  const auto q = parse<Quantity>(H5File::open((dir / "analysis.h5").string()).read_string_attribute("quantity"));
+Polarisation analysed_polarisation(const std::optional<AnalysisFile>& an) {
+  if (!an) return Polarisation::P;
+  const auto q = parse<Quantity>(an->quantity);
   const bool x = q == Quantity::sigma_xz || q == Quantity::u_x || q == Quantity::v_x;
   return x ? Polarisation::S : Polarisation::P;
 }
 
-ModesData read_modes_data(const H5File& md, const fs::path& dir) {
+/// modes.h5 read and checked (read_modes_spectra): S is [nk][nbins].
+ModesData read_modes_data(const fs::path& modes, const std::optional<AnalysisFile>& an) {
+  ModesSpectra s = read_modes_spectra(modes.string());
   ModesData m;
-  m.f = md.read_doubles("spectral/frequency");
-  m.dos = md.read_doubles("dos");
-  m.k = md.read_doubles("spectral/k");
-  m.pol = name(analysed_polarisation(dir));
-  m.S = md.read_doubles("spectral/S_" + m.pol, &m.shape);
+  const Polarisation pol = analysed_polarisation(an);
+  m.pol = name(pol);
+  m.shape = {s.k.size(), s.frequency.size()};
+  m.S = pol == Polarisation::P ? std::move(s.S_P) : std::move(s.S_S);
+  m.f = std::move(s.frequency);
+  m.dos = std::move(s.dos);
+  m.k = std::move(s.k);
   return m;
 }
 
 /// The DOS above the plane-wave dominance, with the gaps shaded: red where
 /// the dominance is below the threshold (no transmission), blue where the
 /// DOS is zero (no modes).
-fs::path modes_dos(const H5File& md, const ModesData& m, const fs::path& fig, const std::string& title) {
+fs::path modes_dos(const fs::path& modes, const ModesData& m, const fs::path& fig, const std::string& title) {
   const auto& f = m.f;
-  const std::string dom = "spectral/dominance_" + m.pol;
-  const bool have_dominance = md.exists(dom);
-  const std::vector<double> r = have_dominance ? md.read_doubles(dom) : std::vector<double>{};
-  const double threshold = have_dominance ? md.read_double_attribute("threshold", dom) : 0.1;
+  const std::optional<ModesDominance> dominance_read = read_modes_dominance(modes.string(), *parse_polarisation(m.pol));
+  const bool have_dominance = dominance_read.has_value();
+  const std::vector<double> r = have_dominance ? dominance_read->dominance : std::vector<double>{};
+  const double threshold = have_dominance ? dominance_read->threshold : 0.1;
   const std::size_t n_dominance = have_dominance ? f.size() : 0;  // empty files without a dominance
   GnuplotFigure g(fig, "dos.gp", "modes_dos.png", 1000, 650);
   const fs::path dos = g.data("dos.dat", [&](std::ostream& d) {
@@ -261,11 +276,12 @@ fs::path modes_spectral_function(const ModesData& m, const fs::path& fig, const 
 
 /// Participation ratio against frequency of the modes that were computed:
 /// all of them for a full spectrum, else the window; nothing without either.
-std::optional<fs::path> participation(const H5File& md, const fs::path& fig, const std::string& title) {
-  for (const std::string group : {"full", "window"}) {
-    const std::string fk = group + "/frequency", pk = group + "/participation_ratio";
-    if (!md.exists(fk) || !md.exists(pk)) continue;
-    const auto mf = md.read_doubles(fk), pr = md.read_doubles(pk);
+std::optional<fs::path> participation(const fs::path& modes, const fs::path& fig, const std::string& title) {
+  bool full = false;
+  if (const std::optional<ModeList> list = read_mode_list(modes.string(), &full)) {
+    const std::string group = full ? "full" : "window";
+    const auto& mf = list->frequency;
+    const auto& pr = list->participation_ratio;
     GnuplotFigure g(fig, "participation.gp", "modes_participation_ratio.png", 900, 500);
     const fs::path data = g.data("participation.dat", [&](std::ostream& d) {
       for (std::size_t i = 0; i < mf.size(); ++i) d << mf[i] / 1e3 << " " << pr[i] << "\n";
@@ -280,14 +296,14 @@ std::optional<fs::path> participation(const H5File& md, const fs::path& fig, con
 
 /// The pulse's dispersion map (fig4's data) beside the modes' S(k, f)
 /// (modes_spectral_function's data), on the same axes.
-fs::path compare_dispersion(const H5File& an, const ModesData& m, const fs::path& fig, const std::string& title) {
+fs::path compare_dispersion(const AnalysisFile& an, const ModesData& m, const fs::path& fig, const std::string& title) {
   GnuplotFigure g(fig, "compare.gp", "compare_dispersion.png", 1400, 600);
   const double wmax = 2 * M_PI * std::min(kPlotMaxHz, m.f.back());
   g.script() << "set multiplot layout 1,2 title '" << title << ": pulse (left) and modes (right)'\n"
              << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
              << "set yrange [0:" << wmax << "]\nset xrange [0:" << m.k.back() << "]\n"
              << kGreyLogPalette
-             << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit("dispersion/amplitude")) << "]'\n"
+             << "set title 'pulse: |2D FFT| of the layer signals; dots: cut-off mean k'\nset cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit) << "]'\n"
              << "plot '" << g.file("dispersion.dat").filename().string() << "' matrix nonuniform with image notitle, '"
              << g.file("mean_k.dat").filename().string() << "' w p pt 7 ps 0.5 lc rgb 'white' notitle\n"
              << "set title 'modes: spectral function S(k, f), " << m.pol << "'\nset cblabel 'S [1/Hz]'\nset cbrange [1e-9:*]\n"
@@ -304,21 +320,21 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name
   fs::create_directories(fig);
   GnuplotFigure::require_gnuplot();
   std::vector<fs::path> made;
-  if (fs::exists(dir / "pulse.h5") && fs::exists(dir / "analysis.h5")) {
-    const H5File pulse = H5File::open((dir / "pulse.h5").string());
-    const H5File an = H5File::open((dir / "analysis.h5").string());
-    made.push_back(fig2_stress_spectrum(pulse, an, fig, title));
-    made.push_back(fig3_frequency_space(an, fig, title));
-    made.push_back(fig4_dispersion(an, fig, title));
+  // Every file is read through its checked reader (io/): shapes, indices and numbers.
+  std::optional<AnalysisFile> an;
+  if (fs::exists(dir / "analysis.h5")) an = read_analysis_h5((dir / "analysis.h5").string());
+  if (fs::exists(dir / "pulse.h5") && an) {
+    made.push_back(fig2_stress_spectrum(dir, read_pulse_h5((dir / "pulse.h5").string()), *an, fig, title));
+    made.push_back(fig3_frequency_space(*an, fig, title));
+    made.push_back(fig4_dispersion(*an, fig, title));
   }
   if (fs::exists(dir / "modes.h5")) {
-    const H5File md = H5File::open((dir / "modes.h5").string());
-    const ModesData m = read_modes_data(md, dir);
-    made.push_back(modes_dos(md, m, fig, title));
+    const fs::path modes = dir / "modes.h5";
+    const ModesData m = read_modes_data(modes, an);
+    made.push_back(modes_dos(modes, m, fig, title));
     made.push_back(modes_spectral_function(m, fig, title));
-    if (auto png = participation(md, fig, title)) made.push_back(*png);
-    if (fs::exists(fig / "dispersion.dat") && fs::exists(dir / "analysis.h5"))
-      made.push_back(compare_dispersion(H5File::open((dir / "analysis.h5").string()), m, fig, title));
+    if (auto png = participation(modes, fig, title)) made.push_back(*png);
+    if (fs::exists(fig / "dispersion.dat") && an) made.push_back(compare_dispersion(*an, m, fig, title));
   }
   return made;
 }

@@ -46,15 +46,19 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const fs::pat
   const fs::path file = dir / "packing.h5";
   const std::string params = packing_parameters(c, seed);
   if (fs::exists(file)) {
+    std::string stored;
     try {
-      SavedPacking saved = load_packing(file.string(), c.skin);
-      if (saved.parameters == params) {
-        r.packing = std::move(saved.packing);
-        r.contacts = std::move(saved.contacts);
-        r.reused = true;
-      }
+      stored = read_packing_parameters(file.string());
     } catch (const std::exception&) {
-      // unreadable or foreign file: rebuild below
+      // not a packing file of this tool (unreadable, no parameters): rebuild below
+    }
+    if (stored == params) {
+      // The packing of these parameters: reused, so it must pass every check
+      // (load_packing refuses a damaged file with InputError, before any work).
+      SavedPacking saved = load_packing(file.string(), c.skin);
+      r.packing = std::move(saved.packing);
+      r.contacts = std::move(saved.contacts);
+      r.reused = true;
     }
   }
   if (!r.reused) {

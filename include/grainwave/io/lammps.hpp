@@ -6,6 +6,7 @@
 // it, layers are inferred from z with the layer spacing of `hint`.
 // Numbers are written with 17 significant digits, so export then import gives
 // back the same positions, radii and densities bit for bit.
+#include <cstdint>
 #include <string>
 
 #include "grainwave/core/packing.hpp"
@@ -24,5 +25,10 @@ void write_lammps_data(const std::string& path, const Packing& p);
 /// particles off the square layers or incomplete layers, several densities
 /// (equal within 1e-12 relative counts as one).
 Packing read_lammps_data(const std::string& path, const FccSpec& hint = {});
+
+/// FNV-1a (64 bit) of the bytes of the file at `path`: the content part of a
+/// packing's reuse key, so a changed data file is never taken for the old
+/// one.  Throws InputError when the file cannot be read.
+std::uint64_t file_content_hash(const std::string& path);
 
 }  // namespace grainwave

@@ -23,6 +23,11 @@ struct SavedPacking {
 
 void save_packing(const std::string& path, const Packing& p, const ContactList& contacts,
                   const std::string& parameters, std::uint64_t seed);
+/// Read and check a packing file: shapes against N and M, finite numbers,
+/// positive radii, box and spacing, layers in [0, nz + 1], positions near
+/// the box, contact pairs i < j < N.  Throws InputError naming the file.
 SavedPacking load_packing(const std::string& path, double skin);
+/// The root attribute "parameters" alone (the reuse key), without reading the particles.
+std::string read_packing_parameters(const std::string& path);
 
 }  // namespace grainwave
