@@ -517,3 +517,28 @@ TEST_CASE("figures and analyse refuse damaged result files with exit code 2", "[
   }
   fs::remove_all(root);
 }
+
+TEST_CASE("a damaged packing.h5 of the same parameters is refused, not reused", "[unit][io][cli]") {
+  const fs::path root = scratch("reuse");
+  const fs::path out = root / "out";
+  std::ofstream(root / "case.toml") << "[packing]\nnz = 4\nseed = 1\n";
+  std::ofstream(root / "other.toml") << "[packing]\nnz = 5\nseed = 1\n";
+  auto pack = [&](const char* toml) {
+    const fs::path log = root / "pack.log";
+    const ProgramResult r =
+        run_program({"timeout", "120", GRAINWAVE_CLI, "pack", (root / toml).string(), "-o", out.string(), "-q"}, root, log);
+    INFO("pack " << toml << " -> exit " << r.exit_code << " signal " << r.signal << "\n" << slurp(log));
+    CHECK(r.signal == 0);
+    return std::pair<int, std::string>(r.exit_code, slurp(log));
+  };
+  REQUIRE(pack("case.toml").first == 0);
+  poke(out / "packing.h5", "packing/u", 7, NAN);
+  const auto [code, msg] = pack("case.toml");
+  CHECK(code == 2);
+  CHECK(has(msg, (out / "packing.h5").string()));
+  CHECK(has(msg, "packing/u"));
+  // Another parameter set does not read the damaged particles: a new packing replaces it.
+  CHECK(pack("other.toml").first == 0);
+  CHECK(load_packing((out / "packing.h5").string(), 5e-5).packing.nz == 5);
+  fs::remove_all(root);
+}
