@@ -155,9 +155,21 @@ std::vector<T> read_dataset(hid_t file, const std::string& path, const std::stri
   return out;
 }
 
-void check_finite(const std::string& path, const std::string& name, const std::vector<double>& v) {
+/// The position of flat index `i` in a row-major array of extents `dims`: "[r, c]".
+std::string position_of(std::size_t i, const std::vector<std::size_t>& dims) {
+  std::vector<std::size_t> at(dims.size());
+  for (std::size_t d = dims.size(); d-- > 0;) {
+    at[d] = dims[d] ? i % dims[d] : 0;
+    i = dims[d] ? i / dims[d] : 0;
+  }
+  return text_of(at);
+}
+
+void check_finite(const std::string& path, const std::string& name, const std::vector<double>& v,
+                  const std::vector<std::size_t>& dims) {
   for (std::size_t i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v[i])) refuse(path, "dataset " + name + ": value " + std::to_string(i) + " is not finite");
+    if (!std::isfinite(v[i]))
+      refuse(path, "dataset " + name + ": value " + position_of(i, dims) + " is not finite (" + std::to_string(v[i]) + ")");
 }
 
 hid_t open_object(hid_t file, const std::string& object) {
@@ -256,9 +268,9 @@ std::vector<std::int64_t> H5File::read_ints(const std::string& name, std::vector
 
 std::vector<double> H5File::read_doubles(const std::string& name, const std::vector<std::size_t>& expected,
                                          bool finite) const {
-  require_shape(name, expected);
+  const std::vector<std::size_t> dims = require_shape(name, expected);
   std::vector<double> v = read_doubles(name);
-  if (finite) check_finite(path_, name, v);
+  if (finite) check_finite(path_, name, v, dims);
   return v;
 }
 
@@ -268,8 +280,10 @@ std::vector<std::int64_t> H5File::read_ints(const std::string& name, const std::
 }
 
 std::vector<double> H5File::read_finite_doubles(const std::string& name, std::vector<std::size_t>* shape) const {
-  std::vector<double> v = read_doubles(name, shape);
-  check_finite(path_, name, v);
+  std::vector<std::size_t> dims;
+  std::vector<double> v = read_doubles(name, &dims);
+  check_finite(path_, name, v, dims);
+  if (shape) *shape = dims;
   return v;
 }
 

@@ -99,7 +99,11 @@ ModesSpectra read_modes_spectra(const std::string& path) {
   s.k = in.read_finite_doubles(kK);
   s.frequency = in.read_finite_doubles(kFrequency);
   const std::size_t nk = s.k.size(), nb = s.frequency.size();
-  if (nk == 0 || nb == 0) throw InputError("modes file " + path + ": spectral/k and spectral/frequency must not be empty");
+  if (nk == 0 || nb < 2)
+    throw InputError("modes file " + path + ": spectral/k must not be empty and spectral/frequency needs 2 bins or more");
+  for (std::size_t b = 1; b < nb; ++b)
+    if (!(s.frequency[b] > s.frequency[b - 1]))
+      throw InputError("modes file " + path + ": spectral/frequency is not increasing at bin " + std::to_string(b));
   s.dos = in.read_doubles(kDos, {nb}, true);
   s.S_P = in.read_doubles(spectral_name(Polarisation::P), {nk, nb}, true);
   s.S_S = in.read_doubles(spectral_name(Polarisation::S), {nk, nb}, true);

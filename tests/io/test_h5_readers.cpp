@@ -247,7 +247,7 @@ TEST_CASE("H5File checks presence, shape and finiteness", "[unit][io]") {
   CHECK(has(wrong, file.string()));
   CHECK(has(wrong, "g/a has shape [2, 3], expected [3, 2]"));
   CHECK(has(refusal([&] { f.read_doubles("g/a", {6}, false); }), "expected [6]"));
-  CHECK(has(refusal([&] { f.read_finite_doubles("g/bad"); }), "g/bad: value 1 is not finite"));
+  CHECK(has(refusal([&] { f.read_finite_doubles("g/bad"); }), "g/bad: value [1] is not finite (nan)"));
   CHECK(std::isnan(f.read_doubles("g/bad")[1]));  // unchecked reads keep what is there
   const std::string missing = refusal([&] { f.read_doubles("g/missing"); });
   CHECK(has(missing, file.string()));
@@ -284,7 +284,7 @@ TEST_CASE("packing.h5: a damaged file is refused, a valid one reads as written",
     fresh();
   };
   poke(file, "packing/u", 4, NAN);
-  refused("packing/u");
+  refused("packing/u: value [1, 1] is not finite");
   poke(file, "packing/ref", 0, INFINITY);
   refused("packing/ref");
   {
@@ -432,6 +432,8 @@ TEST_CASE("modes.h5: a damaged file is refused, a valid one reads as written", "
   refused(spectra, "spectral/S_S");
   poke(file, "spectral/frequency", 1, NAN);
   refused(spectra, "spectral/frequency");
+  poke(file, "spectral/frequency", 1, 1e3);
+  refused(spectra, "spectral/frequency is not increasing at bin 1");
   shorten(file, "spectral/dominance_P", 4);
   refused([&] { read_modes_dominance(file.string(), Polarisation::P); }, "spectral/dominance_P");
   shorten(file, "full/participation_ratio", 3);

@@ -29,7 +29,10 @@ std::string unit_of(Quantity q);
 void write_analysis_h5(const std::string& path, const AnalysisFile& a, const std::string& version,
                        const std::string& case_text);
 
-/// Read back what write_analysis_h5 wrote (the parts that are stored).
+/// Read back what write_analysis_h5 wrote (the parts that are stored),
+/// checked: every map's shape against its axes, the spectrum's layer in
+/// [0, n_layers), a known quantity and space transform, finite axes and maps.
+/// Throws InputError naming the file.
 AnalysisFile read_analysis_h5(const std::string& path);
 
 }  // namespace grainwave

@@ -64,6 +64,8 @@ class ModesFileWriter {
   H5File file_;
 };
 
+/// Checked: k [nk] and frequency [nb] finite, nb >= 2 increasing bin centres,
+/// dos [nb], S_P and S_S [nk][nb], finite.  Throws InputError naming the file.
 ModesSpectra read_modes_spectra(const std::string& path);
 /// nullopt when the file has no dominance of `p` (older files).
 std::optional<ModesDominance> read_modes_dominance(const std::string& path, Polarisation p);

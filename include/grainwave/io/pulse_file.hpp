@@ -15,7 +15,11 @@ void write_pulse_h5(const std::string& path, const PulseResult& result,
                     const std::map<std::string, std::string>& metadata = {});
 
 /// Read a file written by write_pulse_h5 (n_samples and n_layers from the
-/// shape of sigma_zz).  Throws std::runtime_error naming the file.
+/// shape of sigma_zz).  Checked: every array has the shape of its extent
+/// ([S], [S][L] or [L], at least 3 layers), the counts [S], time and the
+/// static stresses finite, whole numbers where the field is an integer,
+/// layer_spacing and record_interval positive.  Throws InputError naming the
+/// file and the dataset.
 PulseResult read_pulse_h5(const std::string& path);
 
 }  // namespace grainwave
