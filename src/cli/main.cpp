@@ -206,9 +206,8 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
     c = load_case(case_override);
   } else {
     const H5File f = H5File::open(pulse.string());
+    // Fixed or variable length (h5py): an empty text is a case of defaults, as in a file.
     const std::string text = f.read_string_attribute("case");
-    if (text.find_first_not_of(" \t\r\n") == std::string::npos)
-      throw InputError(pulse.string() + ": attribute case is empty (give the case with --case)");
     c = parse_case(text, f.read_string_attribute("case_path") + " (stored in " + pulse.string() + ")");
   }
   const PulseAnalysisSummary a = analyse_pulse(c, read_pulse_h5(pulse.string()), dir);
