@@ -8,6 +8,7 @@
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/crosscheck/compare.hpp"
 #include "grainwave/crosscheck/modal.hpp"
+#include "grainwave/util/errors.hpp"
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/modes/eigensolver.hpp"
@@ -44,8 +45,10 @@ ModalSummary modal_comparison(const Case& c, const PreparedPacking& prep, const 
   const ModalResponse m = modal_pulse_response(p, c.contact, prep.contacts, dofs, md, c.pulse.source,
                                                c.pulse.duration, c.pulse.record_interval);
   const PulseResult r = read_pulse_h5((dir / "pulse.h5").string());
-  if (r.n_samples != m.n_samples)
-    throw std::runtime_error("crosscheck: pulse.h5 and the modal response have different samples");
+  if (r.n_samples != m.n_samples || r.n_layers != m.n_layers)
+    throw InputError("crosscheck: " + (dir / "pulse.h5").string() + " has " + std::to_string(r.n_samples) + " samples x " +
+                     std::to_string(r.n_layers) + " layers, the modal response of the case " + std::to_string(m.n_samples) +
+                     " x " + std::to_string(m.n_layers) + ": the file is not this case's pulse");
   const bool zz = c.analysis.quantity != Quantity::sigma_xz;
   std::vector<double> diff(std::size_t(m.n_layers), 0.0);
   for (int l = 1; l + 1 < m.n_layers; ++l)
