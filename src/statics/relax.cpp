@@ -9,6 +9,7 @@
 
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/util/progress.hpp"
+#include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
 
 namespace grainwave {
@@ -225,6 +226,9 @@ double line_search(Packing& p, const ContactLaw& law, ContactList& cl, const Dof
 RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
   if (law.tangential)
     throw std::invalid_argument("relax: Newton needs an energy; tangential springs require method = \"fire\"");
+  // The relaxed positions must not depend on --threads: CHOLMOD's threaded
+  // BLAS kernels round differently for each thread count.
+  const ScopedLibraryThreads one(1);
   RelaxReport rep;
   rep.method = "newton";
   ForceField f;
