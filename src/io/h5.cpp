@@ -100,8 +100,8 @@ H5File H5File::create(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions
   H5File f;
   f.path_ = path;
-  f.tmp_path_ = temporary_path_for(path).string();
-  f.id_ = H5Fcreate(f.tmp_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  f.tmp_ = std::make_unique<TemporaryFile>(path);
+  f.id_ = H5Fcreate(f.tmp_->path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f.id_ < 0) fail(path, "cannot create (is the directory there and writable?)");
   f.writing_ = true;
   return f;
@@ -122,14 +122,14 @@ H5File::H5File(H5File&& o) noexcept { *this = std::move(o); }
 H5File& H5File::operator=(H5File&& o) noexcept {
   std::swap(id_, o.id_);
   std::swap(path_, o.path_);
-  std::swap(tmp_path_, o.tmp_path_);
+  std::swap(tmp_, o.tmp_);
   std::swap(writing_, o.writing_);
   return *this;
 }
 
 H5File::~H5File() {
   if (id_ >= 0) H5Fclose(hid_t(id_));
-  if (writing_ && !tmp_path_.empty()) std::remove(tmp_path_.c_str());  // never committed
+  tmp_.reset();  // never committed: removes the temporary file
 }
 
 void H5File::write(const std::string& name, std::span<const double> data, const std::vector<std::size_t>& shape,
@@ -222,7 +222,8 @@ void H5File::commit() {
   H5Fclose(hid_t(id_));
   id_ = -1;
   writing_ = false;
-  commit_temporary(tmp_path_, path_);
+  tmp_->commit();
+  tmp_.reset();
 }
 
 }  // namespace grainwave

@@ -40,8 +40,15 @@ void prepare_output(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory " + dir.string() + ": " + ec.message());
-  // What a killed run left (its temporary files) goes before new work starts.
+  // What a killed run left (its temporary files) goes before new work starts,
+  // in the directory and in the folders the stages make in it (figures/,
+  // seed-N/ of an ensemble, seed-N/figures/).
   remove_stale_temporaries(dir);
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (it.depth() >= 1) it.disable_recursion_pending();
+    if (it->is_directory(ec) && !it->is_symlink(ec)) remove_stale_temporaries(it->path());
+  }
 }
 
 StartedRun start_run(const Case& c, const fs::path& out, const RunOptions& o) {

@@ -24,8 +24,8 @@ struct FileActions {
 
 }  // namespace
 
-ProgramResult run_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
-                          const std::filesystem::path& log) {
+int spawn_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
+                  const std::filesystem::path& log) {
   if (argv.empty()) throw std::invalid_argument("run_program: empty argument vector");
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
@@ -39,16 +39,27 @@ ProgramResult run_program(const std::vector<std::string>& argv, const std::files
   }
   if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa.a, cwd.c_str());
 
-  ProgramResult r;
   pid_t pid = 0;
-  if (posix_spawnp(&pid, args[0], &fa.a, nullptr, args.data(), environ) != 0) return r;
+  if (posix_spawnp(&pid, args[0], &fa.a, nullptr, args.data(), environ) != 0) return -1;
+  return int(pid);
+}
+
+ProgramResult wait_program(int pid) {
+  ProgramResult r;
+  if (pid <= 0) return r;
   r.started = true;
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
+  while (waitpid(pid_t(pid), &status, 0) < 0)
     if (errno != EINTR) return r;
-  // posix_spawnp reports a failed exec (program not found, chdir failed) as exit 127.
   if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
   if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  return r;
+}
+
+ProgramResult run_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
+                          const std::filesystem::path& log) {
+  ProgramResult r = wait_program(spawn_program(argv, cwd, log));
+  // posix_spawnp reports a failed exec (program not found, chdir failed) as exit 127.
   if (r.exit_code == 127) r.started = program_available(argv[0]) && r.started;
   return r;
 }

@@ -1,15 +1,19 @@
 #pragma once
 // Minimal HDF5 reading/writing for grainwave's result files.  Every dataset
 // carries a "unit" attribute.  Files are written atomically: H5File::create
-// writes to a temporary beside PATH (io/atomic_file.hpp temporary_path_for)
-// and commit() moves it into place (commit_temporary); a file never
-// committed is removed by the destructor, so nothing half-written remains.
+// writes to a temporary beside PATH (an io/atomic_file.hpp TemporaryFile, so
+// SIGINT/SIGTERM/SIGHUP remove it too) and commit() moves it into place; a
+// file never committed is removed by the destructor, so nothing half-written
+// remains.
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 namespace grainwave {
+
+class TemporaryFile;
 
 class H5File {
  public:
@@ -48,7 +52,8 @@ class H5File {
  private:
   H5File() = default;
   std::int64_t id_ = -1;
-  std::string path_, tmp_path_;
+  std::string path_;
+  std::unique_ptr<TemporaryFile> tmp_;  // writing mode: the file being written
   bool writing_ = false;
 };
 

@@ -22,6 +22,14 @@ struct ProgramResult {
 ProgramResult run_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd = {},
                           const std::filesystem::path& log = {});
 
+/// Start a program like run_program without waiting: its process id, or -1
+/// when it could not be started.  wait_program(pid) collects it.
+int spawn_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd = {},
+                  const std::filesystem::path& log = {});
+
+/// Wait for a process started by spawn_program and report how it ended.
+ProgramResult wait_program(int pid);
+
 /// True when `name` is an executable file in one of PATH's folders.
 bool program_available(const std::string& name);
 
