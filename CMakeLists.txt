@@ -4,6 +4,7 @@ project(grainwave VERSION 0.1.0 LANGUAGES C CXX)
 option(GRAINWAVE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(GRAINWAVE_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(GRAINWAVE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+option(GRAINWAVE_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/test.sh --sanitize)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -34,6 +35,14 @@ add_library(grainwave_options INTERFACE)
 target_compile_features(grainwave_options INTERFACE cxx_std_20)
 if(GRAINWAVE_NATIVE)
   target_compile_options(grainwave_options INTERFACE -march=native)
+endif()
+
+if(GRAINWAVE_SANITIZE)
+  # Every grainwave target (library, CLI, tests, benchmarks) links through
+  # grainwave_options; an undefined-behaviour report aborts the program.
+  set(GRAINWAVE_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_compile_options(grainwave_options INTERFACE ${GRAINWAVE_SANITIZE_FLAGS})
+  target_link_options(grainwave_options INTERFACE ${GRAINWAVE_SANITIZE_FLAGS})
 endif()
 
 configure_file(include/grainwave/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/grainwave/version.hpp @ONLY)
