@@ -28,7 +28,7 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 }
 }  // namespace
 
-TEST_CASE("--threads 1 and --threads 2 give the same relaxed packing and signals to the bit", "[cli][threads]") {
+TEST_CASE("library threads 1 and 2 (--threads) give the same relaxed packing and signals to the bit", "[cli][threads]") {
   const fs::path root = fs::temp_directory_path() / ("gw-threads-" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root);
