@@ -299,14 +299,32 @@ double H5File::read_finite_scalar(const std::string& name) const {
   return v;
 }
 
-std::string H5File::read_string_attribute(const std::string& key, const std::string& object) const {
-  Id obj(open_object(hid_t(id_), object), H5Oclose);
-  if (!obj.valid() || H5Aexists(obj, key.c_str()) <= 0) refuse(path_, "no attribute '" + key + "' on " + object);
-  const std::string what = "attribute '" + key + "' on " + object;
+namespace {
+
+/// An attribute opened for reading, with its type and dataspace; refuses
+/// (naming the file) when it is missing or cannot be opened.
+struct OpenAttribute {
+  std::string what;
+  Id attr, type, space;
+};
+
+OpenAttribute open_attribute(hid_t file, const std::string& path, const std::string& key, const std::string& object) {
+  Id obj(open_object(file, object), H5Oclose);
+  if (!obj.valid() || H5Aexists(obj, key.c_str()) <= 0) refuse(path, "no attribute '" + key + "' on " + object);
   Id attr(H5Aopen(obj, key.c_str(), H5P_DEFAULT), H5Aclose);
   Id type(H5Aget_type(attr), H5Tclose);
   Id space(H5Aget_space(attr), H5Sclose);
-  if (!attr.valid() || !type.valid() || !space.valid()) refuse(path_, "cannot open " + what);
+  OpenAttribute a{"attribute '" + key + "' on " + object, std::move(attr), std::move(type), std::move(space)};
+  if (!a.attr.valid() || !a.type.valid() || !a.space.valid()) refuse(path, "cannot open " + a.what);
+  return a;
+}
+
+}  // namespace
+
+std::string H5File::read_string_attribute(const std::string& key, const std::string& object) const {
+  OpenAttribute a = open_attribute(hid_t(id_), path_, key, object);
+  const std::string& what = a.what;
+  const Id &attr = a.attr, &type = a.type, &space = a.space;
   if (H5Tget_class(type) != H5T_STRING) refuse(path_, what + " is not a string");
   if (H5Sget_simple_extent_npoints(space) != 1) refuse(path_, what + " does not hold exactly one string");
   Id mem(H5Tcopy(H5T_C_S1), H5Tclose);
@@ -330,13 +348,9 @@ std::string H5File::read_string_attribute(const std::string& key, const std::str
 }
 
 double H5File::read_double_attribute(const std::string& key, const std::string& object) const {
-  Id obj(open_object(hid_t(id_), object), H5Oclose);
-  if (!obj.valid() || H5Aexists(obj, key.c_str()) <= 0) refuse(path_, "no attribute '" + key + "' on " + object);
-  const std::string what = "attribute '" + key + "' on " + object;
-  Id attr(H5Aopen(obj, key.c_str(), H5P_DEFAULT), H5Aclose);
-  Id type(H5Aget_type(attr), H5Tclose);
-  Id space(H5Aget_space(attr), H5Sclose);
-  if (!attr.valid() || !type.valid() || !space.valid()) refuse(path_, "cannot open " + what);
+  OpenAttribute a = open_attribute(hid_t(id_), path_, key, object);
+  const std::string& what = a.what;
+  const Id &attr = a.attr, &type = a.type, &space = a.space;
   const H5T_class_t cls = H5Tget_class(type);
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) refuse(path_, what + " is not a number");
   if (H5Sget_simple_extent_npoints(space) != 1) refuse(path_, what + " does not hold exactly one number");
