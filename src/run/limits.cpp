@@ -1,6 +1,7 @@
 #include "grainwave/run/limits.hpp"
 
 #include "grainwave/contact/list.hpp"
+#include "grainwave/io/lammps.hpp"
 #include "grainwave/pulse/stability.hpp"
 
 #include <unistd.h>
@@ -118,7 +119,25 @@ const StageEstimate* ResourceEstimate::peak() const {
                             [](const StageEstimate& a, const StageEstimate& b) { return a.bytes < b.bytes; });
 }
 
-ResourceEstimate estimate_resources(const Case& c, bool dense_crosscheck) {
+namespace {
+
+/// The case with the packing's size as it will be: for a LAMMPS data file the
+/// counts of the file (read and validated here, before any work), not those
+/// of [packing] nx, ny, nz.  The estimates use nx ny only as a product.
+Case sized_case(const Case& c) {
+  if (c.packing.lammps_data.empty()) return c;
+  const Packing p = read_lammps_data(c.packing.lammps_data, c.packing.fcc);
+  Case sized = c;
+  sized.packing.fcc.nz = p.nz;
+  sized.packing.fcc.nx = p.nz > 0 ? int(p.mobile_count() / std::size_t(p.nz)) : 0;
+  sized.packing.fcc.ny = 1;
+  return sized;
+}
+
+}  // namespace
+
+ResourceEstimate estimate_resources(const Case& given, bool dense_crosscheck) {
+  const Case c = sized_case(given);
   ResourceEstimate e;
   e.particles = particles_of(c);
   const int per_particle = c.contact.tangential ? 6 : 3;

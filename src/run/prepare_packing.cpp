@@ -67,10 +67,8 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const fs::pat
     o.progress = progress;
     r.relax = relax(r.packing, c.contact, r.contacts, o);
     if (!r.relax.converged)
-      throw std::runtime_error("relaxation (" + r.relax.method + ") did not converge: max force " +
-                               std::to_string(r.relax.max_force) + " N = " +
-                               std::to_string(r.relax.relative_residual) + " of the mean contact force after " +
-                               std::to_string(r.relax.steps) + " steps; raise [relax] max_steps or force_tolerance");
+      throw std::runtime_error("relaxation (" + r.relax.method + ") did not converge: " +
+                               r.relax.diagnosis(o.force_tolerance, o.max_steps));
     fs::create_directories(dir);
     save_packing(file.string(), r.packing, r.contacts, params, seed);
     write_lammps_data((dir / "packing.data").string(), r.packing);

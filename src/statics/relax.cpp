@@ -298,6 +298,7 @@ RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const
   ++rep.force_evaluations;
   Residual res = residual(p, f);
   const double first_force = res.max_force;
+  rep.lowest_relative_residual = res.max_force / std::max(res.mean_force, 1e-300);
   Progress progress("relax fire", o.progress);
   const bool rot = law.tangential;
   for (long step = 0; step < o.max_steps && !is_converged(p, res, o.force_tolerance); ++step) {
@@ -347,6 +348,13 @@ RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const
     compute_forces(p, law, cl, f, rot ? &rates : nullptr);
     ++rep.force_evaluations;
     res = residual(p, f);
+    if (!std::isfinite(res.max_force) || !std::isfinite(res.mean_force)) {
+      rep.finite = false;
+      break;
+    }
+    const double rel = res.max_force / std::max(res.mean_force, 1e-300);
+    rep.lowest_relative_residual = std::min(rep.lowest_relative_residual, rel);
+    if (rep.steps == o.max_steps / 2) rep.lowest_first_half = rep.lowest_relative_residual;
     if (o.progress) report_fire(progress, step, res, dt, first_force, o.force_tolerance);
   }
   rep.converged = is_converged(p, res, o.force_tolerance);
@@ -356,6 +364,31 @@ RelaxReport relax_fire(Packing& p, const ContactLaw& law, ContactList& cl, const
 }
 
 }  // namespace
+
+std::string RelaxReport::diagnosis(double force_tolerance, long max_steps) const {
+  if (converged) return {};
+  char s[512];
+  if (!finite)
+    std::snprintf(s, sizeof s,
+                  "the forces became NaN or infinite after %ld steps: the overlaps or the stiffness are out of "
+                  "range (check [packing] overlap_m and the contact law), or lower [relax] fire_dt",
+                  steps);
+  else if (!(mean_contact_force > 0.0))
+    std::snprintf(s, sizeof s, "no particle touches another (mean contact force 0): check [packing] overlap_m");
+  else if (steps >= max_steps && steps >= 1000 && lowest_relative_residual > 0.1 * lowest_first_half)
+    std::snprintf(s, sizeof s,
+                  "no progress in the second half of the %ld steps (lowest max force %.2e of the mean contact "
+                  "force, %.2e in the first half; force_tolerance %.2e): the tolerance is below what round-off "
+                  "allows for this packing; raise [relax] force_tolerance above %.1e",
+                  steps, lowest_relative_residual, lowest_first_half, force_tolerance,
+                  2.0 * lowest_relative_residual);
+  else
+    std::snprintf(s, sizeof s,
+                  "still converging after %ld steps (max force %.2e of the mean contact force, force_tolerance "
+                  "%.2e): raise [relax] max_steps",
+                  steps, relative_residual, force_tolerance);
+  return s;
+}
 
 RelaxReport relax(Packing& p, const ContactLaw& law, ContactList& cl, const RelaxOptions& o) {
   const Stopwatch clock;

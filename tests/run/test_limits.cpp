@@ -59,3 +59,14 @@ TEST_CASE("a case beyond the machine's memory is refused with the keys to lower"
   for (std::size_t i = 0; i < many.packing.seeds.size(); ++i) many.packing.seeds[i] = i + 1;
   CHECK_THROWS_WITH(check_resources(many), Catch::Contains("seeds"));
 }
+
+TEST_CASE("a LAMMPS packing is sized by its file, not by [packing] nx, ny, nz", "[unit][limits][safety]") {
+  // valid.data: 4 x 4 particles per layer, nz = 4 mobile layers and two walls.
+  Case c = small_case();
+  c.packing.lammps_data = std::string(GRAINWAVE_SOURCE_DIR) + "/tests/fuzz/data/valid.data";
+  c.packing.fcc.nx = c.packing.fcc.ny = 100000;  // would be refused as an FCC spec
+  const ResourceEstimate e = estimate_resources(c);
+  CHECK(e.particles == 96);
+  CHECK(e.dofs == 3 * 16 * 4);
+  CHECK_NOTHROW(check_resources(c));
+}

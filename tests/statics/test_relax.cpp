@@ -85,3 +85,46 @@ TEST_CASE("rattlers are removed recursively", "[unit][packing]") {
   // The coordination excludes nothing: 12 neighbours lost one contact each.
   CHECK_THAT(s.coordination, WithinRel((12.0 * p.mobile_count() - 12 - 12) / p.mobile_count(), 1e-12));
 }
+
+TEST_CASE("an unconverged relaxation says why and what to change", "[unit][packing]") {
+  FccSpec spec;
+  spec.nx = spec.ny = 3;
+  spec.nz = 4;
+  const ContactLaw law;
+  SECTION("a tolerance below round-off: no progress, raise force_tolerance") {
+    Packing p = make_fcc(spec);
+    randomise_radii(p, 2e-6, 1);
+    ContactList cl(5e-5);
+    cl.build(p);
+    RelaxOptions o;
+    o.method = RelaxMethod::fire;
+    o.force_tolerance = 1e-30;  // far below the ~1e-14 floor of double precision
+    o.max_steps = 40000;
+    const RelaxReport rep = relax(p, law, cl, o);
+    REQUIRE_FALSE(rep.converged);
+    INFO("lowest " << rep.lowest_relative_residual << ", in the first half " << rep.lowest_first_half);
+    CHECK(rep.finite);
+    CHECK(rep.lowest_relative_residual < 1e-10);
+    CHECK(rep.lowest_relative_residual > 0.1 * rep.lowest_first_half);
+    const std::string why = rep.diagnosis(o.force_tolerance, o.max_steps);
+    CHECK_THAT(why, Catch::Matchers::Contains("no progress") && Catch::Matchers::Contains("raise [relax] force_tolerance"));
+  }
+  SECTION("too few steps: still converging, raise max_steps") {
+    Packing p = make_fcc(spec);
+    randomise_radii(p, 2e-6, 1);
+    ContactList cl(5e-5);
+    cl.build(p);
+    RelaxOptions o;
+    o.method = RelaxMethod::fire;
+    o.max_steps = 20;
+    const RelaxReport rep = relax(p, law, cl, o);
+    REQUIRE_FALSE(rep.converged);
+    CHECK(rep.steps == 20);
+    CHECK_THAT(rep.diagnosis(o.force_tolerance, o.max_steps), Catch::Matchers::Contains("raise [relax] max_steps"));
+  }
+  SECTION("a converged relaxation has no diagnosis") {
+    RelaxReport rep;
+    rep.converged = true;
+    CHECK(rep.diagnosis(1e-10, 100).empty());
+  }
+}

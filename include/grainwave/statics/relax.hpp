@@ -38,6 +38,12 @@ struct RelaxReport {
   double mean_contact_force = 0.0;  ///< [N]
   double relative_residual = 0.0;   ///< max_force / mean_contact_force
   double energy = 0.0;         ///< elastic energy at the end [J]
+  double lowest_relative_residual = 0.0;  ///< FIRE: the lowest max_force / mean_contact_force reached
+  double lowest_first_half = 0.0;  ///< FIRE: the lowest reached in the first max_steps / 2 steps
+                                   ///< (a run with no decade of progress after it has stagnated)
+  bool finite = true;          ///< false when the forces became NaN or infinite (the run stopped there)
+  /// Why an unconverged relaxation stopped and what to change (empty when converged).
+  std::string diagnosis(double force_tolerance, long max_steps) const;
   double seconds = 0.0;        ///< wall time
 };
 
