@@ -36,12 +36,7 @@ class GnuplotFigure {
  public:
   GnuplotFigure(const fs::path& fig, const std::string& script, const std::string& png, int width = 900,
                 int height = 650)
-      : fig_(fig), script_(fig / script), png_(fig / png) {
-    // The script names its files relative to FIG, where gnuplot runs: no path
-    // (which may hold any character) ever appears in the script.
-    text_ << "set terminal pngcairo size " << width << "," << height << " font 'Sans,11'\nset output '"
-          << png_.filename().string() << "'\n";
-  }
+      : fig_(fig), script_(fig / script), png_(fig / png), width_(width), height_(height) {}
 
   /// FIG/NAME (a data file of this or another figure).
   fs::path file(const std::string& name) const { return fig_ / name; }
@@ -55,7 +50,15 @@ class GnuplotFigure {
   /// Writes the script, runs gnuplot on it (its messages go to SCRIPT.log)
   /// and returns the PNG.
   fs::path draw() {
-    write_text_atomically(script_, text_.str());
+    // gnuplot draws into a temporary beside the PNG, moved into place when it
+    // succeeded: a killed or failed run leaves no half-drawn figure.  The
+    // script names its files relative to FIG, where gnuplot runs: no path
+    // (which may hold any character) ever appears in the script.
+    TemporaryFile png(png_);
+    std::ostringstream head;
+    head << "set terminal pngcairo size " << width_ << "," << height_ << " font 'Sans,11'\nset output '"
+         << png.path().filename().string() << "'\n";
+    write_text_atomically(script_, head.str() + text_.str());
     const fs::path log = script_.string() + ".log";
     fs::remove(log);
     if (!run_program({"gnuplot", script_.filename().string()}, fig_, log).ok()) {
@@ -64,6 +67,7 @@ class GnuplotFigure {
       throw std::runtime_error("gnuplot failed on " + script_.string() +
                                (text.empty() ? " (is gnuplot installed? apt-get install gnuplot-nox)" : ": " + text));
     }
+    png.commit();
     return png_;
   }
 
@@ -75,6 +79,7 @@ class GnuplotFigure {
 
  private:
   fs::path fig_, script_, png_;
+  int width_, height_;
   std::ostringstream text_;
 };
 
@@ -318,6 +323,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name
   const std::string title = gnuplot_text(name);
   const fs::path fig = dir / "figures";
   fs::create_directories(fig);
+  remove_stale_temporaries(fig);  // what a killed earlier drawing left
   GnuplotFigure::require_gnuplot();
   std::vector<fs::path> made;
   // Every file is read through its checked reader (io/): shapes, indices and numbers.

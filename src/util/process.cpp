@@ -1,11 +1,13 @@
 #include "grainwave/util/process.hpp"
 
 #include <fcntl.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -15,32 +17,57 @@ namespace grainwave {
 
 namespace {
 
-/// posix_spawn file actions, released on every path.
-struct FileActions {
-  posix_spawn_file_actions_t a;
-  FileActions() { posix_spawn_file_actions_init(&a); }
-  ~FileActions() { posix_spawn_file_actions_destroy(&a); }
-};
+/// argv[0] as a path: itself when it holds a '/', else the first executable
+/// PATH/NAME; empty when there is none.
+std::string find_program(const std::string& name) {
+  if (name.find('/') != std::string::npos)  // absolute, so a change of directory does not move it
+    return ::access(name.c_str(), X_OK) == 0 ? std::filesystem::absolute(name).string() : std::string();
+  const char* path = std::getenv("PATH");
+  const std::string p = path ? path : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= p.size()) {
+    const std::size_t end = std::min(p.find(':', start), p.size());
+    const std::string dir = p.substr(start, end - start);
+    const std::string candidate = (dir.empty() ? "." : dir) + "/" + name;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+    start = end + 1;
+  }
+  return {};
+}
 
 }  // namespace
 
 int spawn_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
                   const std::filesystem::path& log) {
   if (argv.empty()) throw std::invalid_argument("run_program: empty argument vector");
+  const std::string program = find_program(argv[0]);
+  if (program.empty()) return -1;
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
+  const char* log_path = log.empty() ? nullptr : log.c_str();
+  const char* dir = cwd.empty() ? nullptr : cwd.c_str();
 
-  FileActions fa;
-  posix_spawn_file_actions_addopen(&fa.a, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  if (!log.empty()) {
-    posix_spawn_file_actions_addopen(&fa.a, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa.a, STDOUT_FILENO, STDERR_FILENO);
+  // fork + exec rather than posix_spawn, for one call posix_spawn lacks: the
+  // child asks the kernel to kill it when its parent dies (PR_SET_PDEATHSIG),
+  // so a program drawing a figure never outlives a killed grainwave.  Between
+  // fork and exec only async-signal-safe calls (the parent may run threads).
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);  // the parent died before prctl
+    const int in = ::open("/dev/null", O_RDONLY);
+    if (in < 0 || ::dup2(in, STDIN_FILENO) < 0) ::_exit(127);
+    if (log_path) {
+      const int fd = ::open(log_path, O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (fd < 0 || ::dup2(fd, STDOUT_FILENO) < 0 || ::dup2(fd, STDERR_FILENO) < 0) ::_exit(127);
+    }
+    if (dir && ::chdir(dir) != 0) ::_exit(127);
+    ::execve(program.c_str(), args.data(), environ);
+    ::_exit(127);
   }
-  if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa.a, cwd.c_str());
-
-  pid_t pid = 0;
-  if (posix_spawnp(&pid, args[0], &fa.a, nullptr, args.data(), environ) != 0) return -1;
   return int(pid);
 }
 
@@ -59,24 +86,11 @@ ProgramResult wait_program(int pid) {
 ProgramResult run_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
                           const std::filesystem::path& log) {
   ProgramResult r = wait_program(spawn_program(argv, cwd, log));
-  // posix_spawnp reports a failed exec (program not found, chdir failed) as exit 127.
+  // A failed exec in the child (chdir failed, not executable) is exit 127.
   if (r.exit_code == 127) r.started = program_available(argv[0]) && r.started;
   return r;
 }
 
-bool program_available(const std::string& name) {
-  if (name.find('/') != std::string::npos) return ::access(name.c_str(), X_OK) == 0;
-  const char* path = std::getenv("PATH");
-  std::string p = path ? path : "/usr/bin:/bin";
-  std::size_t start = 0;
-  while (start <= p.size()) {
-    const std::size_t end = std::min(p.find(':', start), p.size());
-    const std::string dir = p.substr(start, end - start);
-    const std::string candidate = (dir.empty() ? "." : dir) + "/" + name;
-    if (::access(candidate.c_str(), X_OK) == 0) return true;
-    start = end + 1;
-  }
-  return false;
-}
+bool program_available(const std::string& name) { return !find_program(name).empty(); }
 
 }  // namespace grainwave

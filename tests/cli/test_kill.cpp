@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -93,5 +94,65 @@ TEST_CASE("kill -9 at 10 moments of a run, then a re-run: complete, no temporari
     CHECK(pulse.read_doubles("u_z") == H5File::open((root / "clean" / "pulse.h5").string()).read_doubles("u_z"));
     fs::remove(root / "rerun.log");
   }
+  fs::remove_all(root);
+}
+
+namespace {
+/// True while process `pid` exists and is not a zombie.
+bool running(int pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const auto close = line.rfind(')');
+  return close != std::string::npos && close + 2 < line.size() && line[close + 2] != 'Z';
+}
+}  // namespace
+
+TEST_CASE("kill -9 while a figure is drawn: the drawing program dies too, a re-run leaves no temporaries",
+          "[cli][safety][kill]") {
+  const fs::path root = fs::temp_directory_path() / ("gw-kill-fig-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "bin");
+  const fs::path case_file = root / "small.toml";
+  std::ofstream(case_file) << "[packing]\nnz = 10\nseed = 1\n[pulse]\nduration_s = 2e-4\n";
+  const fs::path out = root / "out";
+  REQUIRE(run_program({GRAINWAVE_CLI, "pulse", case_file.string(), "-o", out.string(), "-q"}, root,
+                      root / "pulse.log").ok());
+  // A stand-in for gnuplot that records its process id and never finishes,
+  // first on the PATH for the `figures` run below.
+  const fs::path pid_file = root / "plotter.pid";
+  {
+    std::ofstream fake(root / "bin" / "gnuplot");
+    fake << "#!/bin/sh\necho $$ > " << pid_file.string() << "\nexec sleep 60\n";
+  }
+  fs::permissions(root / "bin" / "gnuplot", fs::perms::owner_all);
+  const std::string old_path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  ::setenv("PATH", ((root / "bin").string() + ":" + old_path).c_str(), 1);
+  const int pid = spawn_program({GRAINWAVE_CLI, "figures", out.string()}, root, root / "figures.log");
+  ::setenv("PATH", old_path.c_str(), 1);
+  REQUIRE(pid > 0);
+  int plotter = 0;
+  for (int i = 0; i < 300 && plotter == 0; ++i) {  // up to 30 s for the first figure to start
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::ifstream(pid_file) >> plotter;
+  }
+  REQUIRE(plotter > 0);
+  REQUIRE(running(plotter));
+  ::kill(pid, SIGKILL);
+  wait_program(pid);
+  bool gone = false;
+  for (int i = 0; i < 50 && !gone; ++i) {  // the kernel kills it with its parent; allow 5 s to be reaped
+    gone = !running(plotter);
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (!gone) ::kill(plotter, SIGKILL);
+  CHECK(gone);
+  // The real gnuplot again: a complete re-run, no temporary left anywhere.
+  const ProgramResult again = run_program({GRAINWAVE_CLI, "figures", out.string()}, root, root / "again.log");
+  INFO(slurp(root / "again.log"));
+  REQUIRE(again.ok());
+  CHECK(temporaries(out).empty());
+  for (const auto& e : fs::directory_iterator(out / "figures"))
+    if (e.path().extension() == ".png") CHECK(e.file_size() > 1000);
   fs::remove_all(root);
 }

@@ -18,7 +18,9 @@ struct ProgramResult {
 /// Run argv[0] (looked up in PATH when it has no '/') with the arguments
 /// argv[1..], in the working directory `cwd` (empty: the current one), with
 /// standard input from /dev/null, and wait for it.  Standard output and error
-/// go to `log` when it is not empty (appended), else to the caller's.
+/// go to `log` when it is not empty (appended), else to the caller's.  The
+/// program is killed (SIGKILL) when the calling process dies, so no child of a
+/// killed run goes on writing into its directory.
 ProgramResult run_program(const std::vector<std::string>& argv, const std::filesystem::path& cwd = {},
                           const std::filesystem::path& log = {});
 
