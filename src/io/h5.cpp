@@ -178,8 +178,23 @@ hid_t open_object(hid_t file, const std::string& object) {
 
 }  // namespace
 
+namespace {
+/// Once, before any other HDF5 call: errors are reported by exceptions, not
+/// printed; and no atexit clean-up, which in HDF5 1.10 crashes (SIGSEGV) on
+/// a file whose close failed (a full disk).  Every file is closed by
+/// H5File, so the clean-up has nothing to flush.
+void initialise_hdf5() {
+  static const bool once = [] {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)once;
+}
+}  // namespace
+
 H5File H5File::create(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions
+  initialise_hdf5();
   H5File f;
   f.path_ = path;
   f.tmp_ = std::make_unique<TemporaryFile>(path);
@@ -190,7 +205,7 @@ H5File H5File::create(const std::string& path) {
 }
 
 H5File H5File::open(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  initialise_hdf5();
   if (!std::filesystem::exists(path)) refuse(path, "does not exist");
   H5File f;
   f.path_ = path;
@@ -365,8 +380,14 @@ bool H5File::exists(const std::string& name) const { return H5Lexists(hid_t(id_)
 
 void H5File::commit() {
   if (!writing_) fail(path_, "commit() on a file opened for reading");
-  H5Fclose(hid_t(id_));
+  // HDF5 defers writes to its cache: a full disk or a file-size limit shows
+  // at the flush or the close, never later.  Either failing leaves the
+  // temporary unrenamed (the destructor removes it).
+  const bool flushed = H5Fflush(hid_t(id_), H5F_SCOPE_GLOBAL) >= 0;
+  const bool closed = H5Fclose(hid_t(id_)) >= 0;
   id_ = -1;
+  if (!flushed || !closed)
+    fail(path_, "cannot write the file (is the disk full, or a file-size limit reached?); nothing was written");
   writing_ = false;
   tmp_->commit();
   tmp_.reset();

@@ -4,7 +4,10 @@
 // the HTML shows the markup as text.
 #include <catch2/catch.hpp>
 
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <filesystem>
 #include <fstream>
@@ -69,5 +72,55 @@ TEST_CASE("a pulse that fails still writes summary.json with completed = false a
   CHECK(summary.find("left their lattice cells") != std::string::npos);
   CHECK(summary.find("\"analysis\"") == std::string::npos);
   CHECK_FALSE(fs::exists(root / "out" / "analysis.h5"));
+  fs::remove_all(root);
+}
+
+namespace {
+/// Runs `argv` with a file-size limit (what a full disk looks like to a
+/// program: writes beyond it fail with EFBIG, SIGXFSZ ignored).
+ProgramResult run_with_file_size_limit(const std::vector<std::string>& argv, const fs::path& cwd,
+                                       const fs::path& log, rlim_t bytes) {
+  rlimit old{};
+  ::getrlimit(RLIMIT_FSIZE, &old);
+  const rlimit lim{bytes, old.rlim_max};
+  auto previous = std::signal(SIGXFSZ, SIG_IGN);  // inherited through exec
+  ::setrlimit(RLIMIT_FSIZE, &lim);                // inherited through fork
+  const int pid = spawn_program(argv, cwd, log);
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+  return wait_program(pid);
+}
+}  // namespace
+
+TEST_CASE("a full disk: an error naming the file, no temporary, no partial result", "[cli][safety]") {
+  const fs::path root = fs::temp_directory_path() / ("gw-full-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root);
+  std::ofstream(root / "s.toml") << "[packing]\nnz = 10\nseed = 1\n[pulse]\nduration_s = 2e-4\n";
+  // packing.h5 of this case is about 65 kB, pulse.h5 about 137 kB: the limits
+  // make the first, then the second write fail.
+  for (const rlim_t limit : {rlim_t(20000), rlim_t(100000)}) {
+    DYNAMIC_SECTION("file-size limit " << limit << " bytes") {
+      const fs::path out = root / ("out-" + std::to_string(limit));
+      const fs::path log = root / ("log-" + std::to_string(limit));
+      const ProgramResult r =
+          run_with_file_size_limit({GRAINWAVE_CLI, "pulse", "s.toml", "-o", out.string()}, root, log, limit);
+      const std::string text = slurp(log);
+      INFO(text);
+      CHECK(r.started);
+      CHECK(r.signal == 0);  // no crash
+      CHECK(r.exit_code == 1);
+      CHECK(text.find("cannot write") != std::string::npos);
+      CHECK(text.find(limit == 20000 ? "packing.h5" : "pulse.h5") != std::string::npos);
+      if (fs::exists(out))
+        for (const auto& e : fs::recursive_directory_iterator(out)) {
+          INFO(e.path());
+          CHECK(e.path().filename().string().find(".tmp-") == std::string::npos);
+          CHECK(e.path().filename() != "pulse.h5");  // the failed file and what follows it are absent
+          CHECK(e.path().filename() != "summary.json");
+          if (limit == 20000) CHECK(e.path().filename() != "packing.h5");
+        }
+    }
+  }
   fs::remove_all(root);
 }
