@@ -208,7 +208,7 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
     const H5File f = H5File::open(pulse.string());
     // Fixed or variable length (h5py): an empty text is a case of defaults, as in a file.
     const std::string text = f.read_string_attribute("case");
-    c = parse_case(text, f.read_string_attribute("case_path") + " (stored in " + pulse.string() + ")");
+    c = parse_stored_case(text, f.read_string_attribute("case_path"), pulse.string());
   }
   const PulseAnalysisSummary a = analyse_pulse(c, read_pulse_h5(pulse.string()), dir);
   // The rest of an existing summary.json stays as it is.

@@ -191,19 +191,20 @@ double read_radius_spread(Section& pk, const FccSpec& f) {
   return da;
 }
 
-/// lammps_data, relative to the case file's folder; the file must exist.
-std::string read_lammps_path(Section& pk, const std::string& case_path) {
+/// lammps_data, relative to the case file's folder; the file must exist
+/// (unless the case is one stored in a result file: the packing is there).
+std::string read_lammps_path(Section& pk, const std::string& case_path, bool must_exist) {
   namespace fs = std::filesystem;
   const std::string given = pk.string("lammps_data", "");
   if (given.empty()) return given;
   fs::path lp(given);
   if (lp.is_relative()) lp = fs::path(case_path).parent_path() / lp;
-  if (!fs::exists(lp)) pk.fail("lammps_data", "file not found: " + lp.string());
+  if (must_exist && !fs::exists(lp)) pk.fail("lammps_data", "file not found: " + lp.string());
   return lp.string();
 }
 
 /// [packing]: the fcc lattice, the radius spread, the seeds or a LAMMPS file.
-void read_packing(const toml::table& root, Case& c) {
+void read_packing(const toml::table& root, Case& c, const std::string& case_file, bool files_must_exist) {
   Section pk = open_section(root, "packing", c.path);
   FccSpec& f = c.packing.fcc;
   f.nx = int(pk.integer("nx", f.nx, 3, 100000));
@@ -219,7 +220,7 @@ void read_packing(const toml::table& root, Case& c) {
   if (pk.has("seed") && pk.has("seeds")) pk.fail("seeds", "give either seed or seeds, not both");
   if (pk.has("seeds")) c.packing.seeds = pk.seeds("seeds");
   else c.packing.seeds = {std::uint64_t(pk.integer("seed", 1, 0, std::numeric_limits<long>::max()))};
-  c.packing.lammps_data = read_lammps_path(pk, c.path);
+  c.packing.lammps_data = read_lammps_path(pk, case_file, files_must_exist);
   pk.finish();
 }
 
@@ -358,13 +359,18 @@ toml::table read_root(const std::string& text, const std::string& path) {
 // The order matters where a section's defaults or checks use another's
 // values: the skin and the layers use [packing], [relax] and [pulse] use
 // [contact], the default quantity uses the pulse's polarisation.
-Case parse_case(const std::string& text, const std::string& path) {
-  const toml::table root = read_root(text, path);
+namespace {
+
+/// `label`: the name in messages; `case_file`: the file the text came from
+/// (its stem names the case, its folder anchors relative paths).
+Case parse_case_text(const std::string& text, const std::string& label, const std::string& case_file,
+                     bool files_must_exist) {
+  const toml::table root = read_root(text, label);
   Case c;
-  c.path = path;
-  c.name = std::filesystem::path(path).stem().string();
+  c.path = label;
+  c.name = std::filesystem::path(case_file).stem().string();
   read_case_meta(root, c);
-  read_packing(root, c);
+  read_packing(root, c, case_file, files_must_exist);
   read_contact(root, c);
   read_relax(root, c);
   read_pulse(root, c);
@@ -372,6 +378,14 @@ Case parse_case(const std::string& text, const std::string& path) {
   read_modes(root, c);
   c.text = text;
   return c;
+}
+
+}  // namespace
+
+Case parse_case(const std::string& text, const std::string& path) { return parse_case_text(text, path, path, true); }
+
+Case parse_stored_case(const std::string& text, const std::string& case_path, const std::string& where) {
+  return parse_case_text(text, case_path + " (stored in " + where + ")", case_path, false);
 }
 
 Case load_case(const std::string& path) {

@@ -124,3 +124,21 @@ TEST_CASE("a full disk: an error naming the file, no temporary, no partial resul
   }
   fs::remove_all(root);
 }
+
+TEST_CASE("analyse DIR of a LAMMPS case works from any working directory", "[cli][safety]") {
+  const fs::path root = fs::temp_directory_path() / ("gw-analyse-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "elsewhere");
+  fs::copy_file(fs::path(GRAINWAVE_SOURCE_DIR) / "tests/fuzz/data/valid.data", root / "p.data");
+  std::ofstream(root / "l.toml") << "[packing]\nlammps_data = \"p.data\"\n[pulse]\nduration_s = 2e-4\n";
+  REQUIRE(run_program({GRAINWAVE_CLI, "pulse", "l.toml", "-o", "out", "-q"}, root, root / "pulse.log").ok());
+  // From another folder, where the case's relative lammps_data does not resolve:
+  // the packing is stored in the result, the data file is not needed.
+  const ProgramResult r = run_program({GRAINWAVE_CLI, "analyse", (root / "out").string()}, root / "elsewhere",
+                                      root / "analyse.log");
+  INFO(slurp(root / "analyse.log"));
+  CHECK(r.ok());
+  fs::remove(root / "p.data");  // and not even where it was
+  CHECK(run_program({GRAINWAVE_CLI, "analyse", "out"}, root, root / "analyse.log").ok());
+  fs::remove_all(root);
+}

@@ -2,15 +2,21 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <unistd.h>
+#include <cmath>
 
 #include "grainwave/io/lammps.hpp"
 #include "grainwave/io/packing_file.hpp"
 #include "grainwave/statics/relax.hpp"
+#include "grainwave/util/process.hpp"
 
 using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
+
+/// Spacing of the doubles at x (x > 0).
+double ulp(double x) { return std::nextafter(x, INFINITY) - x; }
 
 Packing relaxed_packing(ContactList& cl) {
   FccSpec spec;
@@ -57,6 +63,45 @@ TEST_CASE("LAMMPS export then import gives back the same packing bit for bit", "
     CHECK(e.path().filename().string().rfind("grainwave-test.data.tmp", 0) == std::string::npos);
   fs::remove(file);
   fs::remove(file2);
+}
+
+TEST_CASE("LAMMPS itself reads the export; its write_data comes back as the same packing", "[unit][io][lammps]") {
+  if (!program_available("lmp")) {
+    WARN("skipped: lmp (Debian package lammps) is not installed");
+    return;
+  }
+  ContactList cl;
+  const Packing p = relaxed_packing(cl);
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-lmp-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  write_lammps_data((dir / "out.data").string(), p);
+  std::ofstream(dir / "in.roundtrip") << "atom_style sphere\nboundary p p f\nread_data out.data\nwrite_data back.data\n";
+  const ProgramResult r = run_program({"lmp", "-in", "in.roundtrip", "-log", "none", "-screen", "none"}, dir, dir / "lmp.log");
+  REQUIRE(r.ok());
+  // LAMMPS drops the title (so layers are found from z, with the spacing of
+  // the spec as the hint), writes image flags and recomputes each density
+  // from its mass (round-off: 2000 comes back as 1999.9999999999998).
+  const Packing q = read_lammps_data((dir / "back.data").string(), FccSpec{});
+  REQUIRE(q.size() == p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    INFO("particle " << i);
+    // LAMMPS wraps x and y into [0, L): the same point up to the one rounding
+    // of x + L (half an ulp of L); z (fixed boundary) is untouched.
+    const Vec3 a = p.position(i), b = q.position(i);
+    const Vec3 d = p.box.minimum_image(b - a);
+    CHECK(std::abs(d.x()) <= 0.5 * ulp(p.box.lx));
+    CHECK(std::abs(d.y()) <= 0.5 * ulp(p.box.ly));
+    CHECK(a.z() == b.z());
+    CHECK(p.radius[i] == q.radius[i]);
+    CHECK(std::abs(q.mass[i] - p.mass[i]) <= 4e-16 * p.mass[i]);
+    CHECK(p.fixed[i] == q.fixed[i]);
+    CHECK(p.layer[i] == q.layer[i]);
+  }
+  CHECK(q.box.lx == p.box.lx);
+  CHECK(q.box.ly == p.box.ly);
+  CHECK(q.nz == p.nz);
+  fs::remove_all(dir);
 }
 
 TEST_CASE("LAMMPS export into a missing folder fails naming the file and leaves nothing", "[unit][io]") {

@@ -153,6 +153,10 @@ struct Case {
 Case load_case(const std::string& path);
 /// Same, from a string (path is used in messages only).
 Case parse_case(const std::string& text, const std::string& path);
+/// The case stored in a result file `where` (its text and the case_path it
+/// was run from): named after case_path, messages say where it is stored,
+/// and a lammps_data file need not exist any more (the packing is stored).
+Case parse_stored_case(const std::string& text, const std::string& case_path, const std::string& where);
 
 /// Canonical text of every key that determines the relaxed packing (lattice,
 /// radii, seed, contact law, relaxation); two runs with the same text make
