@@ -1,6 +1,7 @@
 #include "grainwave/run/case.hpp"
 
 #include "grainwave/io/lammps.hpp"
+#include "grainwave/modes/bloch.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -334,6 +335,37 @@ void read_modes(const toml::table& root, Case& c) {
   md.finish();
 }
 
+/// [dispersion]: the q path by corner labels and the points per segment.
+void read_dispersion(const toml::table& root, Case& c) {
+  Section ds = open_section(root, "dispersion", c.path);
+  DispersionConfig& d = c.dispersion;
+  const std::vector<std::string>& labels = zone_corner_labels();
+  std::string allowed;
+  for (const std::string& l : labels) allowed += (allowed.empty() ? "" : ", ") + ("\"" + l + "\"");
+  const std::string what = "must be an array of 2 to 64 corner labels, consecutive ones different (allowed labels: " +
+                           allowed + ")";
+  if (const toml::node* n = ds.node("path")) {
+    if (!n->is_array()) ds.fail("path", what);
+    std::string given;  // the array as written, for the messages
+    for (auto& e : *n->as_array()) given += (given.empty() ? "" : ", ") + show(e);
+    given = "[" + given + "]: ";
+    d.path.clear();
+    for (auto& e : *n->as_array()) {
+      if (!e.is_string()) ds.fail("path", given + "labels are strings; " + what);
+      const std::string l = e.value<std::string>().value();
+      if (std::find(labels.begin(), labels.end(), l) == labels.end())
+        ds.fail("path", given + "unknown corner \"" + l + "\"; " + what);
+      if (!d.path.empty() && d.path.back() == l)
+        ds.fail("path", given + "corner \"" + l + "\" twice in a row; " + what);
+      d.path.push_back(l);
+    }
+    if (d.path.size() < 2 || d.path.size() > 64)
+      ds.fail("path", given + std::to_string(d.path.size()) + " corner(s); " + what);
+  }
+  d.points_per_segment = int(ds.integer("points_per_segment", d.points_per_segment, 1, 10000));
+  ds.finish();
+}
+
 /// The TOML tree, with syntax errors and unknown sections refused.
 toml::table read_root(const std::string& text, const std::string& path) {
   toml::table root;
@@ -344,11 +376,12 @@ toml::table read_root(const std::string& text, const std::string& path) {
     s << path << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
     throw CaseError(s.str());
   }
-  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis", "modes"};
+  static const std::set<std::string> sections{"case", "packing", "contact", "relax", "pulse", "analysis", "modes",
+                                               "dispersion"};
   for (auto&& [k, v] : root) {
     if (!sections.count(std::string(k.str())))
       throw CaseError(where(path, &v) + ": unknown section [" + std::string(k.str()) +
-                      "] (allowed: case, packing, contact, relax, pulse, analysis, modes)");
+                      "] (allowed: case, packing, contact, relax, pulse, analysis, modes, dispersion)");
   }
   return root;
 }
@@ -370,6 +403,7 @@ Case parse_case(const std::string& text, const std::string& path) {
   read_pulse(root, c);
   read_analysis(root, c);
   read_modes(root, c);
+  read_dispersion(root, c);
   c.text = text;
   return c;
 }

@@ -119,6 +119,13 @@ struct ModesConfig {
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
 };
 
+/// The Bloch dispersion of the crystal ([dispersion] section; docs/theory.md section 9).
+struct DispersionConfig {
+  /// Corners of the q path by label (modes/bloch.hpp zone_corner_labels): Gamma-Z first, then in-plane.
+  std::vector<std::string> path{"G", "Z", "U", "L", "G", "K", "W", "X", "G"};
+  int points_per_segment = 100;  ///< q points per straight segment (the last corner added once)
+};
+
 /// The paper's values a case reproduces ([case] paper_* keys; NaN = not
 /// given) with the relative tolerance the report judges them by.
 struct PaperValue {
@@ -146,6 +153,7 @@ struct Case {
   PulseOptions pulse;   ///< [pulse]
   AnalysisConfig analysis;  ///< [analysis]
   ModesConfig modes;    ///< [modes]
+  DispersionConfig dispersion;  ///< [dispersion]
   std::string text;     ///< the case file itself (stored in result files)
 };
 
