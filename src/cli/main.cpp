@@ -10,6 +10,7 @@
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/run/case.hpp"
+#include "grainwave/run/dispersion_stage.hpp"
 #include "grainwave/run/limits.hpp"
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/run/ensemble.hpp"
@@ -177,6 +178,25 @@ int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool 
   return 0;
 }
 
+int cmd_dispersion(const std::string& case_path, const fs::path& out, bool quiet) {
+  const Stopwatch clock;
+  const Case c = load_case(case_path);  // no packing: the crystal only
+  if (!quiet) print_case(c);
+  prepare_output(out);
+  RunSummary s;
+  s.header = run_header(c, command_line);
+  const DispersionSummary& d = *(s.dispersion = run_dispersion_stage(c, out));
+  const auto figures = write_figures(out, c.name);
+  s.wall_time_s = clock.seconds();
+  write_json_atomically(out / "summary.json", to_json(s));
+  std::printf("dispersion: %d branches at %zu q points; Gamma-Z: P f0 = %.6f Hz, V = %.6f m/s; S f0 = %.6f Hz, "
+              "V = %.6f m/s\n",
+              d.branches, d.q_points, d.P.f0_hz, d.P.speed_m_s, d.S.f0_hz, d.S.speed_m_s);
+  std::printf("wrote %s (dispersion.h5, dispersion.csv, %s)\n", (out / "summary.json").string().c_str(),
+              figures.empty() ? "no figure" : figures.front().filename().string().c_str());
+  return 0;
+}
+
 int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path& doc) {
   const ValidationResult v = validate_cases(cases_dir, out, doc, command_line);
   std::printf("validate: %zu cases, %d agree, %d differ; wrote %s\n", v.cases, v.agree, v.differ, doc.string().c_str());
@@ -257,6 +277,9 @@ int main(int argc, char** argv) {
                                    "write pulse.h5, analysis.h5, summary.json");
   auto* modes = case_verb("modes", "relax (or reuse) the packing, build K and M, compute the DOS, the spectral function, "
                                    "band gaps and a window of modes; write modes.h5, dos.csv, summary.json, mode-N.vtk");
+  auto* disp = case_verb("dispersion", "the Bloch branches of the case's crystal along the [dispersion] q path, "
+                                       "group velocities, closed forms; write dispersion.h5, dispersion.csv, "
+                                       "figures/dispersion_bands.png, summary.json");
   bool no_modal = false;
   auto* cross = case_verb("crosscheck", "pulse and modes on the same packing, side by side: V_P, band edge and gaps "
                                         "measured vs predicted; integrator vs modal superposition");
@@ -291,6 +314,7 @@ int main(int argc, char** argv) {
     if (*pack) return cmd_pack(case_path, out, quiet);
     if (*pulse) return cmd_pulse(case_path, out, quiet);
     if (*modes) return cmd_modes(case_path, out, quiet);
+    if (*disp) return cmd_dispersion(case_path, out, quiet);
     if (*cross) return cmd_crosscheck(case_path, out, quiet, !no_modal);
     if (*analyse) return cmd_analyse(dir, case_override);
     if (*figures) return cmd_figures(dir);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <system_error>
 
+#include "grainwave/run/dispersion_stage.hpp"
 #include "grainwave/run/figures.hpp"
 #include "grainwave/run/report.hpp"
 #include "grainwave/version.hpp"
@@ -30,6 +31,10 @@ void print_case(const Case& c) {
               c.contact.tangential ? "on" : "off", c.contact.k_t, c.contact.mu);
   std::printf("  relax     %s, force tolerance %g x mean contact force\n", to_string(c.relax.method).c_str(),
               c.relax.force_tolerance);
+  std::string path;
+  for (const std::string& l : c.dispersion.path) path += (path.empty() ? "" : "-") + l;
+  std::printf("  dispersion  q path %s, %d points per segment (%zu q points)\n", path.c_str(),
+              c.dispersion.points_per_segment, (c.dispersion.path.size() - 1) * c.dispersion.points_per_segment + 1);
 }
 
 RunHeader run_header(const Case& c, const std::string& command) {
@@ -107,6 +112,11 @@ RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions&
   // recorded signals against the modal superposition).
   stage("cross-check");
   s.crosscheck = run_crosscheck_stage(c, run.prep, *s.pulse, *s.modes, out, o.modal, !o.quiet);
+
+  // The dispersion of the ideal crystal of the case's particles and law:
+  // the theory the measured branches are drawn against (cheap, no packing).
+  stage("dispersion");
+  s.dispersion = run_dispersion_stage(c, out);
 
   // The figures are drawn from the files just written (pulse.h5,
   // analysis.h5, modes.h5), so that `grainwave figures DIR` redraws them

@@ -1,5 +1,7 @@
 #include "grainwave/run/summary.hpp"
 
+#include <cmath>
+
 using json = nlohmann::json;
 
 namespace grainwave {
@@ -159,12 +161,41 @@ json to_json(const CrosscheckSummary& s) {
   return j;
 }
 
+namespace {
+
+json to_json(const DispersionBranchSummary& b) {
+  json j = {{"f0_hz", b.f0_hz}, {"speed_m_s", b.speed_m_s}};
+  if (b.closed_form_f0_hz && b.closed_form_speed_m_s)
+    j["closed_form"] = {{"f0_hz", *b.closed_form_f0_hz},
+                        {"speed_m_s", *b.closed_form_speed_m_s},
+                        {"f0_relative_difference", std::abs(b.f0_hz / *b.closed_form_f0_hz - 1.0)},
+                        {"speed_relative_difference", std::abs(b.speed_m_s / *b.closed_form_speed_m_s - 1.0)}};
+  else
+    j["closed_form_note"] = b.closed_form_note;
+  return j;
+}
+
+}  // namespace
+
+json to_json(const DispersionSummary& s) {
+  return {{"path", s.path},
+          {"points_per_segment", s.points_per_segment},
+          {"q_points", s.q_points},
+          {"branches", s.branches},
+          {"rotations", s.rotations},
+          {"prestress", s.prestress},
+          {"law", s.law},
+          {"P", to_json(s.P)},
+          {"S", to_json(s.S)}};
+}
+
 json to_json(const RunSummary& s) {
   json j = to_json(s.header);
   if (s.packing) j["packing"] = to_json(*s.packing);
   if (s.modes) j["modes"] = to_json(*s.modes);
   if (s.pulse) j["pulse"] = to_json(*s.pulse);
   if (s.crosscheck) j["crosscheck"] = to_json(*s.crosscheck);
+  if (s.dispersion) j["dispersion"] = to_json(*s.dispersion);
   if (!s.report.is_null()) j["report"] = s.report;
   j["wall_time_s"] = s.wall_time_s;
   if (!s.directory.empty()) j["directory"] = s.directory;

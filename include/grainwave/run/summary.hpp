@@ -160,6 +160,25 @@ struct CrosscheckSummary {
   std::optional<ModalSummary> modal;
 };
 
+/// One Gamma-Z branch of the crystal's Bloch dispersion (docs/theory.md section 9).
+struct DispersionBranchSummary {
+  double f0_hz = 0.0;      ///< the branch's frequency at the zone boundary Z = (0, 0, pi/h)
+  double speed_m_s = 0.0;  ///< its long-wavelength slope dw/dq at Gamma
+  std::optional<double> closed_form_f0_hz, closed_form_speed_m_s;  ///< the chain's closed form, where one exists
+  std::string closed_form_note;  ///< why there is none (when absent)
+};
+
+/// The dispersion stage: the crystal's branches along the case's q path.
+struct DispersionSummary {
+  std::vector<std::string> path;
+  int points_per_segment = 0;
+  std::size_t q_points = 0;
+  int branches = 0;
+  bool rotations = false, prestress = false;
+  std::string law;
+  DispersionBranchSummary P, S;
+};
+
 /// One realisation; the stages a verb did not run are absent.
 struct RunSummary {
   RunHeader header;
@@ -167,6 +186,7 @@ struct RunSummary {
   std::optional<PulseSummary> pulse;
   std::optional<ModesSummary> modes;
   std::optional<CrosscheckSummary> crosscheck;
+  std::optional<DispersionSummary> dispersion;
   nlohmann::json report;  ///< the report's table (run/report.hpp); null when none
   double wall_time_s = 0.0;
   std::string directory;  ///< seed-N of an ensemble; empty otherwise (not written)
@@ -192,6 +212,7 @@ nlohmann::json to_json(const PulseAnalysisSummary& s);
 nlohmann::json to_json(const PulseSummary& s);
 nlohmann::json to_json(const ModesSummary& s);
 nlohmann::json to_json(const CrosscheckSummary& s);
+nlohmann::json to_json(const DispersionSummary& s);
 nlohmann::json to_json(const RunSummary& s);
 nlohmann::json to_json(const EnsembleSummary& s);
 
