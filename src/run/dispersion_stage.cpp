@@ -34,7 +34,8 @@ double transverse_weight(const Eigen::VectorXcd& e) {
 }
 
 /// The band of the largest u_z weight (P), and the lowest band of the
-/// x-y subspace (S: the acoustic one, below its rotational partner).
+/// x-y subspace (S: the branch of the acoustic S band, the lower of the two
+/// that u_x and th_y form with tangential springs; rotational at Z).
 std::pair<long, long> p_and_s_bands(const BlochSolution& s) {
   long p = 0, sb = -1;
   for (long b = 0; b < s.omega.size(); ++b) {
@@ -67,6 +68,8 @@ void gamma_z(const BlochCrystal& crystal, int n, DispersionFile& d, DispersionSu
   s.P.speed_m_s = first.group_velocity[p_gamma];
   s.S.f0_hz = last.omega[s_z] / (2 * std::numbers::pi);
   s.S.speed_m_s = first.group_velocity[s_gamma];
+  s.P.zone_boundary_polarisation = name(branch_kind(last.vectors.col(p_z)));
+  s.S.zone_boundary_polarisation = name(branch_kind(last.vectors.col(s_z)));
 }
 
 }  // namespace

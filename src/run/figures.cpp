@@ -15,6 +15,7 @@
 #include "grainwave/util/escape.hpp"
 #include "grainwave/util/process.hpp"
 #include "grainwave/io/analysis_file.hpp"
+#include "grainwave/io/dispersion_file.hpp"
 #include "grainwave/io/modes_file.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/util/errors.hpp"
@@ -114,6 +115,62 @@ std::string gnuplot_text(const std::string& text) {
 /// The grey image lines shared by the (k, w) and (layer, f) maps.
 const char* const kGreyLogPalette = "set palette gray negative\nset logscale cb\nset format cb '10^{%L}'\n";
 
+/// The crystal's Gamma-Z Bloch branches (dispersion.h5 gamma_z/) as thin
+/// labelled lines over a (k [rad/m], w [rad/s]) image: writes
+/// FIG/bloch_gamma_z.dat and returns the plot clauses to append (", ...");
+/// empty without dispersion.h5.
+std::string bloch_overlay(const GnuplotFigure& g, const std::optional<DispersionFile>& d) {
+  if (!d) return "";
+  const std::size_t B = d->branches, N = d->gz_q.size();
+  const fs::path data = g.data("bloch_gamma_z.dat", [&](std::ostream& out) {
+    for (std::size_t b = 0; b < B; ++b) {
+      for (std::size_t i = 0; i < N; ++i) out << d->gz_q[i] << " " << 2 * M_PI * d->gz_frequency[i * B + b] << "\n";
+      out << "\n\n";
+    }
+  });
+  std::string clauses;
+  bool titled[3] = {false, false, false};
+  for (std::size_t b = 0; b < B; ++b) {
+    const std::int64_t code = d->gz_polarisation[(N / 2) * B + b];  // the branch's polarisation half way to Z
+    const char* colour = code == 0 ? "red" : code == 1 ? "blue" : "dark-green";
+    clauses += ", '" + data.filename().string() + "' index " + std::to_string(b) + " w l lw 1 lc rgb '" + colour + "' " +
+               (titled[code] ? std::string("notitle")
+                             : std::string("title 'crystal ") + polarisation_code_name(code) + " (Bloch, Gamma-Z)'");
+    titled[code] = true;
+  }
+  return clauses;
+}
+
+/// The crystal's branches along the q path (dispersion.h5), coloured by the
+/// dominant motion of each band's eigenvector: P (u_z), S (u_x, u_y), R (rotations).
+fs::path dispersion_bands(const DispersionFile& d, const fs::path& fig, const std::string& title) {
+  const std::size_t Q = d.q_count, B = d.branches;
+  GnuplotFigure g(fig, "dispersion_bands.gp", "dispersion_bands.png", 1100, 650);
+  const fs::path data = g.data("dispersion_bands.dat", [&](std::ostream& out) {
+    for (std::size_t b = 0; b < B; ++b) {
+      for (std::size_t i = 0; i < Q; ++i)
+        out << d.distance[i] << " " << d.frequency[i * B + b] / 1e3 << " " << d.polarisation[i * B + b] << "\n";
+      out << "\n";
+    }
+  });
+  std::string tics;
+  for (std::size_t c = 0; c < d.corners.size(); ++c) {
+    const std::string& l = d.corner_labels[c];
+    tics += (c ? ", '" : "'") + (l == "G" ? std::string("{/Symbol G}") : gnuplot_text(l)) + "' " +
+            std::to_string(d.distance[std::size_t(d.corners[c])]);
+  }
+  const std::string f = data.filename().string();
+  g.script() << "set title '" << title << ": Bloch branches of the crystal (" << gnuplot_text(d.law) << ")' font 'Sans,10'\n"
+             << "set xlabel 'wavevector along the path (corners of the Brillouin zone)'\nset ylabel 'frequency f [kHz]'\n"
+             << "set xtics (" << tics << ")\nset grid xtics lt 1 lc rgb 'gray50'\nset xrange [0:"
+             << d.distance.back() << "]\nset yrange [0:*]\nset key outside right top\n"
+             << "plot '" << f << "' u 1:2 w l lw 1 lc rgb 'gray70' title 'branch', "
+             << "'" << f << "' u 1:($3 == 0 ? $2 : 1/0) w p pt 7 ps 0.35 lc rgb 'red' title 'P (u_z dominant)', "
+             << "'" << f << "' u 1:($3 == 1 ? $2 : 1/0) w p pt 7 ps 0.35 lc rgb 'blue' title 'S (u_x, u_y dominant)', "
+             << "'" << f << "' u 1:($3 == 2 ? $2 : 1/0) w p pt 7 ps 0.35 lc rgb 'dark-green' title 'R (rotations dominant)'\n";
+  return g.draw();
+}
+
 /// Fig. 2: the stress at one layer against time, and its power spectrum.
 fs::path fig2_stress_spectrum(const fs::path& dir, const PulseResult& pulse, const AnalysisFile& an, const fs::path& fig,
                               const std::string& title) {
@@ -167,7 +224,8 @@ fs::path fig3_frequency_space(const AnalysisFile& an, const fs::path& fig, const
 
 /// Fig. 4: the dispersion map, the mean wavenumbers (white dots).  Its data
 /// files are also the left half of compare_dispersion.
-fs::path fig4_dispersion(const AnalysisFile& an, const fs::path& fig, const std::string& title) {
+fs::path fig4_dispersion(const AnalysisFile& an, const fs::path& fig, const std::string& title,
+                         const std::optional<DispersionFile>& bloch) {
   const auto& f = an.dispersion.frequency;
   const auto& k = an.dispersion.wavenumber;
   const auto& a = an.dispersion.amplitude;
@@ -184,7 +242,8 @@ fs::path fig4_dispersion(const AnalysisFile& an, const fs::path& fig, const std:
              << "set yrange [0:" << 2 * M_PI * kPlotMaxHz << "]\nset xrange [0:" << k.back() << "]\n"
              << kGreyLogPalette << "set cblabel '|2D FFT| (unnormalised) [" << gnuplot_text(an.unit) << "]'\n"
              << "plot '" << g.file("dispersion.dat").filename().string() << "' matrix nonuniform with image notitle, '"
-             << mean_k.filename().string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'\n";
+             << mean_k.filename().string() << "' w p pt 7 ps 0.6 lc rgb 'white' title 'mean k (cut-off)'"
+             << bloch_overlay(g, bloch) << "\n";
   return g.draw();
 }
 
@@ -257,7 +316,8 @@ fs::path modes_dos(const fs::path& modes, const ModesData& m, const fs::path& fi
 }
 
 /// The spectral function S(k, f) of the modes as a (k, w) image.
-fs::path modes_spectral_function(const ModesData& m, const fs::path& fig, const std::string& title) {
+fs::path modes_spectral_function(const ModesData& m, const fs::path& fig, const std::string& title,
+                                 const std::optional<DispersionFile>& bloch) {
   // S(k, f): rows k, columns f -> transpose to rows f for the image.
   const auto& shape = m.shape;
   std::vector<double> t(shape[0] * shape[1]);
@@ -270,7 +330,8 @@ fs::path modes_spectral_function(const ModesData& m, const fs::path& fig, const 
              << "set xlabel 'wavenumber k [rad/m]'\nset ylabel 'angular frequency {/Symbol w} [rad/s]'\n"
              << "set yrange [0:" << 2 * M_PI * m.f.back() << "]\nset xrange [0:" << m.k.back() << "]\n"
              << kGreyLogPalette << "set cbrange [" << 1e-9 << ":*]\nset cblabel 'S [1/Hz]'\n"
-             << "plot '" << data.filename().string() << "' matrix nonuniform with image notitle\n";
+             << "plot '" << data.filename().string() << "' matrix nonuniform with image notitle" << bloch_overlay(g, bloch)
+             << "\n";
   return g.draw();
 }
 
@@ -323,19 +384,22 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name
   // Every file is read through its checked reader (io/): shapes, indices and numbers.
   std::optional<AnalysisFile> an;
   if (fs::exists(dir / "analysis.h5")) an = read_analysis_h5((dir / "analysis.h5").string());
+  std::optional<DispersionFile> bloch;  // the crystal's branches, drawn over the (k, w) maps too
+  if (fs::exists(dir / "dispersion.h5")) bloch = read_dispersion_h5((dir / "dispersion.h5").string());
   if (fs::exists(dir / "pulse.h5") && an) {
     made.push_back(fig2_stress_spectrum(dir, read_pulse_h5((dir / "pulse.h5").string()), *an, fig, title));
     made.push_back(fig3_frequency_space(*an, fig, title));
-    made.push_back(fig4_dispersion(*an, fig, title));
+    made.push_back(fig4_dispersion(*an, fig, title, bloch));
   }
   if (fs::exists(dir / "modes.h5")) {
     const fs::path modes = dir / "modes.h5";
     const ModesData m = read_modes_data(modes, an);
     made.push_back(modes_dos(modes, m, fig, title));
-    made.push_back(modes_spectral_function(m, fig, title));
+    made.push_back(modes_spectral_function(m, fig, title, bloch));
     if (auto png = participation(modes, fig, title)) made.push_back(*png);
     if (fs::exists(fig / "dispersion.dat") && an) made.push_back(compare_dispersion(*an, m, fig, title));
   }
+  if (bloch) made.push_back(dispersion_bands(*bloch, fig, title));
   return made;
 }
 

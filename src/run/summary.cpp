@@ -164,7 +164,7 @@ json to_json(const CrosscheckSummary& s) {
 namespace {
 
 json to_json(const DispersionBranchSummary& b) {
-  json j = {{"f0_hz", b.f0_hz}, {"speed_m_s", b.speed_m_s}};
+  json j = {{"f0_hz", b.f0_hz}, {"speed_m_s", b.speed_m_s}, {"zone_boundary_polarisation", b.zone_boundary_polarisation}};
   if (b.closed_form_f0_hz && b.closed_form_speed_m_s)
     j["closed_form"] = {{"f0_hz", *b.closed_form_f0_hz},
                         {"speed_m_s", *b.closed_form_speed_m_s},

@@ -164,6 +164,7 @@ struct CrosscheckSummary {
 struct DispersionBranchSummary {
   double f0_hz = 0.0;      ///< the branch's frequency at the zone boundary Z = (0, 0, pi/h)
   double speed_m_s = 0.0;  ///< its long-wavelength slope dw/dq at Gamma
+  std::string zone_boundary_polarisation;  ///< dominant motion of the band at Z: "P", "S" or "R"
   std::optional<double> closed_form_f0_hz, closed_form_speed_m_s;  ///< the chain's closed form, where one exists
   std::string closed_form_note;  ///< why there is none (when absent)
 };
