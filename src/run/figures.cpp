@@ -160,7 +160,9 @@ fs::path dispersion_bands(const DispersionFile& d, const fs::path& fig, const st
             std::to_string(d.distance[std::size_t(d.corners[c])]);
   }
   const std::string f = data.filename().string();
-  g.script() << "set title '" << title << ": Bloch branches of the crystal (" << gnuplot_text(d.law) << ")' font 'Sans,10'\n"
+  g.script() << "set title '" << title << ": Bloch branches of the crystal'\n"
+             << "set label 1 '" << gnuplot_text(d.law) << "' at screen 0.01, screen 0.03 font 'Sans,9'\n"
+             << "set bmargin 5\n"
              << "set xlabel 'wavevector along the path (corners of the Brillouin zone)'\nset ylabel 'frequency f [kHz]'\n"
              << "set xtics (" << tics << ")\nset grid xtics lt 1 lc rgb 'gray50'\nset xrange [0:"
              << d.distance.back() << "]\nset yrange [0:*]\nset key outside right top\n"
