@@ -1,6 +1,8 @@
 // Ensembles: the averages of several realisations and the run that makes them.
 #include "grainwave/run/ensemble.hpp"
 
+#include "grainwave/run/dispersion_stage.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
@@ -178,6 +180,7 @@ EnsembleSummary run_ensemble(const Case& c, const fs::path& out, const RunOption
   s.pulse.coherent_average_of = n;
   s.pulse.analysis = analyse_pulse(c, average, out);
   s.modes = average_modes(c, modes_files, out);
+  s.dispersion = run_dispersion_stage(c, out);  // the crystal's branches, drawn over the averaged maps too
   const auto figures = write_figures(out, c.name + " (ensemble average of " + std::to_string(n) + ")");
   s.report = write_ensemble_report(c, s, s.realisations, out, figures);
   s.wall_time_s = clock.seconds();

@@ -207,6 +207,7 @@ json to_json(const EnsembleSummary& s) {
   j["packing"] = {{"coordination", s.coordination}, {"note", "mean over the realisations"}};
   j["pulse"] = to_json(s.pulse);
   j["modes"] = to_json(s.modes);
+  if (s.dispersion) j["dispersion"] = to_json(*s.dispersion);
   j["report"] = s.report;
   j["realisations"] = json::array();
   for (const RunSummary& r : s.realisations) j["realisations"].push_back(to_json(r));

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <numbers>
 #include <nlohmann/json.hpp>
@@ -18,6 +19,7 @@
 #include "grainwave/io/h5.hpp"
 #include "grainwave/modes/bloch.hpp"
 #include "grainwave/run/dispersion_stage.hpp"
+#include "grainwave/util/errors.hpp"
 #include "grainwave/util/process.hpp"
 
 using namespace grainwave;
@@ -236,5 +238,35 @@ TEST_CASE("grainwave figures redraws dispersion_bands.png from dispersion.h5", "
   fs::remove(out / "figures" / "dispersion_bands.png");
   REQUIRE(run_program({GRAINWAVE_CLI, "figures", out.string()}, {}, dir / "log.txt").exit_code == 0);
   CHECK(fs::file_size(out / "figures" / "dispersion_bands.png") > 1000);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a damaged dispersion.h5 is refused by its reader, naming the file", "[unit][dispersion]") {
+  const fs::path dir = scratch_dir("damaged");
+  Case c = load_case(case_file("mono_linear.toml").string());
+  c.dispersion.points_per_segment = 5;
+  DispersionSummary s;
+  const DispersionFile good = compute_dispersion(c, s);
+  const std::string path = (dir / "dispersion.h5").string();
+  write_dispersion_h5(path, good, "test", c.text);
+  CHECK(read_dispersion_h5(path).q_count == good.q_count);
+  auto refused = [&](const char* what, const std::function<void(DispersionFile&)>& damage) {
+    DispersionFile d = good;
+    damage(d);
+    write_dispersion_h5(path, d, "test", c.text);
+    INFO(what);
+    CHECK_THROWS_AS(read_dispersion_h5(path), InputError);
+    try {
+      read_dispersion_h5(path);
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find(path) != std::string::npos);
+    }
+  };
+  refused("corners not increasing", [](DispersionFile& d) { std::swap(d.corners[1], d.corners[2]); });
+  refused("corner outside q", [](DispersionFile& d) { d.corners.back() = std::int64_t(d.q_count); });
+  refused("a label missing", [](DispersionFile& d) { d.corner_labels.pop_back(); });
+  refused("polarisation code", [](DispersionFile& d) { d.polarisation[4] = 7; });
+  refused("negative frequency", [](DispersionFile& d) { d.frequency[5] = -1.0; });
+  refused("NaN group velocity", [](DispersionFile& d) { d.group_velocity[2] = std::nan(""); });
   fs::remove_all(dir);
 }

@@ -199,6 +199,7 @@ struct EnsembleSummary {
   double coordination = 0.0;  ///< mean over the realisations
   PulseSummary pulse;         ///< the coherent average's analysis
   ModesSummary modes;         ///< of the averaged spectral functions
+  std::optional<DispersionSummary> dispersion;  ///< the crystal's (the same for every seed)
   nlohmann::json report;
   std::vector<RunSummary> realisations;
   double wall_time_s = 0.0;
