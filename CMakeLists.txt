@@ -5,6 +5,7 @@ option(GRAINWAVE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(GRAINWAVE_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(GRAINWAVE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
 option(GRAINWAVE_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/test.sh --sanitize)" OFF)
+option(GRAINWAVE_PYTHON "Build the Python module in python/ (skipped with a message when pybind11 is not found)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -59,6 +60,8 @@ foreach(area ${GRAINWAVE_AREAS})
   endif()
 endforeach()
 add_library(grainwave_core STATIC ${GRAINWAVE_SOURCES})
+# Position-independent, so that the Python module (python/) can link it.
+set_target_properties(grainwave_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The DEM pair loop vectorises its square roots only without errno (they are
 # of non-negative numbers; nothing in src/pulse reads errno).  No contraction
 # of a * b + c into FMA: the force loops exist in generic, AVX2 and AVX-512
@@ -86,4 +89,7 @@ if(GRAINWAVE_BUILD_TESTS)
 endif()
 if(GRAINWAVE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(GRAINWAVE_PYTHON)
+  add_subdirectory(python)
 endif()
