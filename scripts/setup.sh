@@ -16,6 +16,7 @@ packages=(
   libopenblas-dev liblapack-dev libfftw3-dev
   catch2 libtomlplusplus-dev libcli11-dev libhdf5-dev nlohmann-json3-dev
   gnuplot-nox universal-ctags
+  python3-dev python3-pybind11 python3-numpy python3-scipy python3-matplotlib python3-h5py
 )
 
 missing=()

@@ -94,7 +94,7 @@ def check_stages(t, out, case, prep):
     """The stage functions write the same files as the command line."""
     mine = os.path.join(out, "module")
     summary = gw.run_modes_stage(case, prep, mine)
-    t.check(summary["system"]["dofs"] > 0, "run_modes_stage returns the summary")
+    t.check(summary["dofs"] > 0 and "window" in summary, "run_modes_stage returns the summary")
     with h5py.File(os.path.join(out, "modes.h5"), "r") as a, h5py.File(os.path.join(mine, "modes.h5"), "r") as b:
         t.check(equal(a["dos"][()], b["dos"][()]), "run_modes_stage: dos equals the command line's")
         t.check(equal(a["window/frequency"][()], b["window/frequency"][()]), "run_modes_stage: window equals")
