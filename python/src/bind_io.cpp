@@ -21,6 +21,7 @@ struct ModesFile {
   std::optional<ModesDominance> dominance_P, dominance_S;
   std::optional<ModeList> modes;
   bool full = false;
+  std::optional<ModesWindow> window;
 };
 
 ModesFile read_modes(const std::string& path) {
@@ -29,6 +30,7 @@ ModesFile read_modes(const std::string& path) {
   f.dominance_P = read_modes_dominance(path, Polarisation::P);
   f.dominance_S = read_modes_dominance(path, Polarisation::S);
   f.modes = read_mode_list(path, &f.full);
+  f.window = read_modes_window(path);
   return f;
 }
 
@@ -51,12 +53,25 @@ void bind_modes_file(py::module_& m) {
   py::class_<ModeList>(m, "ModeList", "Computed modes: the full spectrum's, else the window's.")
       .def_property_readonly("frequency", [](py::object s) { return view(s.cast<const ModeList&>().frequency, s); }, "[Hz], shape (nmodes,)")
       .def_property_readonly("participation_ratio", [](py::object s) { return view(s.cast<const ModeList&>().participation_ratio, s); }, "shape (nmodes,)");
+  py::class_<ModesWindow>(m, "ModesWindowFile", "window/* of modes.h5 (views).")
+      .def_property_readonly("frequency", [](py::object s) { return view(s.cast<const ModesWindow&>().frequency, s); }, "[Hz], shape (W,)")
+      .def_property_readonly("residual", [](py::object s) { return view(s.cast<const ModesWindow&>().residual, s); }, "shape (W,)")
+      .def_property_readonly("participation_ratio", [](py::object s) { return view(s.cast<const ModesWindow&>().participation_ratio, s); }, "shape (W,)")
+      .def_property_readonly("layer_amplitude", [](py::object s) {
+        const auto& w = s.cast<const ModesWindow&>();
+        return view(w.layer_amplitude, s, {py::ssize_t(w.layers), py::ssize_t(w.frequency.size())});
+      }, "M-norm share per mobile layer, shape (nz, W)")
+      .def_property_readonly("vectors", [](py::object s) {
+        const auto& w = s.cast<const ModesWindow&>();
+        return view(w.vectors, s, {py::ssize_t(w.dofs), py::ssize_t(w.frequency.size())});
+      }, "M-orthonormal eigenvectors [kg^-1/2], shape (ndof, W)");
   py::class_<ModesFile>(m, "ModesFile", "What modes.h5 holds (read_modes).")
       .def_readonly("spectra", &ModesFile::spectra)
       .def_readonly("dominance_P", &ModesFile::dominance_P, "None in older files")
       .def_readonly("dominance_S", &ModesFile::dominance_S)
       .def_readonly("modes", &ModesFile::modes, "None when the file has neither full nor window modes")
-      .def_readonly("full", &ModesFile::full, "True: modes is the full spectrum; False: the window");
+      .def_readonly("full", &ModesFile::full, "True: modes is the full spectrum; False: the window")
+      .def_readonly("window", &ModesFile::window, "the window with its vectors (ModesWindowFile), None without one");
   m.def("read_modes", &read_modes, py::arg("path"), "Read DIR/modes.h5 (checked; InputError names the file).");
 }
 

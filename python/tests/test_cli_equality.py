@@ -39,6 +39,9 @@ def check_modes(t, out, case, prep):
     t.check(equal(read.spectra.dos, spectra.dos), "read_modes: dos")
     t.check(equal(read.spectra.S_S, spectra.S_S), "read_modes: S_S, shape (nk, nb)")
     t.check(not read.full and equal(read.modes.frequency, window.frequency), "read_modes: window frequencies")
+    t.check(equal(read.window.vectors, window.modes.vectors), "read_modes: window vectors, shape (ndof, W)")
+    t.check(equal(read.window.layer_amplitude, window.layer_amplitude), "read_modes: layer amplitudes (nz, W)")
+    t.check(equal(read.window.residual, window.modes.residual), "read_modes: window residuals")
     t.check(read.dominance_P is not None and read.dominance_P.dominance.shape == spectra.dos.shape, "read_modes: dominance")
     # Zero copy: the arrays view C++ buffers, and are read-only.
     t.check(not spectra.dos.flags.owndata and not spectra.dos.flags.writeable, "DOS is a read-only view")

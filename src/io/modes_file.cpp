@@ -135,4 +135,19 @@ std::optional<ModeList> read_mode_list(const std::string& path, bool* full) {
   return std::nullopt;
 }
 
+std::optional<ModesWindow> read_modes_window(const std::string& path) {
+  const H5File in = H5File::open(path);
+  if (!in.exists("window/frequency")) return std::nullopt;
+  ModesWindow w;
+  w.frequency = in.read_finite_doubles("window/frequency");
+  const std::size_t nw = w.frequency.size();
+  w.dofs = in.require_shape("dofs/particle", {H5File::any})[0];
+  w.residual = in.read_doubles("window/residual", {nw}, true);
+  w.participation_ratio = in.read_doubles("window/participation_ratio", {nw}, true);
+  w.layers = in.require_shape("window/layer_amplitude", {H5File::any, nw})[0];
+  w.layer_amplitude = in.read_doubles("window/layer_amplitude", {w.layers, nw}, true);
+  w.vectors = in.read_doubles("window/vectors", {w.dofs, nw}, true);
+  return w;
+}
+
 }  // namespace grainwave

@@ -64,6 +64,15 @@ class ModesFileWriter {
   H5File file_;
 };
 
+/// The window of modes.h5 (window/*): W modes of n DOFs, nz layers; the
+/// matrices row-major as stored, layer_amplitude [nz][W], vectors [n][W].
+struct ModesWindow {
+  std::vector<double> frequency, residual, participation_ratio;  ///< [W] (Hz, 1, 1)
+  std::vector<double> layer_amplitude;                           ///< [nz][W]
+  std::vector<double> vectors;                                   ///< [n][W] kg^-1/2
+  std::size_t dofs = 0, layers = 0;                              ///< n, nz
+};
+
 /// Checked: k [nk] and frequency [nb] finite, nb >= 2 increasing bin centres,
 /// dos [nb], S_P and S_S [nk][nb], finite.  Throws InputError naming the file.
 ModesSpectra read_modes_spectra(const std::string& path);
@@ -72,5 +81,9 @@ std::optional<ModesDominance> read_modes_dominance(const std::string& path, Pola
 /// The full spectrum's modes if present, else the window's; nullopt when neither.
 /// `full` (if given) tells which it was.
 std::optional<ModeList> read_mode_list(const std::string& path, bool* full = nullptr);
+/// The window's modes with their vectors, checked (every array finite, the
+/// shapes [W], [nz][W] and [n][W] with n the length of dofs/particle);
+/// nullopt when the file has no window.
+std::optional<ModesWindow> read_modes_window(const std::string& path);
 
 }  // namespace grainwave
