@@ -544,3 +544,48 @@ TEST_CASE("a damaged packing.h5 of the same parameters is refused, not reused", 
   CHECK(load_packing((out / "packing.h5").string(), 5e-5).packing.nz == 5);
   fs::remove_all(root);
 }
+
+TEST_CASE("modes.h5: the window with its vectors reads as written, damaged shapes are refused", "[unit][io]") {
+  const fs::path dir = scratch("modes-window");
+  const fs::path file = dir / "modes.h5";
+  const std::size_t n = 6, nw = 2, nz = 2;
+  Eigen::MatrixXd vectors(n, nw), amplitude(nz, nw);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < nw; ++j) vectors(Eigen::Index(i), Eigen::Index(j)) = double(10 * i + j);
+  amplitude << 0.25, 0.5, 0.75, 0.5;
+  auto write = [&] {
+    ModesFileWriter w(file.string(), "test", "");
+    DofMap dofs;
+    dofs.particle = {0, 0, 0, 1, 1, 1};
+    dofs.component = {0, 1, 2, 0, 1, 2};
+    w.dofs(dofs);
+    w.window(Eigen::Vector2d(1e3, 2e3), Eigen::Vector2d(1e-12, 2e-12), Eigen::Vector2d(0.5, 0.7), amplitude, vectors);
+    w.commit();
+  };
+  write();
+  const auto win = read_modes_window(file.string());
+  REQUIRE(win);
+  CHECK(win->dofs == n);
+  CHECK(win->layers == nz);
+  CHECK(win->frequency == std::vector<double>{1e3, 2e3});
+  CHECK(win->participation_ratio == std::vector<double>{0.5, 0.7});
+  CHECK(win->layer_amplitude == std::vector<double>{0.25, 0.5, 0.75, 0.5});  // row-major [nz][W]
+  REQUIRE(win->vectors.size() == n * nw);
+  CHECK(win->vectors[3 * nw + 1] == 31.0);  // [n][W]: row 3, column 1
+  auto refused = [&](const std::string& what) {
+    const std::string msg = refusal([&] { read_modes_window(file.string()); });
+    CHECK(has(msg, file.string()));
+    CHECK(has(msg, what));
+    write();
+  };
+  shorten(file, "window/residual", 1);
+  refused("window/residual");
+  replace_dataset(file, "window/vectors", std::vector<double>(10), {5, 2});
+  refused("window/vectors");
+  poke(file, "window/layer_amplitude", 1, NAN);
+  refused("window/layer_amplitude");
+  // A file without a window has none.
+  write_small_modes(file);
+  CHECK_FALSE(read_modes_window(file.string()));
+  fs::remove_all(dir);
+}
