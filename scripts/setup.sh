@@ -17,6 +17,7 @@ packages=(
   catch2 libtomlplusplus-dev libcli11-dev libhdf5-dev nlohmann-json3-dev
   gnuplot-nox universal-ctags
   lammps
+  python3-dev python3-pybind11 python3-numpy python3-scipy python3-matplotlib python3-h5py
 )
 
 missing=()
