@@ -16,6 +16,7 @@ packages=(
   libopenblas-dev liblapack-dev libfftw3-dev
   catch2 libtomlplusplus-dev libcli11-dev libhdf5-dev nlohmann-json3-dev
   gnuplot-nox universal-ctags
+  python3-h5py python3-scipy python3-ase python3-meshio python3-vtk9
 )
 
 missing=()

@@ -31,14 +31,18 @@ void make_parents(hid_t file, const std::string& name) {
   }
 }
 
+// Variable-length UTF-8 (what h5py writes, and reads back as str; a
+// fixed-length ASCII string comes back as bytes).  The readers accept both.
 void write_string_attribute(hid_t obj, const std::string& key, const std::string& value) {
   hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, value.empty() ? 1 : value.size());
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
   H5Tset_strpad(type, H5T_STR_NULLTERM);
   hid_t space = H5Screate(H5S_SCALAR);
   if (H5Aexists(obj, key.c_str()) > 0) H5Adelete(obj, key.c_str());
   hid_t attr = H5Acreate2(obj, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-  H5Awrite(attr, type, value.c_str());
+  const char* text = value.c_str();
+  H5Awrite(attr, type, &text);
   H5Aclose(attr);
   H5Sclose(space);
   H5Tclose(type);
