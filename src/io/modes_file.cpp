@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include "grainwave/io/matrix_file.hpp"
 #include "grainwave/util/errors.hpp"
 
 namespace grainwave {
@@ -89,6 +90,15 @@ void ModesFileWriter::window(const Eigen::VectorXd& frequency, const Eigen::Vect
   file_.write("window/participation_ratio", to_std(participation), {std::size_t(participation.size())}, "1");
   file_.write("window/layer_amplitude", to_rows(layer_amplitude), shape_of(layer_amplitude), "1");
   file_.write("window/vectors", to_rows(vectors), shape_of(vectors), "kg^-1/2");
+}
+
+void ModesFileWriter::matrices(const SparseMatrix& K, const Eigen::VectorXd& m, const DofMap& dofs) {
+  write_csr(file_, "matrices/K", K, stiffness_unit(dofs));
+  write_csr(file_, "matrices/M", diagonal_matrix(m), mass_unit(dofs));
+  file_.set_attribute("note",
+                      "K u = w^2 M u, f = w / (2 pi) [Hz]; rows and columns are the DOFs of /dofs (particle, "
+                      "component); CSR: scipy.sparse.csr_matrix((data, indices, indptr), shape=shape)",
+                      "/matrices");
 }
 
 void ModesFileWriter::ensemble_note(const std::string& text) { file_.set_attribute("ensemble", text); }

@@ -11,8 +11,36 @@
 
 namespace grainwave {
 
+namespace {
+
+/// /contacts/network: the touching contacts with their forces (contact/network.hpp).
+void write_network(H5File& f, const ContactNetwork& net) {
+  const std::size_t m = net.size();
+  std::vector<std::int64_t> pairs(2 * m);
+  std::vector<double> ft(3 * m), branch(3 * m);
+  for (std::size_t c = 0; c < m; ++c) {
+    pairs[2 * c] = net.pairs[c].i;
+    pairs[2 * c + 1] = net.pairs[c].j;
+    for (int k = 0; k < 3; ++k) {
+      ft[3 * c + k] = net.tangential_force[c][k];
+      branch[3 * c + k] = net.branch[c][k];
+    }
+  }
+  f.write("contacts/network/pairs", pairs, {m, 2});
+  f.write("contacts/network/overlap", net.overlap, {m}, "m");
+  f.write("contacts/network/normal_force", net.normal_force, {m}, "N");
+  f.write("contacts/network/tangential_force", ft, {m, 3}, "N");
+  f.write("contacts/network/branch", branch, {m, 3}, "m");
+  f.set_attribute("note",
+                  "touching pairs (i < j): force on j = normal_force n + tangential_force, n = branch / |branch|, "
+                  "branch = r_j - r_i (minimum image); the force on i is the opposite",
+                  "/contacts/network");
+}
+
+}  // namespace
+
 void save_packing(const std::string& path, const Packing& p, const ContactList& cl, const std::string& parameters,
-                  std::uint64_t seed) {
+                  std::uint64_t seed, const ContactNetwork* network) {
   H5File f = H5File::create(path);
   const std::size_t n = p.size();
   std::vector<double> ref(3 * n), u(3 * n);
@@ -41,6 +69,7 @@ void save_packing(const std::string& path, const Packing& p, const ContactList& 
   }
   f.write("contacts/pairs", pairs, {m, 2});
   f.write("contacts/xi", xi, {m, 3}, "m");
+  if (network) write_network(f, *network);
   f.set_attribute("grainwave_version", version);
   f.set_attribute("parameters", parameters);
   f.set_attribute("seed", std::to_string(seed));

@@ -331,6 +331,7 @@ void read_modes(const toml::table& root, Case& c) {
   m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 4096));
   m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
   m.vtk_modes = read_vtk_modes(md, m.nev);
+  m.write_matrices = md.boolean("write_matrices", m.write_matrices);
   md.finish();
 }
 

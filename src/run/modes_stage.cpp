@@ -10,6 +10,7 @@
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/io/atomic_file.hpp"
+#include "grainwave/io/matrix_file.hpp"
 #include "grainwave/io/vtk.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
@@ -145,7 +146,10 @@ void window_modes(const ModesConfig& mc, const ModesSystem& sys, const fs::path&
                            w.seconds, w.max_residual(),         w.frequency.minCoeff(), w.frequency.maxCoeff()};
   for (int idx : mc.vtk_modes)
     if (idx < w.vectors.cols())
+    {
       write_vtk(dir / ("mode-" + std::to_string(idx) + ".vtk"), sys.p, sys.dofs, w.vectors.col(idx), w.frequency[idx]);
+      write_mode_vtu(dir, idx, sys.p, sys.dofs, w.vectors.col(idx), w.frequency[idx]);
+    }
 }
 
 /// dos.csv: frequency, DOS.
@@ -182,6 +186,10 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
 
   ModesFileWriter out((dir / "modes.h5").string(), version, c.text);
   out.dofs(sys.dofs);
+  if (mc.write_matrices) {
+    out.matrices(sys.K, sys.m, sys.dofs);
+    write_matrix_files(dir, sys.K, sys.m, sys.dofs);
+  }
   out.grid(std::vector<double>(sys.k.data(), sys.k.data() + sys.k.size()), bins.centres());
 
   const Densities d = mc.spectrum == "full" ? full_spectrum(mc, sys, out, s, progress) : kpm_spectrum(mc, sys, s, progress);

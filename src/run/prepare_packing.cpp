@@ -3,7 +3,9 @@
 
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/io/lammps.hpp"
+#include "grainwave/contact/network.hpp"
 #include "grainwave/io/packing_file.hpp"
+#include "grainwave/io/vtk.hpp"
 #include "grainwave/run/stages.hpp"
 
 namespace fs = std::filesystem;
@@ -72,7 +74,9 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const fs::pat
                                std::to_string(r.relax.relative_residual) + " of the mean contact force after " +
                                std::to_string(r.relax.steps) + " steps; raise [relax] max_steps or force_tolerance");
     fs::create_directories(dir);
-    save_packing(file.string(), r.packing, r.contacts, params, seed);
+    const ContactNetwork network = contact_network(r.packing, c.contact, r.contacts);
+    save_packing(file.string(), r.packing, r.contacts, params, seed, &network);
+    write_contacts_vtp(dir / "contacts.vtp", r.packing, network);
     write_lammps_data((dir / "packing.data").string(), r.packing);
   }
   r.structure = analyse_structure(r.packing, c.contact, r.contacts);

@@ -56,6 +56,9 @@ class ModesFileWriter {
   /// window/frequency, residual, participation_ratio, layer_amplitude [modes][layers], vectors [dofs][modes].
   void window(const Eigen::VectorXd& frequency, const Eigen::VectorXd& residual, const Eigen::VectorXd& participation,
               const Eigen::MatrixXd& layer_amplitude, const Eigen::MatrixXd& vectors);
+  /// matrices/K and matrices/M as CSR (indptr, indices, data, shape), rows
+  /// and columns in the order of dofs/* (io/matrix_file.hpp).
+  void matrices(const SparseMatrix& K, const Eigen::VectorXd& m, const DofMap& dofs);
   /// The root attribute "ensemble" of an average.
   void ensemble_note(const std::string& text);
   void commit() { file_.commit(); }

@@ -117,6 +117,7 @@ struct ModesConfig {
   int kpm_vectors = 16;           ///< random vectors for the KPM DOS
   double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
+  bool write_matrices = false;    ///< K and M in modes.h5 (CSR) and as K.mtx, M.mtx
 };
 
 /// The paper's values a case reproduces ([case] paper_* keys; NaN = not
