@@ -84,6 +84,24 @@ struct ProgressReport {
   }
 };
 
+/// Hands the snapshots of PulseOptions::snapshot_interval to
+/// PulseOptions::snapshot: called between two steps (after the step's
+/// sampling), it takes every snapshot s due at dem.time() (s interval <=
+/// t + 1e-6 dt).  Reads the state only; does nothing when snapshots are off.
+class SnapshotClock {
+ public:
+  SnapshotClock(const PulseOptions& o, double dt);
+  void operator()(const Dem& dem) {
+    if (next_ <= last_) take(dem);
+  }
+
+ private:
+  void take(const Dem& dem);
+  const PulseOptions& o_;
+  double dt_, eps_;
+  long next_ = 0, last_ = -1;
+};
+
 /// The integration loop of each sampling scheme; false: stopped by a blow-up.
 bool run_interpolated(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const PulseOptions& o, PulseResult& res,
                       const ProgressReport& progress);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "grainwave/pulse/snapshot.hpp"
 #include "route.hpp"
 
 namespace grainwave::pulse_route {
@@ -78,6 +79,19 @@ struct Interpolator {
 
 }  // namespace
 
+SnapshotClock::SnapshotClock(const PulseOptions& o, double dt) : o_(o), dt_(dt), eps_(1e-6 * dt) {
+  if (o.snapshot_interval > 0.0 && o.snapshot) last_ = long(std::floor(o.duration / o.snapshot_interval + 1e-9));
+}
+
+void SnapshotClock::take(const Dem& dem) {
+  while (next_ <= last_ && double(next_) * o_.snapshot_interval <= dem.time() + eps_) {
+    Snapshot s = take_snapshot(dem, next_);
+    s.step = std::lround(dem.time() / dt_);
+    o_.snapshot(s);
+    ++next_;
+  }
+}
+
 bool run_interpolated(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const PulseOptions& o, PulseResult& res,
                       const ProgressReport& progress) {
   // Regular steps only; samples by 6-point Lagrange interpolation of the
@@ -95,6 +109,8 @@ bool run_interpolated(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const Pul
     needed[std::size_t(q.floor)] = 1;
   }
   bool ok = true;
+  SnapshotClock snap(o, dt);
+  snap(dem);
   rec.capture(ip.frame(0));
   long next = 0;
   Stencil st = stencil(0, o.record_interval, dt);
@@ -118,6 +134,7 @@ bool run_interpolated(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const Pul
     } else if (chk) {
       ok = monitor.check(dem);
     }
+    if (ok) snap(dem);
   }
   return ok;
 }
@@ -128,6 +145,8 @@ bool run_split(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const PulseOptio
   const long n_steps = progress.n_steps;
   const long n_samples = o.record ? long(std::floor(T / o.record_interval + 1e-9)) : -1;
   bool ok = true;
+  SnapshotClock snap(o, dt);
+  snap(dem);
   if (o.record) ok = rec.record(0.0);
   long next = 1;  // next sample index
   for (long step = 0; ok && step < n_steps; ++step) {
@@ -138,6 +157,7 @@ bool run_split(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const PulseOptio
       dem.advance(ts - dem.time(), true);
       ok = rec.record(ts);
       ++next;
+      if (ok) snap(dem);
     }
     if (!ok) break;
     const bool sample = next <= n_samples && std::abs(double(next) * o.record_interval - t_end) <= eps;
@@ -150,6 +170,7 @@ bool run_split(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const PulseOptio
     } else if (chk || step + 1 == n_steps) {
       ok = monitor.check(dem);
     }
+    if (ok) snap(dem);
   }
   return ok;
 }

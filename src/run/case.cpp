@@ -273,6 +273,9 @@ void read_pulse(const toml::table& root, Case& c) {
     pu.fail("contacts", "bonded contacts continue the linear law through zero overlap; Hertz has no such "
                         "continuation (use [contact] model = \"linear\")");
   po.sampling = pu.choice("sampling", Sampling::interpolate);
+  po.snapshot_interval = pu.number("snapshot_interval_s", 0.0, 0.0, 1.0, "0 (no snapshots) or in [record_interval_s, duration_s]");
+  if (po.snapshot_interval > 0.0 && (po.snapshot_interval < po.record_interval || po.snapshot_interval > po.duration))
+    pu.fail("snapshot_interval_s", "must be 0 (no snapshots) or in [record_interval_s, duration_s]");
   po.skin = c.skin;
   pu.finish();
 }

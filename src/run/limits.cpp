@@ -1,6 +1,7 @@
 #include "grainwave/run/limits.hpp"
 
 #include "grainwave/contact/list.hpp"
+#include "grainwave/io/snapshot_file.hpp"
 #include "grainwave/pulse/stability.hpp"
 
 #include <unistd.h>
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 
@@ -26,6 +28,10 @@ constexpr double kPairBytes = 160.0;
 constexpr double kParticleBytes = 400.0;
 /// Most seeds a case may list (each is a whole realisation, run one after another).
 constexpr std::size_t kMaxSeeds = 10000;
+/// Most snapshots of one pulse run ([pulse] snapshot_interval_s).
+constexpr double kMaxSnapshots = 100000.0;
+/// Bytes per particle of one snapshot in memory (state copy, contacts, stress).
+constexpr double kSnapshotMemoryPerParticle = 1000.0;
 
 double particles_of(const Case& c) {
   const FccSpec& f = c.packing.fcc;
@@ -68,7 +74,8 @@ StageEstimate pulse_stage(const Case& c, double n) {
     dt = k > 0.0 ? std::numbers::pi * std::sqrt(m / (2.0 * k)) / po.dt_divisor : 0.0;
   }
   const double steps = dt > 0.0 ? std::ceil(po.duration / dt) : 0.0;
-  return {"pulse", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + recorded + analysis, steps * n,
+  const double snapshot = po.snapshot_interval > 0.0 ? n * kSnapshotMemoryPerParticle : 0.0;
+  return {"pulse", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + recorded + analysis + snapshot, steps * n,
           "particle-steps", "[pulse] duration_s, record_interval_s; [packing] nz"};
 }
 
@@ -175,6 +182,48 @@ void check_time_step(const Case& c) {
   }
 }
 
+double snapshot_count(const Case& c) {
+  const PulseOptions& po = c.pulse;
+  return po.snapshot_interval > 0.0 ? std::floor(po.duration / po.snapshot_interval + 1e-9) + 1.0 : 0.0;
+}
+
+double snapshot_disk_bytes(const Case& c) {
+  return snapshot_count(c) * particles_of(c) * kSnapshotBytesPerParticle;
+}
+
+double disk_limit_bytes() {
+  if (const char* v = std::getenv("GRAINWAVE_DISK_BYTES")) {
+    char* end = nullptr;
+    const double b = std::strtod(v, &end);
+    if (end && *end == '\0' && b > 0) return b;
+  }
+  std::error_code ec;
+  const std::filesystem::space_info s = std::filesystem::space(".", ec);
+  return ec ? INFINITY : 0.8 * double(s.available);
+}
+
+/// The snapshots of a pulse run: at most kMaxSnapshots, and their files within the disk limit.
+void check_snapshots(const Case& c) {
+  const double count = snapshot_count(c);
+  if (count == 0.0) return;
+  char text[400];
+  if (count > kMaxSnapshots) {
+    std::snprintf(text, sizeof text, "[pulse] snapshot_interval_s = %.4g s gives %.0f snapshots over duration_s = "
+                  "%.4g s; allowed: at most %.0f (raise snapshot_interval_s)",
+                  c.pulse.snapshot_interval, count, c.pulse.duration, kMaxSnapshots);
+    throw CaseError(c.path + ": " + text);
+  }
+  const double bytes = snapshot_disk_bytes(c), limit = disk_limit_bytes();
+  if (!(bytes <= limit)) {
+    std::snprintf(text, sizeof text, "[pulse] snapshot_interval_s = %.4g s: %.0f snapshots of %.0f particles need "
+                  "about %s on disk, more than the %s allowed (80 %% of the free space, or GRAINWAVE_DISK_BYTES); "
+                  "raise snapshot_interval_s",
+                  c.pulse.snapshot_interval, count, particles_of(c), format_bytes(bytes).c_str(),
+                  format_bytes(limit).c_str());
+    throw CaseError(c.path + ": " + text);
+  }
+}
+
 void check_resources(const Case& c, bool dense_crosscheck) {
   if (c.packing.seeds.size() > kMaxSeeds)
     throw CaseError(c.path + ": [packing] seeds: " + std::to_string(c.packing.seeds.size()) +
@@ -188,6 +237,7 @@ void check_resources(const Case& c, bool dense_crosscheck) {
                       " (or set GRAINWAVE_MEMORY_BYTES to raise the limit)");
   }
   check_time_step(c);
+  check_snapshots(c);
 }
 
 }  // namespace grainwave

@@ -4,10 +4,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/io/pulse_file.hpp"
+#include "grainwave/io/snapshot_file.hpp"
 #include "grainwave/pulse/run_pulse.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
@@ -110,7 +112,13 @@ PulseSummary run_pulse_stage(const Case& c, const PreparedPacking& prep, const f
       std::snprintf(b, sizeof b, "%.3g of %.3g ms simulated", 1e3 * t, 1e3 * total);
       line.update(t / total, b);
     };
+  std::unique_ptr<SnapshotWriter> snapshots;
+  if (po.snapshot_interval > 0.0) {
+    snapshots = std::make_unique<SnapshotWriter>(dir);
+    po.snapshot = [&snapshots](const Snapshot& s) { snapshots->write(s); };
+  }
   const PulseResult r = run_pulse(prep.packing, c.contact, po, &prep.contacts);
+  if (snapshots) snapshots->commit();
   write_pulse_h5((dir / "pulse.h5").string(), r,
                  {{"grainwave_version", version}, {"case", c.text}, {"case_path", c.path}});
   PulseSummary s;

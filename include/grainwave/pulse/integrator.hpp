@@ -65,6 +65,7 @@
 #include <vector>
 
 #include "grainwave/contact/list.hpp"
+#include "grainwave/contact/network.hpp"
 #include "grainwave/core/packing.hpp"
 
 namespace grainwave {
@@ -150,6 +151,9 @@ class Dem {
   std::int64_t touching() const;   ///< touching pairs at the last evaluation
   long force_evaluations() const;
   long rebuilds() const;
+  /// The contacts exerting a force now, with their forces (bonded: the frozen
+  /// pairs, the linear law continued; pulse/snapshot.cpp).
+  ContactNetwork contact_network() const;
   /// Copy of the packing with the current displacements (springs in `contacts` if given).
   Packing packing(ContactList* contacts = nullptr) const;
 

@@ -8,6 +8,8 @@
 
 namespace grainwave {
 
+struct Snapshot;  // pulse/snapshot.hpp
+
 /// How samples at t_s = s * record_interval are obtained (see pulse/run_pulse.hpp).
 enum class Sampling {
   interpolate,  ///< regular steps only; 6-point Lagrange interpolation of the grid values (default)
@@ -39,6 +41,11 @@ struct PulseOptions {
   /// when the run stops early, then with the time reached).  Empty: not called.
   /// Runs on the integrating thread; keep it cheap.
   std::function<void(double t_done_s, double t_total_s)> progress;
+  /// > 0: a per-particle snapshot (pulse/snapshot.hpp) at the first grid time
+  /// >= s * snapshot_interval [s], s = 0 .. floor(T / snapshot_interval),
+  /// handed to `snapshot`; 0: none (the default).  Does not change the run.
+  double snapshot_interval = 0.0;
+  std::function<void(const Snapshot&)> snapshot;
 };
 
 }  // namespace grainwave

@@ -40,9 +40,17 @@ ResourceEstimate estimate_resources(const Case& c, bool dense_crosscheck = false
 /// smaller of the physical memory and the cgroup limit, times 0.8.
 double memory_limit_bytes();
 
+/// Disk the snapshot files of a case may use [bytes]: GRAINWAVE_DISK_BYTES when
+/// set, else 0.8 x the free space of the current directory's file system.
+double disk_limit_bytes();
+/// Snapshots of one pulse run ([pulse] snapshot_interval_s; 0 when off) and their size on disk [bytes].
+double snapshot_count(const Case& c);
+double snapshot_disk_bytes(const Case& c);
+
 /// Throws CaseError (file, the keys to lower, the estimate and the limit)
 /// when a stage would need more than memory_limit_bytes(), or when a count is
-/// beyond what the tool supports (seeds).
+/// beyond what the tool supports (seeds; snapshots: at most 100000, their
+/// files within disk_limit_bytes()).
 void check_resources(const Case& c, bool dense_crosscheck = false);
 
 /// "1.5 GB" etc.
