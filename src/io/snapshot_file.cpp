@@ -106,6 +106,12 @@ SnapshotWriter::SnapshotWriter(const std::filesystem::path& dir)
       xyz_(xyz_tmp_->path()) {
   check(dump_, dump_tmp_->path());
   check(xyz_, xyz_tmp_->path());
+  // the frames of an earlier run in the same directory: this run's series replaces them
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "snapshots", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("snapshot-", 0) == 0 && e.path().extension() == ".vtu") std::filesystem::remove(e.path(), ec);
+  }
 }
 
 SnapshotWriter::~SnapshotWriter() = default;  // an uncommitted series is removed by its TemporaryFile

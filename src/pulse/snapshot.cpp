@@ -13,8 +13,9 @@ ContactNetwork Dem::contact_network() const {
   ContactNetwork net;
   for (std::size_t c = 0; c < s.pi.size(); ++c) {
     const ContactGeometry g = contact_geometry(s.p, s.pi[c], s.pj[c]);
-    const bool bonded = s.bonded && s.bond[c] != 0.0;
-    if (!bonded && !(g.delta > 0.0)) continue;
+    // bonded: the frozen pairs only, at any overlap; unilateral: the overlapping pairs
+    const bool bonded = s.bonded;
+    if (bonded ? s.bond[c] == 0.0 : !(g.delta > 0.0)) continue;
     const double fn = bonded ? s.law.normal_response_bonded(g.delta).force : s.law.normal_response(g.delta).force;
     const Vec3 ft = s.law.tangential ? Vec3(-s.law.k_t * Vec3(s.xix[c], s.xiy[c], s.xiz[c])) : Vec3::Zero();
     add_contact(net, Pair{s.pi[c], s.pj[c]}, g.delta, fn, ft, g.d);

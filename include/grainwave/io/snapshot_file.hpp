@@ -12,7 +12,8 @@
 // type 2 / species He = fixed wall (labels: ASE needs element symbols).
 // The two series files grow under temporary names and appear on commit();
 // every .vtu is written atomically; nothing remains of an uncommitted writer
-// but the finished .vtu frames.
+// but the finished .vtu frames.  The writer first removes the
+// snapshots/snapshot-*.vtu of an earlier run in the same directory.
 #include <filesystem>
 #include <fstream>
 #include <memory>
