@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -19,12 +20,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// The scratch folder of modes_run, removed when the test program exits.
+fs::path g_scratch;
+
 /// `grainwave modes` on a 4 x 4 x 4 crystal: full spectrum, the lowest modes, VTK of two, the matrices.
 fs::path modes_run() {
   static const fs::path out = [] {
     const fs::path d = fs::temp_directory_path() / ("grainwave-viewers-" + std::to_string(::getpid()));
     fs::remove_all(d);
     fs::create_directories(d);
+    g_scratch = d;
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(g_scratch, ec);
+    });
     std::ofstream(d / "case.toml") << "[packing]\nnz = 4\nseed = 1\nradius_spread_m = 2e-5\n"
                                       "[modes]\nspectrum = \"full\"\nnev = 8\nlowest = true\n"
                                       "vtk_modes = [0, 3]\nwrite_matrices = true\n";
