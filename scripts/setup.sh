@@ -18,6 +18,7 @@ packages=(
   gnuplot-nox universal-ctags
   lammps
   python3-dev python3-pybind11 python3-numpy python3-scipy python3-matplotlib python3-h5py
+  python3-ase python3-meshio python3-vtk9
 )
 
 missing=()
