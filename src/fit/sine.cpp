@@ -11,6 +11,10 @@ SineDispersionFit fit_sine(std::span<const double> k, std::span<const double> w,
   if (!(h_guess > 0.0)) throw std::invalid_argument("fit_sine: h_guess must be > 0 m");
   SineDispersionFit r;
   r.points = int(k.size());
+  if (!k.empty()) {
+    r.k_min = *std::min_element(k.begin(), k.end());
+    r.k_max = *std::max_element(k.begin(), k.end());
+  }
   if (k.size() < 2) return r;
   double w0 = w0_guess > 0.0 ? w0_guess : *std::max_element(w.begin(), w.end());
   double h = h_guess;
@@ -60,6 +64,11 @@ SineDispersionFit fit_sine(std::span<const double> k, std::span<const double> w,
   r.h = h;
   r.residual = std::sqrt(c / double(k.size())) / w0;
   return r;
+}
+
+SineDispersionFit fit_ridge_sine(const DispersionPoints& ridge, double h_guess) {
+  if (ridge.k.size() < 3) return {};
+  return fit_sine(ridge.k, ridge.omega, h_guess);
 }
 
 }  // namespace grainwave::fit

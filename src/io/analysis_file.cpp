@@ -14,6 +14,24 @@ std::string unit_of(Quantity q) {
                                                             : "m/s";
 }
 
+namespace {
+
+/// velocity/: the phase and group velocity along the ridge, and the crystal's closed form.
+void write_velocity(H5File& f, const AnalysisFile& a) {
+  const RidgeVelocity& v = a.velocity;
+  const std::size_t n = v.k.size();
+  f.write("velocity/frequency", v.frequency, {n}, "Hz");
+  f.write("velocity/k", v.k, {n}, "rad/m");
+  f.write("velocity/phase", v.phase, {n}, "m/s");
+  f.write("velocity/group", v.group, {n}, "m/s");
+  f.write("velocity/group_error", v.group_error, {n}, "m/s");
+  f.set_attribute("half_width", double(v.half_width), "/velocity");
+  if (std::isfinite(a.crystal_f0_hz)) f.write_scalar("velocity/crystal_f0", a.crystal_f0_hz, "Hz");
+  if (std::isfinite(a.crystal_speed_m_s)) f.write_scalar("velocity/crystal_speed", a.crystal_speed_m_s, "m/s");
+}
+
+}  // namespace
+
 void write_analysis_h5(const std::string& path, const AnalysisFile& a, const std::string& version,
                        const std::string& case_text) {
   H5File f = H5File::create(path);
@@ -36,6 +54,7 @@ void write_analysis_h5(const std::string& path, const AnalysisFile& a, const std
   f.write_scalar("mean_wavenumber/cutoff", mk.cutoff, unit);
   f.write("ridge/k", a.ridge.k, {a.ridge.k.size()}, "rad/m");
   f.write("ridge/omega", a.ridge.omega, {a.ridge.omega.size()}, "rad/s");
+  write_velocity(f, a);
   f.write("transmission/frequency", a.transmission.frequency, {a.transmission.n_freq}, "Hz");
   f.write("transmission/decay_per_layer", a.transmission.decay_per_layer, {a.transmission.n_freq}, "1/layer");
   f.set_attribute("quantity", a.quantity);
@@ -90,6 +109,21 @@ void read_dispersion(const H5File& f, AnalysisFile& a) {
   a.ridge.omega = f.read_doubles("ridge/omega", {a.ridge.k.size()}, true);
 }
 
+/// velocity/ of files that have it: the ridge's velocities (NaN allowed in the
+/// group velocity and its error: too few points), the crystal's closed form if stored.
+void read_velocity(const H5File& f, AnalysisFile& a) {
+  if (!f.exists("velocity/k")) return;
+  RidgeVelocity& v = a.velocity;
+  v.k = f.read_finite_doubles("velocity/k");
+  const std::size_t n = v.k.size();
+  v.frequency = f.read_doubles("velocity/frequency", {n}, true);
+  v.phase = f.read_doubles("velocity/phase", {n}, true);
+  v.group = f.read_doubles("velocity/group", {n}, false);
+  v.group_error = f.read_doubles("velocity/group_error", {n}, false);
+  if (f.exists("velocity/crystal_f0")) a.crystal_f0_hz = f.read_finite_scalar("velocity/crystal_f0");
+  if (f.exists("velocity/crystal_speed")) a.crystal_speed_m_s = f.read_finite_scalar("velocity/crystal_speed");
+}
+
 bool known_quantity(const std::string& text) {
   for (Quantity q : {Quantity::sigma_zz, Quantity::sigma_xz, Quantity::u_z, Quantity::u_x, Quantity::v_z, Quantity::v_x})
     if (to_string(q) == text) return true;
@@ -109,6 +143,7 @@ AnalysisFile read_analysis_h5(const std::string& path) {
   try {
     read_frequency_space(f, a);
     read_dispersion(f, a);
+    read_velocity(f, a);
   } catch (const std::invalid_argument& e) {
     refuse(path, e.what());
   }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 #include "grainwave/util/errors.hpp"
@@ -91,6 +92,33 @@ void ModesFileWriter::window(const Eigen::VectorXd& frequency, const Eigen::Vect
   file_.write("window/vectors", to_rows(vectors), shape_of(vectors), "kg^-1/2");
 }
 
+void ModesFileWriter::ridge(Polarisation p, const RidgeAnalysis& r, double crystal_f0_hz, double crystal_speed_m_s) {
+  const std::string pol = name(p);
+  const std::size_t n = r.ridge.k.size();
+  file_.write("ridge/" + pol + "/k", r.ridge.k, {n}, "rad/m");
+  file_.write("ridge/" + pol + "/omega", r.ridge.omega, {n}, "rad/s");
+  const std::string g = "sine_fit/" + pol + "/";
+  const fit::SineDispersionFit& s = r.sine;
+  file_.write_scalar(g + "f0", s.omega0 / (2.0 * M_PI), "Hz");
+  file_.write_scalar(g + "h", s.h, "m");
+  file_.write_scalar(g + "speed", s.speed(), "m/s");
+  file_.write_scalar(g + "residual", s.residual, "1");
+  file_.write_scalar(g + "points", double(s.points), "1");
+  file_.write_scalar(g + "k_min", s.k_min, "rad/m");
+  file_.write_scalar(g + "k_max", s.k_max, "rad/m");
+  file_.write_scalar(g + "converged", s.converged ? 1.0 : 0.0, "1");
+  const std::string v = "velocity/" + pol;
+  const fit::RidgeVelocity& rv = r.velocity;
+  file_.write(v + "/frequency", rv.frequency, {rv.frequency.size()}, "Hz");
+  file_.write(v + "/k", rv.k, {rv.k.size()}, "rad/m");
+  file_.write(v + "/phase", rv.phase, {rv.phase.size()}, "m/s");
+  file_.write(v + "/group", rv.group, {rv.group.size()}, "m/s");
+  file_.write(v + "/group_error", rv.group_error, {rv.group_error.size()}, "m/s");
+  file_.set_attribute("half_width", double(rv.half_width), v);
+  if (std::isfinite(crystal_f0_hz)) file_.write_scalar(v + "/crystal_f0", crystal_f0_hz, "Hz");
+  if (std::isfinite(crystal_speed_m_s)) file_.write_scalar(v + "/crystal_speed", crystal_speed_m_s, "m/s");
+}
+
 void ModesFileWriter::ensemble_note(const std::string& text) { file_.set_attribute("ensemble", text); }
 
 ModesSpectra read_modes_spectra(const std::string& path) {
@@ -119,6 +147,24 @@ std::optional<ModesDominance> read_modes_dominance(const std::string& path, Pola
   ModesDominance d{in.read_doubles(n, {nb}, false), in.read_double_attribute("threshold", n)};
   if (!std::isfinite(d.threshold)) throw InputError("modes file " + path + ": threshold of " + n + " is not finite");
   return d;
+}
+
+std::optional<ModesVelocity> read_modes_velocity(const std::string& path, Polarisation p) {
+  const H5File in = H5File::open(path);
+  const std::string v = std::string("velocity/") + name(p);
+  if (!in.exists(v + "/k")) return std::nullopt;
+  ModesVelocity m;
+  fit::RidgeVelocity& rv = m.velocity;
+  rv.k = in.read_finite_doubles(v + "/k");
+  const std::size_t n = rv.k.size();
+  rv.frequency = in.read_doubles(v + "/frequency", {n}, true);
+  rv.phase = in.read_doubles(v + "/phase", {n}, true);
+  rv.group = in.read_doubles(v + "/group", {n}, false);  // NaN: too few points
+  rv.group_error = in.read_doubles(v + "/group_error", {n}, false);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  m.crystal_f0_hz = in.exists(v + "/crystal_f0") ? in.read_finite_scalar(v + "/crystal_f0") : nan;
+  m.crystal_speed_m_s = in.exists(v + "/crystal_speed") ? in.read_finite_scalar(v + "/crystal_speed") : nan;
+  return m;
 }
 
 std::optional<ModeList> read_mode_list(const std::string& path, bool* full) {

@@ -312,6 +312,77 @@ fs::path compare_dispersion(const AnalysisFile& an, const ModesData& m, const fs
   return g.draw();
 }
 
+/// One velocity curve of the group-velocity figure: the ridge's group
+/// velocity (with its error) and the crystal's closed form beside it.
+struct VelocityCurve {
+  std::string label;  ///< "modes P", "pulse S", ...
+  RidgeVelocity v;
+  double crystal_f0_hz, crystal_speed_m_s;  ///< NaN when the file has none
+};
+
+/// The curves the files of DIR hold: the modes' P and S, the pulse's.
+std::vector<VelocityCurve> velocity_curves(const fs::path& dir, const std::optional<AnalysisFile>& an) {
+  std::vector<VelocityCurve> curves;
+  if (fs::exists(dir / "modes.h5"))
+    for (const Polarisation p : {Polarisation::P, Polarisation::S})
+      if (auto m = read_modes_velocity((dir / "modes.h5").string(), p))
+        curves.push_back({std::string("modes ") + name(p), std::move(m->velocity), m->crystal_f0_hz,
+                          m->crystal_speed_m_s});
+  if (an && !an->velocity.k.empty())
+    curves.push_back({std::string("pulse ") + name(analysed_polarisation(an)), an->velocity, an->crystal_f0_hz,
+                      an->crystal_speed_m_s});
+  return curves;
+}
+
+/// Group velocity dw/dk against frequency along the ridges (docs/theory.md
+/// section 11), points with their error bars, beside the crystal's
+/// (w0 h / 2) cos(k h / 2) = V sqrt(1 - (f / f0)^2); nothing without a ridge.
+std::optional<fs::path> group_velocity_figure(const fs::path& dir, const std::optional<AnalysisFile>& an,
+                                              const fs::path& fig, const std::string& title) {
+  const std::vector<VelocityCurve> curves = velocity_curves(dir, an);
+  if (curves.empty()) return std::nullopt;
+  GnuplotFigure g(fig, "group_velocity.gp", "group_velocity.png", 1000, 650);
+  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c"};
+  std::string plot;
+  double v_max = 0.0, f_max = 0.0;
+  std::string drawn;  // polarisations whose crystal curve is drawn
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    const VelocityCurve& c = curves[i];
+    std::string file = c.label;
+    std::replace(file.begin(), file.end(), ' ', '_');
+    const fs::path data = g.data("group_velocity_" + file + ".dat", [&](std::ostream& d) {
+      d << "# frequency_khz group_velocity_m_s group_error_m_s phase_velocity_m_s\n";
+      for (std::size_t j = 0; j < c.v.k.size(); ++j)
+        if (std::isfinite(c.v.group[j]))
+          d << c.v.frequency[j] / 1e3 << " " << c.v.group[j] << " " << c.v.group_error[j] << " " << c.v.phase[j] << "\n";
+    });
+    const std::string colour = colours[i % 3];
+    plot += std::string(plot.empty() ? "" : ", ") + "'" + data.filename().string() + "' u 1:2:3 w yerrorbars pt 7 ps 0.5 lc rgb '" +
+            colour + "' title '" + c.label + ": dw/dk of the ridge'";
+    const char pol = c.label.back();
+    if (!std::isfinite(c.crystal_f0_hz) || !std::isfinite(c.crystal_speed_m_s) || drawn.find(pol) != std::string::npos)
+      continue;
+    drawn += pol;
+    v_max = std::max(v_max, c.crystal_speed_m_s);
+    f_max = std::max(f_max, c.crystal_f0_hz);
+    const fs::path theory = g.data("group_velocity_crystal_" + file + ".dat", [&](std::ostream& d) {
+      d << "# frequency_khz group_velocity_m_s (crystal closed form)\n";
+      for (int j = 0; j <= 400; ++j) {
+        const double x = j / 400.0;
+        d << x * c.crystal_f0_hz / 1e3 << " " << c.crystal_speed_m_s * std::sqrt(1.0 - x * x) << "\n";
+      }
+    });
+    plot += ", '" + theory.filename().string() + "' w l lw 2 lc rgb '" + colour + "' title 'crystal " + pol +
+            ": (w0 h / 2) cos(k h / 2)'";
+  }
+  g.script() << "set title '" << title << ": group velocity along the dispersion ridge'\n"
+             << "set xlabel 'frequency f [kHz]'\nset ylabel 'group velocity d{/Symbol w}/dk [m/s]'\nset grid\n"
+             << "set key top right\n";
+  if (v_max > 0) g.script() << "set yrange [0:" << 1.4 * v_max << "]\nset xrange [0:" << 1.1 * f_max / 1e3 << "]\n";
+  g.script() << "plot " << plot << "\n";
+  return g.draw();
+}
+
 }  // namespace
 
 std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name) {
@@ -336,6 +407,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name
     if (auto png = participation(modes, fig, title)) made.push_back(*png);
     if (fs::exists(fig / "dispersion.dat") && an) made.push_back(compare_dispersion(*an, m, fig, title));
   }
+  if (auto png = group_velocity_figure(dir, an, fig, title)) made.push_back(*png);
   return made;
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <ostream>
 
 #include "grainwave/fit/gaps.hpp"
@@ -13,6 +14,7 @@
 #include "grainwave/io/vtk.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/run/crystal_theory.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/version.hpp"
@@ -42,6 +44,13 @@ void analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const
     j.transmission_gaps = tgaps;
     j.dominance_threshold = mc.gap_threshold;
     j.cutoff_gaps = fit::cutoff_gaps(std::span<const double>(mk.data(), std::size_t(mk.size())), bins);
+    // The ridge, its sine fit and velocities: the pulse route's code (fit/) on S(k, f).
+    const RidgeAnalysis ra = ridge_analysis(s, c.analysis.cutoff_factor);
+    const auto cf = crystal_closed_form(c, pol);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    out.ridge(pol, ra, cf ? cf->f0 : nan, cf ? cf->speed : nan);
+    j.sine_fit = to_summary(ra.sine);
+    j.velocity = to_summary(ra.velocity, c.analysis.speed_f_min, c.analysis.speed_f_max);
   }
 }
 

@@ -9,6 +9,7 @@
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/pulse/run_pulse.hpp"
+#include "grainwave/run/crystal_theory.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/version.hpp"
@@ -43,7 +44,8 @@ PulseAnalysis analyse(const AnalysisConfig& a, const PulseResult& r) {
   f.mean_wavenumber = mean_wavenumber(f.dispersion, mo);
   out.speed = wave_speed(f.mean_wavenumber, a.speed_f_min, a.speed_f_max);
   f.ridge = dispersion_ridge(f.dispersion, a.cutoff_factor);
-  if (f.ridge.k.size() >= 3) out.sine = fit_sine(f.ridge.k, f.ridge.omega, r.layer_spacing);
+  out.sine = fit::fit_ridge_sine(f.ridge, r.layer_spacing);
+  f.velocity = fit::ridge_velocity(f.ridge);
   f.transmission = transmission(f.frequency_map, 1);
   out.highest_frequency_hz = highest_frequency(f.spectrum.frequency, f.spectrum.amplitude);
   out.gaps = fit::cutoff_gaps(f.mean_wavenumber.frequency, f.mean_wavenumber.k_mean,
@@ -68,13 +70,27 @@ PulseAnalysisSummary to_summary(const AnalysisConfig& a, const PulseAnalysis& an
   j.wave_speed_points = an.speed.points;
   j.wave_speed_r2 = an.speed.r2;
   const SineDispersionFit& s = an.sine;
-  j.sine_fit = {s.omega0 / (2 * M_PI), s.h, s.speed(), s.residual, s.points, s.converged};
+  j.sine_fit = to_summary(s);
+  j.velocity = to_summary(an.file.velocity, a.speed_f_min, a.speed_f_max);
   j.gaps = an.gaps;
   return j;
 }
 
+namespace {
+
+/// The polarisation of the analysed quantity: S for an x component (sigma_xz, u_x, v_x), else P.
+Polarisation analysed_polarisation(Quantity q) {
+  return q == Quantity::sigma_xz || q == Quantity::u_x || q == Quantity::v_x ? Polarisation::S : Polarisation::P;
+}
+
+}  // namespace
+
 PulseAnalysisSummary analyse_pulse(const Case& c, const PulseResult& r, const fs::path& dir) {
-  const PulseAnalysis an = analyse(c.analysis, r);
+  PulseAnalysis an = analyse(c.analysis, r);
+  if (const auto cf = crystal_closed_form(c, analysed_polarisation(c.analysis.quantity))) {
+    an.file.crystal_f0_hz = cf->f0;
+    an.file.crystal_speed_m_s = cf->speed;
+  }
   write_analysis_h5((dir / "analysis.h5").string(), an.file, version, c.text);
   return to_summary(c.analysis, an);
 }

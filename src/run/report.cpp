@@ -11,6 +11,7 @@
 
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/io/atomic_file.hpp"
+#include "grainwave/run/crystal_theory.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;
@@ -69,6 +70,57 @@ Measured measured(const RunSummary& s) {
 
 Measured measured(const EnsembleSummary& s) { return {s.coordination, &s.pulse, &s.modes}; }
 
+/// A value of a sine fit, NaN when none was made (fewer than 3 ridge points).
+double sine_value(const SineFitSummary& f, double SineFitSummary::*field) {
+  return f.points >= 3 ? f.*field : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// A row of the table of the crystal's theory beside the two routes.
+struct TheoryRow {
+  std::string name, unit;
+  double theory, modes, pulse;
+  PaperValue paper;
+};
+
+/// For each polarisation of the modes: f0 and V of the sine fit, its
+/// residual, and the wave speed over the speed range; the theory of the
+/// crystal (run/crystal_theory.hpp), the modes' and the pulse's (its own
+/// polarisation only), in the units of the table.
+std::vector<TheoryRow> theory_rows(const Case& c, const Measured& s) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const PulseAnalysisSummary* an = s.pulse ? &s.pulse->analysis : nullptr;
+  std::vector<TheoryRow> rows;
+  for (const Polarisation pol : {Polarisation::P, Polarisation::S}) {
+    const std::optional<ChainClosedForm> cf = crystal_closed_form(c, pol);
+    const PolarisationSummary* mp = s.modes ? &s.modes->of(pol) : nullptr;
+    const PulseAnalysisSummary* pa = an && pol == c.pulse.source.polarisation ? an : nullptr;
+    const std::string p = name(pol);
+    const double lo = c.analysis.speed_f_min, hi = c.analysis.speed_f_max;
+    auto sine = [&](const PulseAnalysisSummary* a, const PolarisationSummary* m, double SineFitSummary::*field,
+                    double scale) {
+      return std::pair{a ? scale * sine_value(a->sine_fit, field) : nan,
+                       m ? scale * sine_value(m->sine_fit, field) : nan};
+    };
+    const auto [f0_pulse, f0_modes] = sine(pa, mp, &SineFitSummary::f0_hz, 1e-3);
+    const auto [v_pulse, v_modes] = sine(pa, mp, &SineFitSummary::speed_m_s, 1.0);
+    const auto [r_pulse, r_modes] = sine(pa, mp, &SineFitSummary::residual, 1.0);
+    rows.push_back({"sine fit f0, " + p, "kHz", cf ? 1e-3 * cf->f0 : nan, f0_modes, f0_pulse, PaperValue{}});
+    rows.push_back({"sine fit V = w0 h / 2, " + p, "m/s", cf ? cf->speed : nan, v_modes, v_pulse, PaperValue{}});
+    rows.push_back({"sine fit residual rms(w - fit) / w0, " + p, "", cf ? 0.0 : nan, r_modes, r_pulse, PaperValue{}});
+    rows.push_back({"V_" + p + ", slope over " + fmt(lo / 1e3, "%g") + "-" + fmt(hi / 1e3, "%g") + " kHz", "m/s",
+                    cf ? crystal_secant_speed(*cf, lo, hi) : nan,
+                    mp ? fit::measured_speed(mp->wave_speed_m_s, mp->wave_speed_points) : nan,
+                    pa ? fit::measured_speed(pa->wave_speed_m_s, pa->wave_speed_points) : nan,
+                    pa ? c.paper.wave_speed_m_s : PaperValue{}});
+  }
+  return rows;
+}
+
+const char* const kTheoryTitle =
+    "The crystal's closed forms (docs/theory.md section 9, for the case's radius, overlap, density and contact law) "
+    "beside the modes (ridge of S(k, f)) and the pulse (ridge of the dispersion map), docs/theory.md section 11. "
+    "The theory of the wave speed over a range is the secant slope of the sine law across it.";
+
 /// The report's quantities of one run's summary, in the units of the table.
 std::vector<Row> report_rows(const Case& c, const Measured& s) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -83,8 +135,10 @@ std::vector<Row> report_rows(const Case& c, const Measured& s) {
       {std::string("V_") + name(c.pulse.source.polarisation) + ", slope of the mean wavenumber over " +
            fmt(c.analysis.speed_f_min / 1e3, "%g") + "-" + fmt(c.analysis.speed_f_max / 1e3, "%g") + " kHz",
        "m/s", c.paper.wave_speed_m_s, pulse_speed, mp ? mp->wave_speed_m_s : nan, 1.0},
-      {"sine fit: V = w0 h / 2", "m/s", PaperValue{}, an ? an->sine_fit.speed_m_s : nan, nan, 1.0},
-      {"sine fit: f0", "kHz", PaperValue{}, an ? an->sine_fit.f0_hz : nan, nan, 1e-3},
+      {"sine fit: V = w0 h / 2", "m/s", PaperValue{}, an ? an->sine_fit.speed_m_s : nan,
+       mp ? sine_value(mp->sine_fit, &SineFitSummary::speed_m_s) : nan, 1.0},
+      {"sine fit: f0", "kHz", PaperValue{}, an ? an->sine_fit.f0_hz : nan,
+       mp ? sine_value(mp->sine_fit, &SineFitSummary::f0_hz) : nan, 1e-3},
       {"upper edge of the low-frequency transmission band", "kHz", c.paper.band_edge_hz, pulse_edge,
        mp ? 1e3 * mp->band_edge_khz : nan, 1e-3},
       {"clapping contacts", "", c.paper.clapping,
@@ -137,10 +191,42 @@ std::string html_text(const std::string& markdown) {
   return out;
 }
 
-/// report.md and report.html from a header, a table of text cells and the figures.
+/// A second table of the report: a paragraph above it, its columns and cells.
+struct ExtraTable {
+  std::string title;
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> cells;
+};
+
+/// `t` in Markdown and in HTML (every cell escaped).
+void write_table(std::ostream& md, std::ostream& html, const ExtraTable& t) {
+  md << t.title << "\n\n|";
+  for (auto& col : t.columns) md << " " << col << " |";
+  md << "\n|";
+  for (std::size_t i = 0; i < t.columns.size(); ++i) md << " --- |";
+  md << "\n";
+  for (auto& row : t.cells) {
+    md << "|";
+    for (auto& cell : row) md << " " << cell << " |";
+    md << "\n";
+  }
+  md << "\n";
+  html << "<p>" << html_text(t.title) << "</p><table><tr>";
+  for (auto& col : t.columns) html << "<th>" << html_text(col) << "</th>";
+  html << "</tr>\n";
+  for (auto& row : t.cells) {
+    html << "<tr>";
+    for (auto& cell : row) html << "<td>" << html_text(cell) << "</td>";
+    html << "</tr>\n";
+  }
+  html << "</table>\n";
+}
+
+/// report.md and report.html from a header, a table of text cells, a second
+/// table and the figures.
 void write_documents(const Case& c, const fs::path& dir, const std::string& intro,
                      const std::vector<std::string>& columns, const std::vector<std::vector<std::string>>& cells,
-                     const std::string& footer, const std::vector<fs::path>& figures) {
+                     const ExtraTable& extra, const std::string& footer, const std::vector<fs::path>& figures) {
   std::ostringstream md, html;
   md << "# " << c.name << "\n\n" << c.description << "\n\n" << intro << "\n\n|";
   for (auto& col : columns) md << " " << col << " |";
@@ -152,7 +238,7 @@ void write_documents(const Case& c, const fs::path& dir, const std::string& intr
     for (auto& cell : row) md << " " << cell << " |";
     md << "\n";
   }
-  md << "\n" << footer << "\n";
+  md << "\n";
   html << "<!doctype html><html><head><meta charset='utf-8'><title>" << html_escape(c.name)
        << "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}"
           "td,th{border:1px solid #999;padding:4px 8px}img{max-width:100%}</style></head><body>\n"
@@ -165,7 +251,10 @@ void write_documents(const Case& c, const fs::path& dir, const std::string& intr
     for (auto& cell : row) html << "<td>" << html_text(cell) << "</td>";
     html << "</tr>\n";
   }
-  html << "</table><p>" << html_text(footer) << "</p>\n";
+  html << "</table>\n";
+  write_table(md, html, extra);
+  md << footer << "\n";
+  html << "<p>" << html_text(footer) << "</p>\n";
   md << "\n## Figures\n\n";
   for (const auto& f : figures) {
     const std::string rel = fs::relative(f, dir).string();
@@ -229,6 +318,39 @@ Spread spread(const std::vector<double>& v) {
   return s;
 }
 
+namespace {
+
+/// The theory table of an ensemble: mean ± sd over the realisations of the
+/// modes and the pulse, and the values on the averages; its rows are added
+/// to `table` (summary.json "report", "table": "theory").
+ExtraTable ensemble_theory_table(const Case& c, const EnsembleSummary& s, const std::vector<RunSummary>& realisations,
+                                 json& table) {
+  std::vector<std::vector<TheoryRow>> per;
+  for (const RunSummary& r : realisations) per.push_back(theory_rows(c, measured(r)));
+  const std::vector<TheoryRow> average = theory_rows(c, measured(s));
+  ExtraTable extra{kTheoryTitle,
+                   {"quantity", "theory (crystal)", "modes (mean ± sd)", "pulse (mean ± sd)", "modes, averaged S(k, f)",
+                    "pulse, coherent average", "paper"},
+                   {}};
+  for (std::size_t q = 0; q < average.size(); ++q) {
+    std::vector<double> pu, mo;
+    for (auto& rows : per) pu.push_back(rows[q].pulse), mo.push_back(rows[q].modes);
+    const Spread sp = spread(pu), sm = spread(mo);
+    const TheoryRow& a = average[q];
+    extra.cells.push_back({a.name, with_unit(a.theory, a.unit), with_spread(sm, a.unit), with_spread(sp, a.unit),
+                           with_unit(a.modes, a.unit), with_unit(a.pulse, a.unit),
+                           a.paper.given() ? with_unit(a.paper.value, a.unit) : "-"});
+    table.push_back({{"quantity", a.name}, {"unit", a.unit}, {"table", "theory"}, {"theory", null_or(a.theory)},
+                     {"modes", null_or(sm.mean)}, {"modes_sd", sm.n ? json(sm.sd) : json(nullptr)}, {"modes_n", sm.n},
+                     {"pulse", null_or(sp.mean)}, {"pulse_sd", sp.n ? json(sp.sd) : json(nullptr)}, {"pulse_n", sp.n},
+                     {"modes_average_spectrum", null_or(a.modes)}, {"pulse_coherent_average", null_or(a.pulse)},
+                     {"paper", a.paper.given() ? json(a.paper.value) : json(nullptr)}});
+  }
+  return extra;
+}
+
+}  // namespace
+
 json write_report(const Case& c, const RunSummary& s, const fs::path& dir, const std::vector<fs::path>& figures) {
   json table = json::array();
   std::vector<std::vector<std::string>> cells;
@@ -240,12 +362,20 @@ json write_report(const Case& c, const RunSummary& s, const fs::path& dir, const
     table.push_back({{"quantity", r.name}, {"unit", r.unit}, {"paper", r.paper.given() ? json(r.paper.value) : json(nullptr)},
                      {"pulse", null_or(r.pulse)}, {"modes", null_or(r.modes)}, {"verdict", verdict}});
   }
+  ExtraTable extra{kTheoryTitle, {"quantity", "theory (crystal)", "modes", "pulse", "paper"}, {}};
+  for (const TheoryRow& r : theory_rows(c, measured(s))) {
+    extra.cells.push_back({r.name, with_unit(r.theory, r.unit), with_unit(r.modes, r.unit), with_unit(r.pulse, r.unit),
+                           r.paper.given() ? with_unit(r.paper.value, r.unit) : "-"});
+    table.push_back({{"quantity", r.name}, {"unit", r.unit}, {"table", "theory"}, {"theory", null_or(r.theory)},
+                     {"modes", null_or(r.modes)}, {"pulse", null_or(r.pulse)},
+                     {"paper", r.paper.given() ? json(r.paper.value) : json(nullptr)}});
+  }
   write_documents(c, dir,
                   "Case `" + c.path + "`, grainwave " + std::string(version) + ". Command: `" +
                       s.header.command +
                       "`.\n\nColumns: the paper's value; this run's from the pulse (or the packing) and from the modes; "
                       "the difference of the pulse's value (the modes' where the pulse has none) to the paper's.",
-                  {"quantity", "paper", "pulse", "modes", "difference to the paper", "verdict"}, cells,
+                  {"quantity", "paper", "pulse", "modes", "difference to the paper", "verdict"}, cells, extra,
                   gaps_text(c, measured(s)) + "\n\n" + settings(c),
                   figures);
   return table;
@@ -275,6 +405,7 @@ json write_ensemble_report(const Case& c, const EnsembleSummary& s, const std::v
                      {"pulse_coherent_average", q == 0 ? json(nullptr) : null_or(a.pulse)},
                      {"modes_average_spectrum", null_or(a.modes)}, {"verdict", verdict}});
   }
+  const ExtraTable extra = ensemble_theory_table(c, s, realisations, table);
   std::string seeds;
   for (auto seed : c.packing.seeds) seeds += (seeds.empty() ? "" : ", ") + std::to_string(seed);
   write_documents(
@@ -288,7 +419,7 @@ json write_ensemble_report(const Case& c, const EnsembleSummary& s, const std::v
           "the verdict on it.",
       {"quantity", "paper", "pulse (mean ± sd)", "modes (mean ± sd)", "pulse, coherent average",
        "modes, averaged S(k, f)", "difference to the paper", "verdict"},
-      cells,
+      cells, extra,
       "On the ensemble averages: " + gaps_text(c, measured(s)) + "\n\n" + settings(c) +
           " The figures are drawn from the ensemble averages; each realisation's gaps are in its own report.",
       figures);

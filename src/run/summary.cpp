@@ -1,8 +1,41 @@
 #include "grainwave/run/summary.hpp"
 
+#include <cmath>
+
+#include "grainwave/fit/sine.hpp"
+#include "grainwave/fit/velocity.hpp"
+
 using json = nlohmann::json;
 
 namespace grainwave {
+
+SineFitSummary to_summary(const fit::SineDispersionFit& f) {
+  return {f.omega0 / (2 * M_PI), f.h, f.speed(), f.residual, f.points, f.converged, f.k_min, f.k_max};
+}
+
+VelocitySummary to_summary(const fit::RidgeVelocity& v, double f_lo, double f_hi) {
+  const fit::MeanGroupVelocity m = fit::mean_group_velocity(v, f_lo, f_hi);
+  return {int(v.k.size()), v.half_width, {f_lo, f_hi}, m.value, m.points};
+}
+
+namespace {
+
+json to_json(const SineFitSummary& f) {
+  return {{"f0_hz", f.f0_hz},       {"h_m", f.h_m},           {"speed_m_s", f.speed_m_s},
+          {"residual", f.residual}, {"points", f.points},     {"converged", f.converged},
+          {"k_min_rad_m", f.k_min_rad_m}, {"k_max_rad_m", f.k_max_rad_m}};
+}
+
+json to_json(const VelocitySummary& v) {
+  return {{"ridge_points", v.ridge_points},
+          {"half_width", v.half_width},
+          {"range_hz", {v.range_hz[0], v.range_hz[1]}},
+          {"mean_group_velocity_m_s",
+           std::isfinite(v.mean_group_velocity_m_s) ? json(v.mean_group_velocity_m_s) : json(nullptr)},
+          {"mean_points", v.mean_points}};
+}
+
+}  // namespace
 
 json to_json(const fit::Interval& g) { return {{"lo_khz", fit::khz(g.lo_hz)}, {"hi_khz", fit::khz(g.hi_hz)}}; }
 
@@ -56,9 +89,8 @@ json to_json(const PulseAnalysisSummary& s) {
   j["wave_speed_range_hz"] = {s.wave_speed_range_hz[0], s.wave_speed_range_hz[1]};
   j["wave_speed_points"] = s.wave_speed_points;
   j["wave_speed_r2"] = s.wave_speed_r2;
-  const SineFitSummary& f = s.sine_fit;
-  j["sine_fit"] = {{"f0_hz", f.f0_hz},         {"h_m", f.h_m},       {"speed_m_s", f.speed_m_s},
-                   {"residual", f.residual}, {"points", f.points}, {"converged", f.converged}};
+  j["sine_fit"] = to_json(s.sine_fit);
+  j["velocity"] = to_json(s.velocity);
   j["gaps"] = to_json(s.gaps);
   return j;
 }
@@ -94,7 +126,9 @@ json to_json(const PolarisationSummary& s) {
           {"band_edge_khz", s.band_edge_khz},
           {"transmission_gaps", grainwave::to_json(s.transmission_gaps)},
           {"dominance_threshold", s.dominance_threshold},
-          {"cutoff_gaps", grainwave::to_json(s.cutoff_gaps)}};
+          {"cutoff_gaps", grainwave::to_json(s.cutoff_gaps)},
+          {"sine_fit", to_json(s.sine_fit)},
+          {"velocity", to_json(s.velocity)}};
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/core/polarisation.hpp"
 #include "grainwave/io/h5.hpp"
+#include "grainwave/modes/spectrum.hpp"
 
 namespace grainwave {
 
@@ -35,6 +36,14 @@ struct ModeList {
   std::vector<double> frequency, participation_ratio;
 };
 
+/// The ridge of one polarisation's S(k, f) as modes.h5 stores it: the
+/// velocities along it (velocity/P|S) and the crystal's closed form stored
+/// beside them (NaN when none).
+struct ModesVelocity {
+  fit::RidgeVelocity velocity;
+  double crystal_f0_hz = 0.0, crystal_speed_m_s = 0.0;
+};
+
 /// Writes modes.h5 atomically: the parts in any order, then commit().
 class ModesFileWriter {
  public:
@@ -56,6 +65,10 @@ class ModesFileWriter {
   /// window/frequency, residual, participation_ratio, layer_amplitude [modes][layers], vectors [dofs][modes].
   void window(const Eigen::VectorXd& frequency, const Eigen::VectorXd& residual, const Eigen::VectorXd& participation,
               const Eigen::MatrixXd& layer_amplitude, const Eigen::MatrixXd& vectors);
+  /// ridge/P|S (k, omega), sine_fit/P|S (f0, h, speed, residual, points,
+  /// k_min, k_max, converged), velocity/P|S (frequency, k, phase, group,
+  /// group_error; crystal_f0, crystal_speed when finite).
+  void ridge(Polarisation p, const RidgeAnalysis& r, double crystal_f0_hz, double crystal_speed_m_s);
   /// The root attribute "ensemble" of an average.
   void ensemble_note(const std::string& text);
   void commit() { file_.commit(); }
@@ -69,6 +82,9 @@ class ModesFileWriter {
 ModesSpectra read_modes_spectra(const std::string& path);
 /// nullopt when the file has no dominance of `p` (older files).
 std::optional<ModesDominance> read_modes_dominance(const std::string& path, Polarisation p);
+/// velocity/P|S, checked (arrays of one length, k and frequency finite);
+/// nullopt when the file has none (older files).
+std::optional<ModesVelocity> read_modes_velocity(const std::string& path, Polarisation p);
 /// The full spectrum's modes if present, else the window's; nullopt when neither.
 /// `full` (if given) tells which it was.
 std::optional<ModeList> read_mode_list(const std::string& path, bool* full = nullptr);

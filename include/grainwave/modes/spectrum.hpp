@@ -26,6 +26,8 @@
 #include "grainwave/core/polarisation.hpp"  // P: u_z, S: u_x, shared with the pulse source
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/fit/kf_map.hpp"  // FrequencyBins, make_bins
+#include "grainwave/fit/sine.hpp"
+#include "grainwave/fit/velocity.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 
 namespace grainwave {
@@ -83,5 +85,19 @@ struct SpeedFit {
   int points = 0;
 };
 SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& mean_k, double f_lo_hz, double f_hi_hz);
+
+/// The dispersion ridge of S(k, f) and what both routes take from a ridge
+/// (docs/theory.md sections 8 and 11): fit::ridge on kf_map(s) (per k, the
+/// frequency of the largest S, refined by a log-parabola; k columns whose
+/// maximum is below cutoff_factor x the mean of all S are left out), the
+/// sine fit of it (fit::fit_ridge_sine, h started from the k grid,
+/// h = pi / ((nk + 1) k_1)) and its phase and group velocities
+/// (fit::ridge_velocity).
+struct RidgeAnalysis {
+  fit::DispersionPoints ridge;   ///< k [rad/m], omega [rad/s]
+  fit::SineDispersionFit sine;   ///< not fitted below 3 ridge points
+  fit::RidgeVelocity velocity;
+};
+RidgeAnalysis ridge_analysis(const SpectralFunction& s, double cutoff_factor = 6.0);
 
 }  // namespace grainwave

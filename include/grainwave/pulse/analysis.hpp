@@ -17,6 +17,7 @@
 
 #include "grainwave/fit/kf_map.hpp"
 #include "grainwave/fit/sine.hpp"
+#include "grainwave/fit/velocity.hpp"
 #include "grainwave/pulse/record.hpp"
 
 namespace grainwave {
@@ -142,6 +143,8 @@ DispersionPoints dispersion_ridge(const DispersionMap& map, double cutoff_factor
 /// The sine-dispersion fit w = w0 |sin(h k / 2)| of a ridge (fit/sine.hpp).
 using fit::fit_sine;
 using fit::SineDispersionFit;
+/// Phase and group velocity along the ridge (fit/velocity.hpp).
+using fit::RidgeVelocity;
 
 /// Transmission with distance from the source: ratio(f, l) = |X(l, f)| / |X(ref, f)|
 /// [n_freq][n_layers] (0 where the reference is 0), and per frequency the

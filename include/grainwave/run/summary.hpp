@@ -18,6 +18,11 @@
 
 namespace grainwave {
 
+namespace fit {
+struct SineDispersionFit;
+struct RidgeVelocity;
+}  // namespace fit
+
 /// grainwave_version, command, case (absolute path), name.
 struct RunHeader {
   std::string grainwave_version, command, case_path, name;
@@ -54,11 +59,26 @@ struct PulseRunSummary {
   std::int64_t clapping_contacts = 0, contacts_initial = 0, contacts_final = 0;
 };
 
+/// The fit of w = w0 |sin(h k / 2)| to a ridge (fit/sine.hpp), either route;
+/// k_min_rad_m..k_max_rad_m is the range of the ridge's k that it used.
 struct SineFitSummary {
   double f0_hz = 0.0, h_m = 0.0, speed_m_s = 0.0, residual = 0.0;
   int points = 0;
   bool converged = false;
+  double k_min_rad_m = 0.0, k_max_rad_m = 0.0;
 };
+SineFitSummary to_summary(const fit::SineDispersionFit& f);
+
+/// The velocities along a ridge (fit/velocity.hpp): how many ridge points,
+/// and the mean group velocity over the wave-speed range (NaN when no point
+/// lies in it; written null).
+struct VelocitySummary {
+  int ridge_points = 0, half_width = 0;
+  std::array<double, 2> range_hz{};
+  double mean_group_velocity_m_s = 0.0;
+  int mean_points = 0;
+};
+VelocitySummary to_summary(const fit::RidgeVelocity& v, double f_lo_hz, double f_hi_hz);
 
 /// The signal analysis of the recorded pulse (docs/theory.md section 10).
 struct PulseAnalysisSummary {
@@ -71,6 +91,7 @@ struct PulseAnalysisSummary {
   int wave_speed_points = 0;
   double wave_speed_r2 = 0.0;
   SineFitSummary sine_fit;
+  VelocitySummary velocity;         ///< of the ridge (analysis.h5 velocity/)
   std::vector<fit::Interval> gaps;  ///< runs without a coefficient above the cut-off
 };
 
@@ -125,6 +146,8 @@ struct PolarisationSummary {
   std::vector<fit::Interval> transmission_gaps;  ///< plane-wave dominance below the threshold
   double dominance_threshold = 0.0;
   std::vector<fit::Interval> cutoff_gaps;  ///< mean wavenumber undefined
+  SineFitSummary sine_fit;                 ///< of the ridge of S(k, f) (modes.h5 sine_fit/P|S)
+  VelocitySummary velocity;                ///< of the ridge (modes.h5 velocity/P|S)
 };
 
 struct ModesSummary {
