@@ -8,12 +8,16 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <tuple>
+#include <vector>
 
+#include "grainwave/io/analysis_file.hpp"
 #include "grainwave/io/modes_file.hpp"
 #include "grainwave/modes/bloch.hpp"
 #include "grainwave/run/crystal_theory.hpp"
 #include "grainwave/run/realisation.hpp"
 #include "grainwave/run/stages.hpp"
+#include "grainwave/fit/velocity.hpp"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -65,9 +69,11 @@ TEST_CASE("crystal theory: the closed forms of the case, the secant slope and th
 }
 
 TEST_CASE("modes route: the sine fit of the crystal's S(k, f) gives the closed-form f0 of P and S", "[physics]") {
-  // cases/paper/mono.toml (4 x 4 x 200, linear, a0 = 1 mm, delta_bar = 1 um,
-  // rho = 2000), KPM as the case has it, no window of modes.
+  // cases/paper/mono.toml (linear, a0 = 1 mm, delta_bar = 1 um, rho = 2000)
+  // with 4 x 4 x 50 layers instead of 200 (the KPM of 200 layers takes half a
+  // minute), KPM as the case has it, no window of modes.
   Case c = load_case(GRAINWAVE_SOURCE_DIR "/cases/paper/mono.toml");
+  c.packing.fcc.nz = 50;
   c.modes.nev = 0;
   const fs::path dir = fresh_dir("mono");
   const PreparedPacking prep = prepare_packing(c, c.packing.seeds.front(), dir, false);
@@ -94,10 +100,96 @@ TEST_CASE("modes route: the sine fit of the crystal's S(k, f) gives the closed-f
     for (std::size_t i = 0; i < v->velocity.k.size(); ++i) {
       if (!(v->velocity.frequency[i] < 0.8 * cf.f0) || !std::isfinite(v->velocity.group[i])) continue;
       const double exact = cf.speed * std::cos(v->velocity.k[i] * cf.h / 2);
+      INFO("f = " << v->velocity.frequency[i] << " Hz, v_g = " << v->velocity.group[i] << " +- "
+                  << v->velocity.group_error[i] << " m/s, crystal " << exact << " m/s");
       CHECK(std::abs(v->velocity.group[i] - exact) < 0.02 * cf.speed);
       ++compared;
     }
     CHECK(compared > nz / 2);
   }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("default case: the modes' sine fit and velocities beside the pulse's, in summary.json and the report",
+          "[physics]") {
+  // cases/default.toml (Da = 2 delta_bar, 4 x 4 x 200, seed 1) as it is, but
+  // no window of modes.  Its 1024 Chebyshev moments are needed: with 512 the
+  // lowest plane waves (330 Hz for k_1) are not resolved (the kernel works
+  // on w^2, so its resolution in f is poorest near f = 0) and the
+  // low-frequency group velocity comes out 1.6 % higher.
+  Case c = load_case(GRAINWAVE_SOURCE_DIR "/cases/default.toml");
+  c.modes.nev = 0;
+  const fs::path dir = fresh_dir("default");
+  RunOptions o;
+  o.quiet = true;
+  run_realisation(c, dir, o);
+  std::ifstream in(dir / "summary.json");
+  const json s = json::parse(in);
+  for (const char* pol : {"P", "S"}) {
+    INFO(pol);
+    const json& f = s["modes"][pol]["sine_fit"];
+    for (const char* key : {"f0_hz", "speed_m_s", "residual", "k_min_rad_m", "k_max_rad_m", "h_m"}) {
+      INFO(key);
+      REQUIRE(f[key].is_number());
+      CHECK(std::isfinite(f[key].get<double>()));
+    }
+    CHECK(f["points"].get<int>() >= 3);
+    CHECK(f["k_max_rad_m"].get<double>() > f["k_min_rad_m"].get<double>());
+  }
+  const json& pf = s["pulse"]["analysis"]["sine_fit"];
+  CHECK(std::isfinite(pf["residual"].get<double>()));
+  CHECK(pf["points"].get<int>() >= 3);
+  // The report's theory table: the residual of both routes side by side.
+  std::ifstream md(dir / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  const std::size_t row = text.find("| sine fit residual rms(w - fit) / w0, P | 0 | ");
+  REQUIRE(row != std::string::npos);
+  {
+    // | quantity | theory | modes | pulse | paper |: the modes' and the pulse's cells are numbers.
+    std::string line = text.substr(row, text.find('\n', row) - row);
+    std::vector<std::string> cells;
+    for (std::size_t at = 1, next; (next = line.find('|', at)) != std::string::npos; at = next + 1)
+      cells.push_back(line.substr(at + 1, next - at - 2));
+    REQUIRE(cells.size() == 5);
+    CHECK(std::isfinite(std::stod(cells[2])));
+    CHECK(std::isfinite(std::stod(cells[3])));
+  }
+  int theory_rows = 0;
+  for (const json& r : s["report"])
+    if (r.value("table", "") == "theory") ++theory_rows;
+  CHECK(theory_rows == 8);
+  // Velocities of the P ridges: the modes' (modes.h5) and the pulse's (analysis.h5).
+  const auto mv = read_modes_velocity((dir / "modes.h5").string(), Polarisation::P);
+  REQUIRE(mv);
+  const AnalysisFile an = read_analysis_h5((dir / "analysis.h5").string());
+  // The long-wavelength speed: w / k of the modes' longest wave, k_1 = pi / ((nz + 1) h),
+  // lambda = 2 (nz + 1) h = 0.57 m, some 280 grain diameters.
+  const double v_long = mv->velocity.phase.front();
+  auto mean_group = [](const fit::RidgeVelocity& rv, double f_lo, double f_hi) {
+    double sum = 0, err2 = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < rv.k.size(); ++i)
+      if (rv.frequency[i] >= f_lo && rv.frequency[i] <= f_hi && std::isfinite(rv.group[i])) {
+        sum += rv.group[i];
+        err2 += rv.group_error[i] * rv.group_error[i];
+        ++n;
+      }
+    return std::tuple{sum / n, std::sqrt(err2) / n, n};
+  };
+  const auto [modes_low, modes_err, modes_n] = mean_group(mv->velocity, 0.0, 2e3);
+  // The pulse's ridge is resolved from two frequency steps of its T = 1.5 ms record up.
+  const double df = s["pulse"]["analysis"]["df_hz"];
+  const auto [pulse_low, pulse_err, pulse_n] = mean_group(an.velocity, 2 * df, 4e3);
+  INFO("long-wavelength speed " << v_long << " m/s; group velocity, modes below 2 kHz " << modes_low << " +- "
+                                << modes_err << " m/s (" << modes_n << " points), pulse " << 2 * df << "-4 kHz "
+                                << pulse_low << " +- " << pulse_err << " m/s (" << pulse_n << ")");
+  REQUIRE(modes_n >= 4);
+  REQUIRE(pulse_n >= 3);
+  // Tolerance 3 %: the crystal's own dispersion lowers v_g by less than 0.1 %
+  // below 2 kHz (V sqrt(1 - (f / f0)^2)), and a single ridge point's group
+  // velocity has a standard error of about 1 % there (group_error, 1-3 m/s
+  // of 188 m/s); 3 % is three of those.
+  CHECK(std::abs(modes_low - v_long) < 0.03 * v_long);
+  CHECK(std::abs(pulse_low - v_long) < 0.03 * v_long);
   fs::remove_all(dir);
 }
