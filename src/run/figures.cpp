@@ -335,7 +335,7 @@ std::vector<VelocityCurve> velocity_curves(const fs::path& dir, const std::optio
 }
 
 /// Group velocity dw/dk against frequency along the ridges (docs/theory.md
-/// section 11), points with their error bars, beside the crystal's
+/// section 13), points with their error bars, beside the crystal's
 /// (w0 h / 2) cos(k h / 2) = V sqrt(1 - (f / f0)^2); nothing without a ridge.
 std::optional<fs::path> group_velocity_figure(const fs::path& dir, const std::optional<AnalysisFile>& an,
                                               const fs::path& fig, const std::string& title) {

@@ -118,7 +118,7 @@ std::vector<TheoryRow> theory_rows(const Case& c, const Measured& s) {
 
 const char* const kTheoryTitle =
     "The crystal's closed forms (docs/theory.md section 9, for the case's radius, overlap, density and contact law) "
-    "beside the modes (ridge of S(k, f)) and the pulse (ridge of the dispersion map), docs/theory.md section 11. "
+    "beside the modes (ridge of S(k, f)) and the pulse (ridge of the dispersion map), docs/theory.md section 13. "
     "The theory of the wave speed over a range is the secant slope of the sine law across it.";
 
 /// The report's quantities of one run's summary, in the units of the table.

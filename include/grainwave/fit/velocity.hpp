@@ -1,6 +1,6 @@
 #pragma once
 // Phase and group velocity along a dispersion ridge (docs/theory.md
-// section 11), the same code for both routes: the ridge (k_i, w_i) of
+// section 13), the same code for both routes: the ridge (k_i, w_i) of
 // fit::ridge (fit/kf_map.hpp) on the modes route's S(k, f) or on the pulse
 // route's |Y(k, f)|.
 #include <vector>

@@ -87,7 +87,7 @@ struct SpeedFit {
 SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& mean_k, double f_lo_hz, double f_hi_hz);
 
 /// The dispersion ridge of S(k, f) and what both routes take from a ridge
-/// (docs/theory.md sections 8 and 11): fit::ridge on kf_map(s) (per k, the
+/// (docs/theory.md sections 8 and 13): fit::ridge on kf_map(s) (per k, the
 /// frequency of the largest S, refined by a log-parabola; k columns whose
 /// maximum is below cutoff_factor x the mean of all S are left out), the
 /// sine fit of it (fit::fit_ridge_sine, h started from the k grid,

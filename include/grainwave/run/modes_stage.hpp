@@ -11,7 +11,7 @@ namespace grainwave {
 
 /// Mean wavenumbers, wave speed and gaps (cut-off and plane-wave dominance)
 /// of the P and S spectral functions (docs/theory.md section 8), and the
-/// ridge with its sine fit and velocities (section 11); writes
+/// ridge with its sine fit and velocities (section 13); writes
 /// spectral/mean_k_*, spectral/dominance_*, ridge/*, sine_fit/* and
 /// velocity/* to `out`; fills s.P and s.S.
 void analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const SpectralFunction& ss,
