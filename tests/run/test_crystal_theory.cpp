@@ -16,6 +16,7 @@
 #include "grainwave/modes/bloch.hpp"
 #include "grainwave/run/crystal_theory.hpp"
 #include "grainwave/run/realisation.hpp"
+#include "grainwave/run/report.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/fit/velocity.hpp"
 
@@ -191,5 +192,49 @@ TEST_CASE("default case: the modes' sine fit and velocities beside the pulse's, 
   // of 188 m/s); 3 % is three of those.
   CHECK(std::abs(modes_low - v_long) < 0.03 * v_long);
   CHECK(std::abs(pulse_low - v_long) < 0.03 * v_long);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("ensemble report: the modes' sine fit as mean ± sd over the realisations beside the crystal's theory",
+          "[unit]") {
+  const Case c = load_case(GRAINWAVE_SOURCE_DIR "/cases/default.toml");
+  const fs::path dir = fresh_dir("ensemble-report");
+  std::vector<RunSummary> runs(2);
+  for (int i = 0; i < 2; ++i) {
+    runs[i].modes = ModesSummary{};
+    runs[i].modes->P.sine_fit = {1000.0 + 2000.0 * i, 1.4e-3, 200.0, 0.01, 10, true, 10.0, 100.0};
+    runs[i].modes->P.wave_speed_m_s = 170.0 + 10.0 * i;
+    runs[i].modes->P.wave_speed_points = 5;
+  }
+  EnsembleSummary s;
+  s.modes.P.sine_fit = {2500.0, 1.4e-3, 200.0, 0.02, 10, true, 10.0, 100.0};
+  const json table = write_ensemble_report(c, s, runs, dir, {});
+  const ChainClosedForm p = p_wave_closed_form(c.packing.fcc, c.contact, c.modes.prestress);
+  int found = 0;
+  for (const json& r : table) {
+    if (r.value("table", "") != "theory") continue;
+    if (r["quantity"] == "sine fit f0, P") {
+      ++found;
+      CHECK_THAT(r["theory"].get<double>(), WithinRel(p.f0 / 1e3, 1e-12));
+      CHECK_THAT(r["modes"].get<double>(), WithinRel(2.0, 1e-12));  // kHz: mean of 1 and 3
+      CHECK_THAT(r["modes_sd"].get<double>(), WithinRel(std::sqrt(2.0), 1e-12));
+      CHECK(r["modes_n"] == 2);
+      CHECK_THAT(r["modes_average_spectrum"].get<double>(), WithinRel(2.5, 1e-12));
+      CHECK(r["pulse_n"] == 0);
+    }
+    if (r["quantity"] == "V_P, slope over 2-8 kHz") {
+      ++found;
+      CHECK_THAT(r["modes"].get<double>(), WithinRel(175.0, 1e-12));
+      CHECK_THAT(r["theory"].get<double>(), WithinRel(crystal_secant_speed(p, 2e3, 8e3), 1e-12));
+      CHECK(r["paper"] == 174.0);  // cases/default.toml paper_wave_speed_m_s, beside the pulse's polarisation
+    }
+  }
+  CHECK(found == 2);
+  // The first table's sine-fit row has the modes' mean too.
+  for (const json& r : table)
+    if (r["quantity"] == "sine fit: f0") CHECK_THAT(r["modes"].get<double>(), WithinRel(2.0, 1e-12));
+  std::ifstream md(dir / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  CHECK(text.find("| sine fit f0, P | 49.17 kHz | 2 ± 1.4 kHz | - | 2.5 kHz | - | - |") != std::string::npos);
   fs::remove_all(dir);
 }
