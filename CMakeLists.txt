@@ -1,9 +1,13 @@
 cmake_minimum_required(VERSION 3.25)
-project(grainwave VERSION 0.1.0 LANGUAGES C CXX)
+project(grainwave VERSION 0.1.0 LANGUAGES C CXX
+  DESCRIPTION "lattice dynamics and sound waves in granular packings")
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 
 option(GRAINWAVE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(GRAINWAVE_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(GRAINWAVE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+option(GRAINWAVE_BUILD_PYTHON "Build the Python module in python/ when pybind11 is found" ON)
 option(GRAINWAVE_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/test.sh --sanitize)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -14,17 +18,17 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(ARPACK REQUIRED IMPORTED_TARGET arpack)
+# HDF5 through hdf5.pc (Debian: the serial library): FindHDF5 would need the C
+# language in every project that finds grainwave.
+pkg_check_modules(GRAINWAVE_HDF5 REQUIRED IMPORTED_TARGET hdf5)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
-find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
-find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
-find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+find_package(CHOLMOD REQUIRED)  # cmake/FindCHOLMOD.cmake: CHOLMOD::CHOLMOD
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
 
 # Warnings live on an interface target, not in global flags.
@@ -58,7 +62,16 @@ foreach(area ${GRAINWAVE_AREAS})
     set(GRAINWAVE_PULSE_SOURCES ${area_sources})
   endif()
 endforeach()
+# The library: libgrainwave.a, imported by other projects as grainwave::grainwave
+# (cmake/GrainwaveInstall.cmake); the target keeps the name grainwave_core
+# because `grainwave` is the executable.  Position-independent, so that a
+# shared object (the Python module) can link it; no semantic interposition,
+# so that -fPIC inlines as the default -fPIE did.
 add_library(grainwave_core STATIC ${GRAINWAVE_SOURCES})
+add_library(grainwave::grainwave ALIAS grainwave_core)
+set_target_properties(grainwave_core PROPERTIES OUTPUT_NAME grainwave EXPORT_NAME grainwave
+  POSITION_INDEPENDENT_CODE ON)
+target_compile_options(grainwave_core PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-semantic-interposition>)
 # The DEM pair loop vectorises its square roots only without errno (they are
 # of non-negative numbers; nothing in src/pulse reads errno).  No contraction
 # of a * b + c into FMA: the force loops exist in generic, AVX2 and AVX-512
@@ -67,18 +80,36 @@ add_library(grainwave_core STATIC ${GRAINWAVE_SOURCES})
 # its rounding.
 set_source_files_properties(${GRAINWAVE_PULSE_SOURCES} PROPERTIES COMPILE_OPTIONS
   "-fno-math-errno;-ffp-contract=off")
-target_include_directories(grainwave_core PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated
-  ${CHOLMOD_INCLUDE_DIR} ${SPECTRA_INCLUDE_DIR} ${HDF5_C_INCLUDE_DIRS})
+# Public: the headers (Eigen, nlohmann::json), C++20 and OpenMP (its flags
+# decide how Eigen's templates compile: alike in the library and in its
+# users).  Private: what only the library's sources include; a static
+# library hands these on to the link alone.
+target_include_directories(grainwave_core
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${SPECTRA_INCLUDE_DIR})
+target_compile_features(grainwave_core PUBLIC cxx_std_20)
 target_link_libraries(grainwave_core
-  PUBLIC grainwave_options Eigen3::Eigen nlohmann_json::nlohmann_json
-         ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} PkgConfig::ARPACK PkgConfig::FFTW3
-         ${HDF5_C_LIBRARIES} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES} OpenMP::OpenMP_CXX
-  PRIVATE grainwave_warnings tomlplusplus::tomlplusplus)
-target_compile_definitions(grainwave_core PUBLIC ${HDF5_C_DEFINITIONS})
+  PUBLIC $<BUILD_INTERFACE:grainwave_options> Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
+  PRIVATE $<BUILD_INTERFACE:grainwave_warnings> tomlplusplus::tomlplusplus CHOLMOD::CHOLMOD PkgConfig::ARPACK
+          PkgConfig::FFTW3 PkgConfig::GRAINWAVE_HDF5 LAPACK::LAPACK BLAS::BLAS)
 
 add_executable(grainwave src/cli/main.cpp)
 target_link_libraries(grainwave PRIVATE grainwave_core grainwave_warnings CLI11::CLI11)
+
+include(GrainwaveInstall)
+
+# The Python module: python/CMakeLists.txt (its own folder), built against
+# grainwave::grainwave when pybind11 is found, installed by its own rules.
+if(GRAINWAVE_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "pybind11 not found: no Python module (install the Debian package pybind11-dev)")
+  endif()
+endif()
 
 if(GRAINWAVE_BUILD_TESTS)
   enable_testing()

@@ -3,7 +3,8 @@
 # configures + builds the project in ./build.  Idempotent: when everything is
 # present it installs nothing and the build is incremental.
 #
-#   scripts/setup.sh            # install missing packages, build (Release)
+#   scripts/setup.sh            # install missing packages, build everything (Release)
+#   scripts/setup.sh grainwave  # ... build only these targets (the CLI and its library)
 #   GRAINWAVE_BUILD_DIR=dir scripts/setup.sh
 set -euo pipefail
 
@@ -15,7 +16,7 @@ packages=(
   libeigen3-dev libspectra-dev libarpack2-dev libsuitesparse-dev
   libopenblas-dev liblapack-dev libfftw3-dev
   catch2 libtomlplusplus-dev libcli11-dev libhdf5-dev nlohmann-json3-dev
-  gnuplot-nox universal-ctags
+  gnuplot-nox universal-ctags help2man
 )
 
 missing=()
@@ -42,4 +43,6 @@ jobs="$(nproc 2>/dev/null || echo 2)"
 if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
   cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >/dev/null
 fi
-cmake --build "$build_dir" -j "$jobs"
+targets=()
+for t in "$@"; do targets+=(--target "$t"); done
+cmake --build "$build_dir" -j "$jobs" "${targets[@]}"

@@ -1,12 +1,14 @@
 // grainwave command-line tool: the verbs' arguments (CLI11), their calls into
 // run/ (stages, realisation, ensemble, validation) and what they print.
 // Exit codes: 0 success, 1 numerical or I/O failure, 2 bad input or usage.
+// Global options (--threads, -q, --version) are taken before or after the verb.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "grainwave/io/console.hpp"
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/run/case.hpp"
@@ -55,6 +57,7 @@ void print_estimates(const Case& c) {
 int cmd_check(const std::string& case_path) {
   Case c = load_case(case_path);
   print_case(c);
+  print_stage_settings(c);
   print_estimates(c);
   check_resources(c);
   // Build (not relax) the packing: catches problems of the geometry too.
@@ -177,8 +180,8 @@ int cmd_run(const std::string& case_path, const fs::path& out, bool quiet, bool 
   return 0;
 }
 
-int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path& doc) {
-  const ValidationResult v = validate_cases(cases_dir, out, doc, command_line);
+int cmd_validate(const fs::path& cases_dir, const fs::path& out, const fs::path& doc, bool quiet) {
+  const ValidationResult v = validate_cases(cases_dir, out, doc, command_line, quiet);
   std::printf("validate: %zu cases, %d agree, %d differ; wrote %s\n", v.cases, v.agree, v.differ, doc.string().c_str());
   return 0;
 }
@@ -227,21 +230,55 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
   return 0;
 }
 
+const char* const exit_codes =
+    "Exit codes: 0 success; 1 a run failed (numerical trouble, I/O); 2 bad input (case file, data file, "
+    "arguments), nothing written.\n";
+
+/// The options every verb takes, on the application and on each verb, so
+/// that they may stand before or after the verb and show in its --help.
+void add_global_options(CLI::App& a, int& threads, bool& quiet) {
+  const std::string v = "grainwave " + std::string(version);
+  if (!a.get_option_no_throw("--version")) a.set_version_flag("--version", v, "print \"" + v + "\" and exit");
+  if (!a.get_option_no_throw("--threads"))
+    a.add_option("--threads", threads, "threads for the numerical libraries (BLAS, CHOLMOD)")
+        ->check(CLI::PositiveNumber);
+  if (!a.get_option_no_throw("--quiet")) a.add_flag("-q,--quiet", quiet, "print nothing but errors");
+}
+
+/// `grainwave bogus`: the word that is no verb, and the verbs; exit code 2.
+int unknown_verb(const CLI::App& app) {
+  std::string word, verbs;
+  for (const std::string& a : app.remaining(false))
+    if (word.empty() && !a.empty() && a[0] != '-') word = a;
+  for (const CLI::App* v : app.get_subcommands([](const CLI::App*) { return true; }))
+    verbs += (verbs.empty() ? "" : ", ") + v->get_name();
+  if (word.empty())
+    std::fprintf(stderr, "grainwave: error: a verb is required; the verbs: %s (grainwave --help)\n", verbs.c_str());
+  else
+    std::fprintf(stderr, "grainwave: error: unknown verb '%s'; the verbs: %s (grainwave --help)\n", word.c_str(),
+                 verbs.c_str());
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   install_interrupt_cleanup();
   for (int i = 0; i < argc; ++i) command_line += (i ? " " : "") + std::string(argv[i]);
   CLI::App app{"grainwave " + std::string(version) +
-               ": lattice dynamics and sound waves in granular packings (SI units throughout)"};
+                   ": lattice dynamics and sound waves in granular packings (SI units throughout)",
+               "grainwave"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(version));
+  // Inherited by the verbs added below: an option a verb does not know goes
+  // to the application, and the help of every verb ends with the exit codes.
+  app.fallthrough();
+  app.footer(exit_codes);
   int threads = 1;
-  app.add_option("--threads", threads, "threads for the numerical libraries (BLAS, CHOLMOD)")->check(CLI::PositiveNumber);
+  bool quiet = false;
+  add_global_options(app, threads, quiet);
 
   std::string case_path;
   fs::path out;
-  bool quiet = false;
   auto* check = app.add_subcommand("check", "validate a case file and print what it asks for");
   check->add_option("CASE", case_path, "case file (TOML)")->required();
   // Verbs that read a case and write an output directory.
@@ -249,7 +286,6 @@ int main(int argc, char** argv) {
     auto* v = app.add_subcommand(name, help);
     v->add_option("CASE", case_path, "case file (TOML)")->required();
     v->add_option("-o,--output", out, "output directory (created)")->required();
-    v->add_flag("-q,--quiet", quiet, "only the final lines");
     return v;
   };
   auto* pack = case_verb("pack", "build and relax the packing(s) of a case; write packing.h5, packing.data, summary.json");
@@ -280,13 +316,17 @@ int main(int argc, char** argv) {
   analyse->add_option("DIR", dir, "output directory of a pulse run")->required();
   analyse->add_option("--case", case_override, "take the [analysis] settings from this case instead of the stored one");
 
+  for (CLI::App* v : app.get_subcommands([](CLI::App*) { return true; })) add_global_options(*v, threads, quiet);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (app.get_subcommands().empty() && e.get_exit_code() != 0) return unknown_verb(app);
     return app.exit(e) == 0 ? 0 : 2;
   }
   set_library_threads(threads);
   try {
+    if (quiet) discard_standard_output();
     if (*check) return cmd_check(case_path);
     if (*pack) return cmd_pack(case_path, out, quiet);
     if (*pulse) return cmd_pulse(case_path, out, quiet);
@@ -295,7 +335,7 @@ int main(int argc, char** argv) {
     if (*analyse) return cmd_analyse(dir, case_override);
     if (*figures) return cmd_figures(dir);
     if (*runv) return cmd_run(case_path, out, quiet, with_modal);
-    if (*validate) return cmd_validate(cases_dir, validate_out, validation_doc);
+    if (*validate) return cmd_validate(cases_dir, validate_out, validation_doc, quiet);
   } catch (const InputError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;

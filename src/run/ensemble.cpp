@@ -156,8 +156,9 @@ EnsembleSummary run_ensemble(const Case& c, const fs::path& out, const RunOption
     Case ci = c;
     ci.packing.seeds = {c.packing.seeds[i]};
     const fs::path dir = out / ("seed-" + std::to_string(ci.packing.seeds.front()));
-    std::fprintf(stderr, "== realisation %zu of %zu (seed %llu) -> %s\n", i + 1, n,
-                 (unsigned long long)ci.packing.seeds.front(), dir.string().c_str());
+    if (!o.quiet)
+      std::fprintf(stderr, "== realisation %zu of %zu (seed %llu) -> %s\n", i + 1, n,
+                   (unsigned long long)ci.packing.seeds.front(), dir.string().c_str());
     RunOptions oi = o;
     oi.describe = false;
     RunSummary r = run_realisation(ci, dir, oi);

@@ -32,6 +32,45 @@ void print_case(const Case& c) {
               c.relax.force_tolerance);
 }
 
+void print_stage_settings(const Case& c) {
+  struct Flush {
+    ~Flush() { std::fflush(stdout); }
+  } flush;
+  const PulseOptions& p = c.pulse;
+  const SourceOptions& src = p.source;
+  std::printf("  pulse     %s ", name(src.polarisation));
+  if (src.kind == SourceKind::velocity_pulse)
+    std::printf("velocity pulse v = %g m/s on layer %d", src.velocity, src.layer);
+  else
+    std::printf("tone burst f = %g Hz, A = %g m, %g cycles", src.frequency, src.amplitude, src.cycles);
+  std::printf("; T = %g s, ", p.duration);
+  if (p.dt > 0) std::printf("dt = %g s", p.dt);
+  else std::printf("dt = tc / %g", p.dt_divisor);
+  std::printf(", samples every %g s (%s), %s contacts, energy tolerance %g\n", p.record_interval,
+              std::string(name(p.sampling)).c_str(), p.unilateral ? "unilateral" : "bonded", p.energy_tolerance);
+  const AnalysisConfig& a = c.analysis;
+  std::printf("  analysis  %s of layer %d, %s window, baseline %s, %s transform over layers, cut-off %g x mean "
+              "|coefficient| below %g Hz, wave speed from %g-%g Hz\n",
+              std::string(name(a.quantity)).c_str(), a.layer, std::string(name(a.window)).c_str(),
+              std::string(name(a.baseline)).c_str(), std::string(name(a.space)).c_str(), a.cutoff_factor,
+              a.cutoff_f_max, a.speed_f_min, a.speed_f_max);
+  const ModesConfig& m = c.modes;
+  std::printf("  modes     %s spectrum", m.spectrum.c_str());
+  if (m.spectrum == "kpm") std::printf(" (%d moments, %d random vectors)", m.kpm_moments, m.kpm_vectors);
+  std::printf(", solver %s, %d bins up to ", m.solver.c_str(), m.bins);
+  if (m.f_max_hz > 0) std::printf("%g Hz", m.f_max_hz);
+  else std::printf("1.02 x the highest mode");
+  std::printf(", prestress %s; ", m.prestress ? "on" : "off");
+  if (m.nev == 0) std::printf("no window of modes");
+  else if (m.lowest) std::printf("window of the %d lowest modes", m.nev);
+  else std::printf("window of %d modes near %g Hz", m.nev, m.target_hz);
+  if (!m.vtk_modes.empty()) {
+    std::printf(", VTK of modes");
+    for (int i : m.vtk_modes) std::printf(" %d", i);
+  }
+  std::printf("\n");
+}
+
 RunHeader run_header(const Case& c, const std::string& command) {
   return {version, command, fs::absolute(c.path).string(), c.name};
 }

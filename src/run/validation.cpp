@@ -35,7 +35,7 @@ std::string cell(const json& r, const char* key) {
 }  // namespace
 
 ValidationResult validate_cases(const fs::path& cases_dir, const fs::path& out, const fs::path& doc,
-                                const std::string& command) {
+                                const std::string& command, bool quiet) {
   if (!fs::is_directory(cases_dir)) throw CaseError(cases_dir.string() + ": no such directory of cases");
   std::vector<fs::path> cases;
   for (auto& e : fs::directory_iterator(cases_dir))
@@ -51,14 +51,15 @@ ValidationResult validate_cases(const fs::path& cases_dir, const fs::path& out, 
   result.cases = cases.size();
   for (const auto& p : cases) {
     const Case c = load_case(p.string());
-    std::fprintf(stderr, "validate: %s\n", c.name.c_str());
+    if (!quiet) std::fprintf(stderr, "validate: %s\n", c.name.c_str());
     const fs::path dir = out / c.name;
     RunOptions o;
     o.command = command;
     o.quiet = true;
     const json report = run_case(c, dir, o);
-    std::printf("%s: report %s (and report.html), figures in %s, data in summary.json\n", c.name.c_str(),
-                (dir / "report.md").string().c_str(), (dir / "figures").string().c_str());
+    if (!quiet)
+      std::printf("%s: report %s (and report.html), figures in %s, data in summary.json\n", c.name.c_str(),
+                  (dir / "report.md").string().c_str(), (dir / "figures").string().c_str());
     md << "## " << c.name << "\n\n" << c.description << "\n\n`grainwave run " << p.string() << " -o " << dir.string()
        << "`\n\n| quantity | paper | pulse | modes | verdict |\n| --- | --- | --- | --- | --- |\n";
     for (const auto& r : report) {

@@ -21,6 +21,9 @@ struct RunOptions {
 
 /// The case as the command line shows it, on stdout.
 void print_case(const Case& c);
+/// The settings of the later stages (pulse, analysis, modes), on stdout,
+/// after print_case: what `grainwave check` shows besides the packing.
+void print_stage_settings(const Case& c);
 
 /// grainwave_version, command, case (absolute path), name.
 RunHeader run_header(const Case& c, const std::string& command);

@@ -13,8 +13,9 @@ struct ValidationResult {
 
 /// Every CASES_DIR/*.toml (all checked before any work) run into OUT/NAME,
 /// then DOC written atomically from their reports.  `command` is quoted on
-/// the page.  Throws CaseError for a missing or empty directory or a bad case.
+/// the page; `quiet`: no line per case.  Throws CaseError for a missing or
+/// empty directory or a bad case.
 ValidationResult validate_cases(const std::filesystem::path& cases_dir, const std::filesystem::path& out,
-                                const std::filesystem::path& doc, const std::string& command);
+                                const std::filesystem::path& doc, const std::string& command, bool quiet = false);
 
 }  // namespace grainwave
