@@ -29,8 +29,12 @@ catch_discover_tests(grainwave_tests TEST_SPEC "[slow]" TEST_PREFIX "slow: "
 add_test(NAME "layout: file and function limits, area dependencies" COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-layout.sh)
 # The installed package: cmake --install into a temporary prefix, then a
 # find_package(grainwave) project and a pkg-config build of the same
-# main.cpp (tests/install/consumer) compile, link and run.
-add_test(NAME "install: find_package and pkg-config consumers build, link and run"
-  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR}
-          ${GRAINWAVE_INSTALL_PKGCONFIGDIR} "${CMAKE_CXX_COMPILER_LAUNCHER}")
-set_tests_properties("install: find_package and pkg-config consumers build, link and run" PROPERTIES LABELS install)
+# main.cpp (tests/install/consumer) compile, link and run.  Not in the
+# sanitizer build: its library needs the sanitizer runtime in every program
+# that links it.
+if(NOT GRAINWAVE_SANITIZE)
+  add_test(NAME "install: find_package and pkg-config consumers build, link and run"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR}
+            ${GRAINWAVE_INSTALL_PKGCONFIGDIR} "${CMAKE_CXX_COMPILER_LAUNCHER}")
+  set_tests_properties("install: find_package and pkg-config consumers build, link and run" PROPERTIES LABELS install)
+endif()
