@@ -241,18 +241,23 @@ void add_global_options(CLI::App& a, int& threads, bool& quiet) {
   if (!a.get_option_no_throw("--version")) a.set_version_flag("--version", v, "print \"" + v + "\" and exit");
   if (!a.get_option_no_throw("--threads"))
     a.add_option("--threads", threads, "threads for the numerical libraries (BLAS, CHOLMOD)")
-        ->check(CLI::PositiveNumber);
+        ->check(CLI::Range(1, 4096));
   if (!a.get_option_no_throw("--quiet")) a.add_flag("-q,--quiet", quiet, "print nothing but errors");
 }
 
 /// `grainwave bogus`: the word that is no verb, and the verbs; exit code 2.
 int unknown_verb(const CLI::App& app) {
-  std::string word, verbs;
-  for (const std::string& a : app.remaining(false))
+  std::string word, verbs, options;
+  for (const std::string& a : app.remaining(false)) {
     if (word.empty() && !a.empty() && a[0] != '-') word = a;
+    if (!a.empty() && a[0] == '-') options += (options.empty() ? "" : " ") + a;
+  }
   for (const CLI::App* v : app.get_subcommands([](const CLI::App*) { return true; }))
     verbs += (verbs.empty() ? "" : ", ") + v->get_name();
-  if (word.empty())
+  if (word.empty() && !options.empty())
+    std::fprintf(stderr, "grainwave: error: unknown option %s; a verb is required; the verbs: %s (grainwave --help)\n",
+                 options.c_str(), verbs.c_str());
+  else if (word.empty())
     std::fprintf(stderr, "grainwave: error: a verb is required; the verbs: %s (grainwave --help)\n", verbs.c_str());
   else
     std::fprintf(stderr, "grainwave: error: unknown verb '%s'; the verbs: %s (grainwave --help)\n", word.c_str(),
@@ -321,7 +326,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (app.get_subcommands().empty() && e.get_exit_code() != 0) return unknown_verb(app);
+    const bool no_verb = dynamic_cast<const CLI::RequiredError*>(&e) || dynamic_cast<const CLI::ExtrasError*>(&e);
+    if (no_verb && app.get_subcommands().empty()) return unknown_verb(app);
     return app.exit(e) == 0 ? 0 : 2;
   }
   set_library_threads(threads);

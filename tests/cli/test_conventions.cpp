@@ -89,6 +89,14 @@ TEST_CASE("cli: an unknown verb is named with the list of verbs, exit code 2", "
   const auto none = run_cli("", dir);
   CHECK(none.exit_code == 2);
   CHECK(none.err.find("a verb is required") != std::string::npos);
+  const auto option = run_cli("--no-such-option", dir);
+  CHECK(option.exit_code == 2);
+  CHECK(option.err.find("unknown option --no-such-option") != std::string::npos);
+  // A bad value is reported as such, not as a missing verb.
+  const auto value = run_cli("--threads abc", dir);
+  CHECK(value.exit_code == 2);
+  CHECK(value.err.find("verb") == std::string::npos);
+  CHECK(value.err.find("abc") != std::string::npos);
   // A known verb with a bad option is not an unknown verb.
   const auto bad = run_cli("check --no-such-option x.toml", dir);
   CHECK(bad.exit_code == 2);
