@@ -2,6 +2,7 @@
 // summary.json must be the closed forms, and `analyse` must reproduce them
 // from the recorded data without re-simulating.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -29,9 +30,10 @@ json read_json(const fs::path& p) {
   return json::parse(in);
 }
 
-// An empty directory grainwave-test-cli-NAME under the system's temporary directory.
+// An empty directory grainwave-test-cli-PID-NAME under the system's temporary
+// directory (the process id keeps concurrent suites apart).
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-cli-" + name);
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-cli-" + std::to_string(::getpid()) + "-" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
