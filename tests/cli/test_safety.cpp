@@ -7,6 +7,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 
 #include <filesystem>
@@ -96,10 +97,18 @@ TEST_CASE("a full disk: an error naming the file, no temporary, no partial resul
   const fs::path root = fs::temp_directory_path() / ("gw-full-" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root);
-  std::ofstream(root / "s.toml") << "[packing]\nnz = 10\nseed = 1\n[pulse]\nduration_s = 2e-4\n";
-  // packing.h5 of this case is about 65 kB, pulse.h5 about 137 kB: the limits
-  // make the first, then the second write fail.
-  for (const rlim_t limit : {rlim_t(20000), rlim_t(100000)}) {
+  std::ofstream(root / "s.toml") << "[packing]\nnz = 10\nseed = 1\n[pulse]\nduration_s = 1e-3\n";
+  // Sizes from a run without a limit: the first limit makes packing.h5 fail,
+  // the second lets the packing's files through and makes pulse.h5 fail.
+  REQUIRE(run_program({GRAINWAVE_CLI, "pulse", "s.toml", "-o", (root / "clean").string()}, root, root / "clean.log").ok());
+  std::uintmax_t packing_files = 0;
+  for (const char* f : {"packing.h5", "packing.data", "contacts.vtp"})
+    if (fs::exists(root / "clean" / f)) packing_files = std::max(packing_files, fs::file_size(root / "clean" / f));
+  const std::uintmax_t pulse_size = fs::file_size(root / "clean" / "pulse.h5");
+  REQUIRE(pulse_size > packing_files);
+  const rlim_t packing_fails = rlim_t(fs::file_size(root / "clean" / "packing.h5") / 2);
+  const rlim_t pulse_fails = rlim_t((packing_files + pulse_size) / 2);
+  for (const rlim_t limit : {packing_fails, pulse_fails}) {
     DYNAMIC_SECTION("file-size limit " << limit << " bytes") {
       const fs::path out = root / ("out-" + std::to_string(limit));
       const fs::path log = root / ("log-" + std::to_string(limit));
@@ -111,14 +120,14 @@ TEST_CASE("a full disk: an error naming the file, no temporary, no partial resul
       CHECK(r.signal == 0);  // no crash
       CHECK(r.exit_code == 1);
       CHECK(text.find("cannot write") != std::string::npos);
-      CHECK(text.find(limit == 20000 ? "packing.h5" : "pulse.h5") != std::string::npos);
+      CHECK(text.find(limit == packing_fails ? "packing.h5" : "pulse.h5") != std::string::npos);
       if (fs::exists(out))
         for (const auto& e : fs::recursive_directory_iterator(out)) {
           INFO(e.path());
           CHECK(e.path().filename().string().find(".tmp-") == std::string::npos);
           CHECK(e.path().filename() != "pulse.h5");  // the failed file and what follows it are absent
           CHECK(e.path().filename() != "summary.json");
-          if (limit == 20000) CHECK(e.path().filename() != "packing.h5");
+          if (limit == packing_fails) CHECK(e.path().filename() != "packing.h5");
         }
     }
   }
