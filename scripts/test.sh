@@ -16,10 +16,11 @@ case "${1:-}" in
     # AddressSanitizer + UndefinedBehaviorSanitizer (GRAINWAVE_SANITIZE=ON):
     # library, CLI and tests in their own build directory; any report fails
     # the test.  Leaks inside the system libraries are suppressed in
-    # scripts/lsan.supp (each entry says why).
+    # scripts/lsan.supp (each entry says why).  No Python module: a
+    # sanitized extension cannot be loaded by an unsanitized python3.
     asan_dir="${GRAINWAVE_ASAN_DIR:-$here/build-asan}"
     cmake -S "$here" -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRAINWAVE_SANITIZE=ON \
-      -DGRAINWAVE_BUILD_BENCH=OFF ${CMAKE_CXX_COMPILER_LAUNCHER:+-DCMAKE_CXX_COMPILER_LAUNCHER=$CMAKE_CXX_COMPILER_LAUNCHER} >/dev/null
+      -DGRAINWAVE_BUILD_BENCH=OFF -DGRAINWAVE_PYTHON=OFF ${CMAKE_CXX_COMPILER_LAUNCHER:+-DCMAKE_CXX_COMPILER_LAUNCHER=$CMAKE_CXX_COMPILER_LAUNCHER} >/dev/null
     cmake --build "$asan_dir" -j "$jobs"
     export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
     export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
