@@ -34,7 +34,7 @@ Packing relaxed_packing(ContactList& cl) {
 TEST_CASE("LAMMPS export then import gives back the same packing bit for bit", "[unit][io]") {
   ContactList cl;
   const Packing p = relaxed_packing(cl);
-  const fs::path file = fs::temp_directory_path() / "grainwave-test.data";
+  const fs::path file = fs::temp_directory_path() / ("grainwave-test.data-" + std::to_string(::getpid()));
   write_lammps_data(file.string(), p);
   const Packing q = read_lammps_data(file.string());
   REQUIRE(q.size() == p.size());
@@ -53,14 +53,14 @@ TEST_CASE("LAMMPS export then import gives back the same packing bit for bit", "
   CHECK(q.nz == p.nz);
   CHECK(q.layer_spacing == p.layer_spacing);
   // A second export of the import is byte-identical to the first.
-  const fs::path file2 = fs::temp_directory_path() / "grainwave-test2.data";
+  const fs::path file2 = fs::temp_directory_path() / ("grainwave-test2.data-" + std::to_string(::getpid()));
   write_lammps_data(file2.string(), q);
   std::ifstream a(file), b(file2);
   const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
   CHECK(ta == tb);
   // Written through a temporary beside the file, which is gone afterwards.
   for (const auto& e : fs::directory_iterator(fs::temp_directory_path()))
-    CHECK(e.path().filename().string().rfind("grainwave-test.data.tmp", 0) == std::string::npos);
+    CHECK(e.path().filename().string().rfind(file.filename().string() + ".tmp", 0) == std::string::npos);
   fs::remove(file);
   fs::remove(file2);
 }
@@ -105,7 +105,7 @@ TEST_CASE("LAMMPS itself reads the export; its write_data comes back as the same
 }
 
 TEST_CASE("LAMMPS export into a missing folder fails naming the file and leaves nothing", "[unit][io]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-no-such-folder";
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-no-such-folder-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   FccSpec spec;
   spec.nz = 2;
@@ -119,7 +119,7 @@ TEST_CASE("LAMMPS export into a missing folder fails naming the file and leaves 
 }
 
 TEST_CASE("LAMMPS import refuses malformed files with the line", "[unit][io]") {
-  const fs::path file = fs::temp_directory_path() / "grainwave-bad.data";
+  const fs::path file = fs::temp_directory_path() / ("grainwave-bad.data-" + std::to_string(::getpid()));
   std::ofstream(file) << "title\n\n2 atoms\n1 atom types\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nAtoms # sphere\n\n1 1 0.002 2000 0 0 0\n2 1 -1 2000 0 0 0.1\n";
   try {
     read_lammps_data(file.string());
@@ -134,7 +134,7 @@ TEST_CASE("HDF5 packing file: save, load, same packing and springs", "[unit][io]
   ContactList cl;
   Packing p = relaxed_packing(cl);
   cl.xi[3] = Vec3(1e-9, 2e-9, -3e-9);  // a spring history to carry along
-  const fs::path file = fs::temp_directory_path() / "grainwave-test.h5";
+  const fs::path file = fs::temp_directory_path() / ("grainwave-test.h5-" + std::to_string(::getpid()));
   save_packing(file.string(), p, cl, "parameters text", 11);
   const SavedPacking s = load_packing(file.string(), 5e-5);
   REQUIRE(s.packing.size() == p.size());

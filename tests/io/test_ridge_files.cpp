@@ -1,6 +1,7 @@
 // The ridge's sine fit and velocities in modes.h5 (io/modes_file.hpp):
 // written with units, read back checked.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -13,7 +14,7 @@ namespace fs = std::filesystem;
 using namespace grainwave;
 
 TEST_CASE("modes.h5: ridge, sine fit and velocities of one polarisation, with units, read back", "[unit][io]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-ridge-files";
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-ridge-files-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string path = (dir / "modes.h5").string();

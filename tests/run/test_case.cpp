@@ -1,6 +1,7 @@
 // Case files: defaults, and every kind of bad input refused with file, key,
 // value and what is allowed; the CLI exits non-zero and writes nothing.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -76,7 +77,7 @@ TEST_CASE("bad input is refused naming file, line, key, value and what is allowe
 }
 
 TEST_CASE("the CLI refuses a bad case before any work: exit code 2, nothing written", "[unit][case][cli]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-badcase";
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-badcase-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path bad = dir / "bad.toml";

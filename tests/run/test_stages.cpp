@@ -1,6 +1,7 @@
 // The run area without a subprocess: the typed summaries' JSON, the
 // ensemble averages of pulse records and of modes files.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 
@@ -100,7 +101,7 @@ TEST_CASE("average_pulses: the mean of every signal, the counts summed, the samp
 }
 
 TEST_CASE("average_modes: densities of two modes.h5 averaged on the first grid, written and read back", "[unit]") {
-  const fs::path dir = fs::temp_directory_path() / "grainwave-test-average-modes";
+  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-average-modes-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::vector<double> k = {1.0, 2.0}, f = {500.0, 1500.0, 2500.0, 3500.0};
