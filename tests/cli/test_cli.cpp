@@ -2,6 +2,7 @@
 // summary.json must be the closed forms, and `analyse` must reproduce them
 // from the recorded data without re-simulating.
 #include <catch2/catch.hpp>
+#include <sstream>
 #include <unistd.h>
 #include <cmath>
 #include <cstdlib>
@@ -13,6 +14,7 @@
 #include "grainwave/modes/bloch.hpp"
 #include "grainwave/contact/law.hpp"
 #include "grainwave/io/h5.hpp"
+#include "grainwave/util/process.hpp"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -20,9 +22,14 @@ using Catch::Matchers::WithinRel;
 
 namespace {
 
+/// `GRAINWAVE_CLI args` (split at spaces into an argument vector, no shell),
+/// stdout and stderr into `log`; its exit code.
 int run(const std::string& args, const fs::path& log) {
-  const std::string cmd = std::string(GRAINWAVE_CLI) + " " + args + " > " + log.string() + " 2>&1";
-  return WEXITSTATUS(std::system(cmd.c_str()));
+  std::vector<std::string> argv{GRAINWAVE_CLI};
+  std::istringstream words(args);
+  for (std::string w; words >> w;) argv.push_back(w);
+  fs::remove(log);
+  return grainwave::run_program(argv, {}, log).exit_code;
 }
 
 json read_json(const fs::path& p) {

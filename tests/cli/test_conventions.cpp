@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "grainwave/util/process.hpp"
 #include "grainwave/version.hpp"
 #include "support/cli.hpp"
 
@@ -177,8 +178,8 @@ TEST_CASE("cli: the bash completion offers every verb of --help and every option
     std::ofstream(dir / "complete.sh") << "source " << script.string() << "\nCOMP_WORDS=(" << GRAINWAVE_CLI << " "
                                        << words << ")\nCOMP_CWORD=$((${#COMP_WORDS[@]} - 1))\n_grainwave\n"
                                        << "printf '%s\\n' \"${COMPREPLY[@]}\"\n";
-    const int status = std::system(("bash " + (dir / "complete.sh").string() + " > " + (dir / "reply").string()).c_str());
-    REQUIRE(WEXITSTATUS(status) == 0);
+    fs::remove(dir / "reply");
+    REQUIRE(grainwave::run_program({"bash", (dir / "complete.sh").string()}, {}, dir / "reply").ok());
     std::set<std::string> reply;
     std::ifstream in(dir / "reply");
     for (std::string w; in >> w;) reply.insert(w);

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "grainwave/util/process.hpp"
 #include "grainwave/run/case.hpp"
 
 using namespace grainwave;
@@ -83,18 +84,16 @@ TEST_CASE("the CLI refuses a bad case before any work: exit code 2, nothing writ
   const fs::path bad = dir / "bad.toml";
   std::ofstream(bad) << "[packing]\nnx = 1\n";
   const fs::path out = dir / "out";
-  const std::string cmd = std::string(GRAINWAVE_CLI) + " pack " + bad.string() + " -o " + out.string() + " > " +
-                          (dir / "log").string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  CHECK(WEXITSTATUS(status) == 2);
+  CHECK(grainwave::run_program({GRAINWAVE_CLI, "pack", bad.string(), "-o", out.string()}, {}, dir / "log").exit_code == 2);
   CHECK(!fs::exists(out));
   std::ifstream log(dir / "log");
   const std::string text((std::istreambuf_iterator<char>(log)), {});
   CHECK(contains(text, "bad.toml:2"));
   CHECK(contains(text, "nx = 1"));
   // `check` on a good case succeeds.
-  const std::string ok = std::string(GRAINWAVE_CLI) + " check " + GRAINWAVE_SOURCE_DIR + "/cases/default.toml > /dev/null";
-  CHECK(WEXITSTATUS(std::system(ok.c_str())) == 0);
+  CHECK(grainwave::run_program({GRAINWAVE_CLI, "check", std::string(GRAINWAVE_SOURCE_DIR) + "/cases/default.toml"}, {},
+                               dir / "check.log")
+            .ok());
   fs::remove_all(dir);
 }
 
