@@ -2,6 +2,8 @@
 // message its first line asks for, nothing run, nothing left behind, no hang.
 #include <catch2/catch.hpp>
 
+#include "support/cli.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -35,12 +37,6 @@ Expectation expectation(const fs::path& file) {
   return e;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 bool has_marker(const fs::path& dir) {
   for (auto& e : fs::recursive_directory_iterator(dir))
@@ -71,7 +67,7 @@ TEST_CASE("hostile and broken inputs are refused with exit code 2 and a clear me
       std::vector<std::string> argv = {"timeout", "60", GRAINWAVE_CLI, verb, input.string()};
       if (verb == "pack") argv.insert(argv.end(), {"-o", out.string(), "-q"});
       const ProgramResult r = run_program(argv, scratch, log);
-      const std::string msg = slurp(log);
+      const std::string msg = grainwave::test::read_text(log);
       INFO(verb << " " << file.filename().string() << " -> exit " << r.exit_code << " signal " << r.signal << "\n" << msg);
       CHECK(r.started);
       CHECK(r.exit_code != 124);  // timeout: a hang

@@ -3,6 +3,8 @@
 // file is whole (opens, its datasets read, the same size as a clean run's).
 #include <catch2/catch.hpp>
 
+#include "support/cli.hpp"
+
 #include <signal.h>
 #include <unistd.h>
 
@@ -22,10 +24,6 @@ using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
 
 std::vector<std::string> run_args(const fs::path& case_file, const fs::path& out) {
   return {GRAINWAVE_CLI, "run", case_file.string(), "-o", out.string(), "-q"};
@@ -61,7 +59,7 @@ TEST_CASE("kill -9 at 10 moments of a run, then a re-run: complete, no temporari
   const auto t0 = std::chrono::steady_clock::now();
   const ProgramResult clean = run_program(run_args(case_file, root / "clean"), root, root / "clean.log");
   const double duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  INFO(slurp(root / "clean.log"));
+  INFO(grainwave::test::read_text(root / "clean.log"));
   REQUIRE(clean.ok());
   const auto reference = h5_sizes(root / "clean");
   REQUIRE(reference.size() >= 4);  // packing, modes, pulse, analysis
@@ -79,7 +77,7 @@ TEST_CASE("kill -9 at 10 moments of a run, then a re-run: complete, no temporari
     INFO("killed at " << at << " s of " << duration << " s (" << (killed.signal ? "killed" : "had finished") << ")");
 
     const ProgramResult again = run_program(run_args(case_file, out), root, root / "rerun.log");
-    INFO(slurp(root / "rerun.log"));
+    INFO(grainwave::test::read_text(root / "rerun.log"));
     REQUIRE(again.ok());
     CHECK(temporaries(out).empty());
     CHECK(h5_sizes(out) == reference);
@@ -149,7 +147,7 @@ TEST_CASE("kill -9 while a figure is drawn: the drawing program dies too, a re-r
   CHECK(gone);
   // The real gnuplot again: a complete re-run, no temporary left anywhere.
   const ProgramResult again = run_program({GRAINWAVE_CLI, "figures", out.string()}, root, root / "again.log");
-  INFO(slurp(root / "again.log"));
+  INFO(grainwave::test::read_text(root / "again.log"));
   REQUIRE(again.ok());
   CHECK(temporaries(out).empty());
   for (const auto& e : fs::directory_iterator(out / "figures"))

@@ -4,6 +4,8 @@
 // the HTML shows the markup as text.
 #include <catch2/catch.hpp>
 
+#include "support/cli.hpp"
+
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -20,10 +22,6 @@ using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
 bool has_marker(const fs::path& dir) {
   for (auto& e : fs::recursive_directory_iterator(dir))
     if (e.path().filename().string().rfind("MARKER", 0) == 0) return true;
@@ -45,14 +43,14 @@ TEST_CASE("run into a hostile directory name: figures and report made, nothing e
   const fs::path out = dir / "out ;$(touch MARKER6)";
   const ProgramResult r = run_program({GRAINWAVE_CLI, "run", case_file.string(), "-o", out.string(), "-q"}, root,
                                       root / "log.txt");
-  INFO(slurp(root / "log.txt"));
+  INFO(grainwave::test::read_text(root / "log.txt"));
   REQUIRE(r.ok());
   CHECK(fs::exists(out / "report.md"));
   CHECK(fs::exists(out / "summary.json"));
   CHECK(fs::exists(out / "figures" / "fig2_stress_and_spectrum.png"));
   CHECK(fs::exists(out / "figures" / "modes_dos.png"));
   CHECK_FALSE(has_marker(root));
-  const std::string html = slurp(out / "report.html");
+  const std::string html = grainwave::test::read_text(out / "report.html");
   CHECK(html.find("&lt;b&gt;bold&lt;/b&gt; &amp; <code>code</code> &lt;script&gt;") != std::string::npos);
   CHECK(html.find("<script>") == std::string::npos);
   CHECK(html.find("<b>bold</b>") == std::string::npos);
@@ -68,7 +66,7 @@ TEST_CASE("a pulse that fails still writes summary.json with completed = false a
   const ProgramResult r = run_program({GRAINWAVE_CLI, "pulse", (root / "fast.toml").string(), "-o", (root / "out").string(), "-q"},
                                       root, root / "log.txt");
   CHECK(r.exit_code == 1);
-  const std::string summary = slurp(root / "out" / "summary.json");
+  const std::string summary = grainwave::test::read_text(root / "out" / "summary.json");
   CHECK(summary.find("\"completed\": false") != std::string::npos);
   CHECK(summary.find("left their lattice cells") != std::string::npos);
   CHECK(summary.find("\"analysis\"") == std::string::npos);
@@ -114,7 +112,7 @@ TEST_CASE("a full disk: an error naming the file, no temporary, no partial resul
       const fs::path log = root / ("log-" + std::to_string(limit));
       const ProgramResult r =
           run_with_file_size_limit({GRAINWAVE_CLI, "pulse", "s.toml", "-o", out.string()}, root, log, limit);
-      const std::string text = slurp(log);
+      const std::string text = grainwave::test::read_text(log);
       INFO(text);
       CHECK(r.started);
       CHECK(r.signal == 0);  // no crash
@@ -145,7 +143,7 @@ TEST_CASE("analyse DIR of a LAMMPS case works from any working directory", "[cli
   // the packing is stored in the result, the data file is not needed.
   const ProgramResult r = run_program({GRAINWAVE_CLI, "analyse", (root / "out").string()}, root / "elsewhere",
                                       root / "analyse.log");
-  INFO(slurp(root / "analyse.log"));
+  INFO(grainwave::test::read_text(root / "analyse.log"));
   CHECK(r.ok());
   fs::remove(root / "p.data");  // and not even where it was
   CHECK(run_program({GRAINWAVE_CLI, "analyse", "out"}, root, root / "analyse.log").ok());

@@ -3,6 +3,8 @@
 // --threads 1 and --threads 2 are compared bit for bit.
 #include <catch2/catch.hpp>
 
+#include "support/cli.hpp"
+
 #include <unistd.h>
 
 #include <cstring>
@@ -18,10 +20,6 @@ using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
 
 bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
@@ -41,7 +39,7 @@ TEST_CASE("library threads 1 and 2 (--threads) give the same relaxed packing and
     const ProgramResult r = run_program(
         {GRAINWAVE_CLI, "--threads", n, "pulse", (root / "case.toml").string(), "-o", out.string(), "-q"}, root,
         root / "log.txt");
-    INFO(slurp(root / "log.txt"));
+    INFO(grainwave::test::read_text(root / "log.txt"));
     REQUIRE(r.ok());
   }
   const auto p1 = H5File::open((root / "t1" / "packing.h5").string());

@@ -5,6 +5,8 @@
 // variable-length string attribute (what h5py writes) is read as written.
 #include <catch2/catch.hpp>
 
+#include "support/cli.hpp"
+
 #include <hdf5.h>
 #include <unistd.h>
 
@@ -460,18 +462,12 @@ TEST_CASE("a changed LAMMPS data file changes the packing's reuse key", "[unit][
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// `grainwave VERB DIR`: exit code 2, a message naming `file`, no signal.
 void expect_refusal(const std::string& verb, const fs::path& dir, const std::string& file) {
   const fs::path log = dir.parent_path() / (dir.filename().string() + "-" + verb + ".log");
   const ProgramResult r = run_program({"timeout", "120", GRAINWAVE_CLI, verb, dir.string()}, dir.parent_path(), log);
-  const std::string msg = slurp(log);
+  const std::string msg = grainwave::test::read_text(log);
   INFO(verb << " " << dir.string() << " -> exit " << r.exit_code << " signal " << r.signal << "\n" << msg);
   CHECK(r.started);
   CHECK(r.signal == 0);
@@ -484,7 +480,7 @@ void expect_refusal(const std::string& verb, const fs::path& dir, const std::str
 
 TEST_CASE("figures and analyse refuse damaged result files with exit code 2", "[unit][io][cli]") {
   const fs::path root = scratch("cli");
-  const std::string case_text = slurp(fs::path(GRAINWAVE_SOURCE_DIR) / "cases" / "default.toml");
+  const std::string case_text = grainwave::test::read_text(fs::path(GRAINWAVE_SOURCE_DIR) / "cases" / "default.toml");
   REQUIRE(!case_text.empty());
   auto pulse_dir = [&](const std::string& name) {
     const fs::path d = root / name;
@@ -529,9 +525,9 @@ TEST_CASE("a damaged packing.h5 of the same parameters is refused, not reused", 
     const fs::path log = root / "pack.log";
     const ProgramResult r =
         run_program({"timeout", "120", GRAINWAVE_CLI, "pack", (root / toml).string(), "-o", out.string(), "-q"}, root, log);
-    INFO("pack " << toml << " -> exit " << r.exit_code << " signal " << r.signal << "\n" << slurp(log));
+    INFO("pack " << toml << " -> exit " << r.exit_code << " signal " << r.signal << "\n" << grainwave::test::read_text(log));
     CHECK(r.signal == 0);
-    return std::pair<int, std::string>(r.exit_code, slurp(log));
+    return std::pair<int, std::string>(r.exit_code, grainwave::test::read_text(log));
   };
   REQUIRE(pack("case.toml").first == 0);
   poke(out / "packing.h5", "packing/u", 7, NAN);

@@ -18,6 +18,7 @@ struct CliResult {
   std::string out, err;  ///< standard output, standard error
 };
 
+/// The whole content of the file at p (binary-safe on Linux), "" when it cannot be read.
 inline std::string read_text(const std::filesystem::path& p) {
   std::ifstream in(p);
   std::ostringstream s;
