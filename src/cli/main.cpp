@@ -260,7 +260,9 @@ void add_global_options(CLI::App& a, int& threads, bool& quiet) {
   const std::string v = "grainwave " + std::string(version);
   if (!a.get_option_no_throw("--version")) a.set_version_flag("--version", v, "print \"" + v + "\" and exit");
   if (!a.get_option_no_throw("--threads"))
-    a.add_option("--threads", threads, "threads for the numerical libraries (BLAS, CHOLMOD)")
+    a.add_option("--threads", threads,
+                 "threads of grainwave's loops and of the numerical libraries (BLAS, CHOLMOD); results do not depend "
+                 "on it (default: the cores available, " + std::to_string(available_cores()) + ")")
         ->check(CLI::Range(1, 4096));
   if (!a.get_option_no_throw("--quiet")) a.add_flag("-q,--quiet", quiet, "print nothing but errors");
 }
@@ -298,7 +300,7 @@ int main(int argc, char** argv) {
   // to the application, and the help of every verb ends with the exit codes.
   app.fallthrough();
   app.footer(exit_codes);
-  int threads = 1;
+  int threads = available_cores();
   bool quiet = false;
   add_global_options(app, threads, quiet);
 
@@ -353,6 +355,7 @@ int main(int argc, char** argv) {
     if (no_verb && app.get_subcommands().empty()) return unknown_verb(app);
     return app.exit(e) == 0 ? 0 : 2;
   }
+  set_threads(threads);
   set_library_threads(threads);
   try {
     if (quiet) discard_standard_output();

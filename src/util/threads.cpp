@@ -1,28 +1,45 @@
 #include "grainwave/util/threads.hpp"
 
 #include <omp.h>
+#include <sched.h>
 
 extern "C" void openblas_set_num_threads(int);
 
 namespace grainwave {
 namespace {
+int current_library_threads = 1;
 int current_threads = 1;
-}
+}  // namespace
 
 void set_library_threads(int n) {
   if (n < 1) n = 1;
-  current_threads = n;
+  current_library_threads = n;
   openblas_set_num_threads(n);
   omp_set_num_threads(n);
 }
 
-int library_threads() { return current_threads; }
+int library_threads() { return current_library_threads; }
 
-ScopedLibraryThreads::ScopedLibraryThreads(int n) : previous_(current_threads) {
+ScopedLibraryThreads::ScopedLibraryThreads(int n) : previous_(current_library_threads) {
   if (n != previous_) set_library_threads(n);
 }
 
 ScopedLibraryThreads::~ScopedLibraryThreads() {
-  if (current_threads != previous_) set_library_threads(previous_);
+  if (current_library_threads != previous_) set_library_threads(previous_);
 }
+
+int available_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) {
+    const int n = CPU_COUNT(&set);
+    if (n > 0) return n;
+  }
+  const int n = omp_get_num_procs();
+  return n > 0 ? n : 1;
+}
+
+void set_threads(int n) { current_threads = n < 1 ? 1 : n; }
+
+int threads() { return current_threads; }
 }  // namespace grainwave

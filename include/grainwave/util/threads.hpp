@@ -1,9 +1,12 @@
 #pragma once
+#include <omp.h>
+
+#include <algorithm>
+#include <exception>
+#include <mutex>
+
 namespace grainwave {
-/// Number of threads the numerical libraries (OpenBLAS, OpenMP in CHOLMOD)
-/// may use.  grainwave itself is single-threaded; on a shared 2-core machine
-/// spinning library threads cost more than they bring, so the CLI and the
-/// benchmarks default to 1.
+/// Threads of the numerical libraries (OpenBLAS, OpenMP in CHOLMOD).
 void set_library_threads(int n);
 
 /// The thread count last set with set_library_threads (1 before any call).
@@ -24,4 +27,69 @@ class ScopedLibraryThreads {
  private:
   int previous_;
 };
+
+/// The cores this process may run on (sched_getaffinity), at least 1.
+int available_cores();
+
+/// Threads of grainwave's own loops (parallel_chunks, parallel_tasks): the
+/// DEM force loops, KPM, assembly, analyses, realisations.  1 before any
+/// call; the command line sets it from --threads (default available_cores()).
+void set_threads(int n);
+int threads();
+
+/// Calls body(begin, end) once for every chunk [c grain, min(n, (c+1) grain))
+/// of [0, n), on up to threads() threads.  The chunks depend on n and grain
+/// only, never on the thread count: a body that writes only what belongs to
+/// its chunk (and sums only within it) gives the same bits for any thread
+/// count.  Inside another parallel region the chunks run in order on the
+/// calling thread.  The first exception thrown by a body is rethrown here
+/// after all chunks have finished.
+template <class Body>
+void parallel_chunks(long n, long grain, Body&& body) {
+  if (n <= 0) return;
+  if (grain < 1) grain = 1;
+  const long chunks = (n + grain - 1) / grain;
+  const int t = int(std::min<long>(threads(), chunks));
+  if (t <= 1 || omp_in_parallel()) {
+    for (long c = 0; c < chunks; ++c) body(c * grain, std::min(n, (c + 1) * grain));
+    return;
+  }
+  std::exception_ptr error;
+  std::mutex m;
+#pragma omp parallel for schedule(static) num_threads(t)
+  for (long c = 0; c < chunks; ++c) {
+    try {
+      body(c * grain, std::min(n, (c + 1) * grain));
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(m);
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+/// Runs task(i) for i in [0, count), up to threads() at a time (dynamic
+/// order: each task must be independent of the others and write only its own
+/// results).  The first exception is rethrown after all tasks have finished.
+template <class Task>
+void parallel_tasks(int count, Task&& task) {
+  if (count <= 0) return;
+  const int t = std::min(threads(), count);
+  if (t <= 1 || omp_in_parallel()) {
+    for (int i = 0; i < count; ++i) task(i);
+    return;
+  }
+  std::exception_ptr error;
+  std::mutex m;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(t)
+  for (int i = 0; i < count; ++i) {
+    try {
+      task(i);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(m);
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+}
 }  // namespace grainwave
