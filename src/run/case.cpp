@@ -246,6 +246,7 @@ void read_relax(const toml::table& root, Case& c) {
   c.relax.method = rx.choice("method", RelaxMethod::automatic);
   if (c.relax.method == RelaxMethod::newton && c.contact.tangential)
     rx.fail("method", "Newton needs an energy; with tangential = true use \"fire\" or \"auto\"");
+  c.relax.linear_solver = rx.choice("linear_solver", NewtonSolver::automatic);
   c.relax.force_tolerance = rx.number("force_tolerance", 1e-10, 1e-15, 1.0, "in [1e-15, 1] (relative to the mean contact force)");
   c.relax.max_steps = rx.integer("max_steps", c.relax.max_steps, 1, 1000000000);
   const double radius = c.packing.fcc.radius;
@@ -448,6 +449,8 @@ std::string packing_parameters(const Case& c, std::uint64_t seed) {
     << " k_hertz=" << c.contact.k_hertz << " tangential=" << c.contact.tangential << " kt_N_m=" << c.contact.k_t
     << " mu=" << c.contact.mu << "; relax method=" << name(c.relax.method)
     << " force_tolerance=" << c.relax.force_tolerance;
+  // Only when set: the packings of earlier cases keep their parameters.
+  if (c.relax.linear_solver != NewtonSolver::automatic) s << " linear_solver=" << name(c.relax.linear_solver);
   return s.str();
 }
 }  // namespace grainwave

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "grainwave/contact/stiffness.hpp"
+#include "grainwave/statics/crystal_preconditioner.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
@@ -27,6 +28,21 @@ RelaxMethod relax_method_from_string(const std::string& s) {
   if (s == "newton") return RelaxMethod::newton;
   if (s == "fire") return RelaxMethod::fire;
   throw std::invalid_argument("unknown relaxation method '" + s + "' (allowed: auto, newton, fire)");
+}
+
+std::string to_string(NewtonSolver s) {
+  switch (s) {
+    case NewtonSolver::cholmod: return "cholmod";
+    case NewtonSolver::cg: return "cg";
+    default: return "auto";
+  }
+}
+
+NewtonSolver newton_solver_from_string(const std::string& s) {
+  if (s == "auto") return NewtonSolver::automatic;
+  if (s == "cholmod") return NewtonSolver::cholmod;
+  if (s == "cg") return NewtonSolver::cg;
+  throw std::invalid_argument("unknown Newton linear solver '" + s + "' (allowed: auto, cholmod, cg)");
 }
 
 namespace {
@@ -193,6 +209,48 @@ Eigen::VectorXd solve_step(NewtonHessian& hessian, bool new_pattern, NewtonFacto
   return step;
 }
 
+/// The Newton step by CG preconditioned with the crystal (packings too large
+/// to factorise).  The step is solved to newton_cg_tolerance of |F|: Newton
+/// on the flipped-prestress matrix converges linearly at ~1e-3 per iteration
+/// anyway, so a tighter inner solve buys nothing.  On an indefinite
+/// direction or no convergence the shift is raised tenfold, as for the
+/// factorisation.  Returns an empty vector when every attempt failed.
+constexpr double newton_cg_tolerance = 1e-6;
+constexpr int newton_cg_max_iterations = 5000;
+
+struct CrystalStep {
+  std::unique_ptr<CrystalPreconditioner> pc;
+  double shift = -1.0;  // [N/m] the preconditioner was built with
+};
+
+Eigen::VectorXd solve_step_cg(NewtonHessian& hessian, const Packing& p, const ContactLaw& law, const DofMap& dofs,
+                              NewtonFactor& nf, CrystalStep& cs, const Eigen::VectorXd& rhs, RelaxReport& rep) {
+  const double diag = hessian.mean_diagonal();
+  double applied = 0.0;
+  bool failed = false;
+  Eigen::VectorXd step;
+  for (int attempt = 0; attempt < 12; ++attempt) {
+    const double shift = nf.shift * diag;
+    hessian.add_to_diagonal(shift - applied);
+    applied = shift;
+    if (!cs.pc || cs.shift != shift) {
+      cs.pc = std::make_unique<CrystalPreconditioner>(p, law, dofs, -1.0, shift);
+      cs.shift = shift;
+    }
+    ++rep.krylov_solves;
+    const CgResult r = crystal_cg(hessian.matrix(), *cs.pc, rhs, newton_cg_tolerance, newton_cg_max_iterations);
+    rep.krylov_iterations += r.iterations;
+    if (r.converged) {
+      step = r.x;
+      break;
+    }
+    failed = true;
+    nf.shift *= 10.0;
+  }
+  if (!failed) nf.shift = std::max(NewtonFactor::min_shift, nf.shift * 0.5);
+  return step;
+}
+
 /// Backtracking along `step` from the current state: accept when the energy
 /// drops or, once energy changes are below its round-off, when the force
 /// norm drops.  Returns the accepted step length, or 0 after restoring the
@@ -240,6 +298,22 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
   const Eigen::Index n = Eigen::Index(dofs.size());
   NewtonHessian hessian(dofs);
   NewtonFactor factor;
+  CrystalStep crystal;
+  bool cg = o.linear_solver == NewtonSolver::cg ||
+                  (o.linear_solver == NewtonSolver::automatic && long(dofs.size()) > newton_cholmod_max_dofs);
+  if (cg) {
+    // The crystal preconditioner needs the lattice sites of an FCC packing
+    // (a LAMMPS file may hold another packing): automatic falls back to
+    // CHOLMOD there, an explicit "cg" is refused with the reason.
+    try {
+      const CrystalPreconditioner probe(p, law, dofs, -1.0, 0.0);
+    } catch (const std::invalid_argument& e) {
+      if (o.linear_solver == NewtonSolver::cg)
+        throw std::invalid_argument(std::string("relax: linear_solver = \"cg\": ") + e.what());
+      cg = false;
+    }
+  }
+  rep.linear_solver = cg ? "cg" : "cholmod";
   const int max_iter = 200;
   for (int it = 0; it < max_iter && !is_converged(p, res, o.force_tolerance); ++it) {
     ++rep.steps;
@@ -247,14 +321,17 @@ RelaxReport relax_newton(Packing& p, const ContactLaw& law, ContactList& cl, con
     Eigen::VectorXd rhs(n);
     for (Eigen::Index r = 0; r < n; ++r) rhs[r] = f.force[dofs.particle[r]][dofs.component[r]];
     bool used_cg = false;
-    const Eigen::VectorXd step = solve_step(hessian, new_pattern, factor, cl, rhs, rep, used_cg);
+    const Eigen::VectorXd step = cg ? solve_step_cg(hessian, p, law, dofs, factor, crystal, rhs, rep)
+                                    : solve_step(hessian, new_pattern, factor, cl, rhs, rep, used_cg);
     if (step.size() != n) break;
     const double alpha = line_search(p, law, cl, dofs, step, f, res, rep);
     if (alpha == 0.0) break;
     if (o.progress)
-      std::fprintf(stderr, "relax newton %3d: max force %.3e N (%.2e of mean), energy %.9e J, step %.3g, shift %.0e, %s\n",
+      std::fprintf(stderr, "relax newton %3d: max force %.3e N (%.2e of mean), energy %.9e J, step %.3g, shift %.0e, %s",
                    it + 1, res.max_force, res.max_force / res.mean_force, f.energy, alpha, factor.shift,
-                   used_cg ? "cg" : "factorised");
+                   cg ? "crystal-preconditioned cg" : used_cg ? "cg" : "factorised");
+    if (o.progress && cg) std::fprintf(stderr, " (%ld iterations so far)", rep.krylov_iterations);
+    if (o.progress) std::fprintf(stderr, "\n");
   }
   rep.converged = is_converged(p, res, o.force_tolerance);
   fill_report(rep, res, f);

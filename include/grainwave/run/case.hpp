@@ -38,6 +38,11 @@ struct EnumNames<RelaxMethod> {
       {{RelaxMethod::automatic, "auto"}, {RelaxMethod::newton, "newton"}, {RelaxMethod::fire, "fire"}}};
 };
 template <>
+struct EnumNames<NewtonSolver> {
+  static constexpr std::array<EnumName<NewtonSolver>, 3> table{
+      {{NewtonSolver::automatic, "auto"}, {NewtonSolver::cholmod, "cholmod"}, {NewtonSolver::cg, "cg"}}};
+};
+template <>
 struct EnumNames<SourceKind> {
   static constexpr std::array<EnumName<SourceKind>, 2> table{
       {{SourceKind::velocity_pulse, "pulse"}, {SourceKind::tone_burst, "tone"}}};
@@ -73,7 +78,7 @@ struct EnumNames<Quantity> {
                                                             {Quantity::v_z, "v_z"},
                                                             {Quantity::v_x, "v_x"}}};
 };
-static_assert(distinct_names<NormalModel>() && distinct_names<RelaxMethod>() && distinct_names<SourceKind>() &&
+static_assert(distinct_names<NormalModel>() && distinct_names<RelaxMethod>() && distinct_names<NewtonSolver>() && distinct_names<SourceKind>() &&
               distinct_names<Sampling>() && distinct_names<Window>() && distinct_names<Baseline>() &&
               distinct_names<SpaceTransform>() && distinct_names<Quantity>());
 

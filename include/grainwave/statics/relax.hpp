@@ -18,8 +18,19 @@ enum class RelaxMethod { automatic, newton, fire };
 std::string to_string(RelaxMethod m);
 RelaxMethod relax_method_from_string(const std::string& s);
 
+/// How a Newton step K dx = F is solved: a sparse Cholesky factorisation
+/// (CHOLMOD; memory grows with the cross-section times the DOFs), or
+/// conjugate gradients preconditioned with the exact inverse of the crystal
+/// (statics/crystal_preconditioner.hpp; memory O(N)).  automatic: cholmod up
+/// to newton_cholmod_max_dofs translational DOFs, cg above.
+enum class NewtonSolver { automatic, cholmod, cg };
+std::string to_string(NewtonSolver s);
+NewtonSolver newton_solver_from_string(const std::string& s);
+inline constexpr long newton_cholmod_max_dofs = 50'000;
+
 struct RelaxOptions {
   RelaxMethod method = RelaxMethod::automatic;  ///< automatic: newton if frictionless, else fire
+  NewtonSolver linear_solver = NewtonSolver::automatic;  ///< Newton steps: cholmod or cg
   double force_tolerance = 1e-10;  ///< stop when max |F_i| (and |T_i|/a_i) < this x mean contact force
   long max_steps = 2'000'000;      ///< FIRE steps (Newton: iterations are capped at 200)
   double fire_dt = 0.0;            ///< FIRE initial step [s]; 0 -> tc/50 of the mean particle
@@ -32,7 +43,9 @@ struct RelaxReport {
   long steps = 0;              ///< Newton iterations or FIRE steps
   long force_evaluations = 0;
   long factorizations = 0;     ///< Newton: sparse Cholesky factorisations
-  long krylov_solves = 0;      ///< Newton: steps tried by CG preconditioned with an earlier factorisation
+  long krylov_solves = 0;      ///< Newton: steps tried by CG (preconditioned with an earlier factorisation or the crystal)
+  long krylov_iterations = 0;  ///< Newton with linear_solver cg: CG iterations of all steps
+  std::string linear_solver;   ///< Newton: "cholmod" or "cg"
   double max_force = 0.0;      ///< largest |F| on a mobile particle at the end [N]
   double max_torque = 0.0;     ///< largest |T| on a mobile particle [N m]
   double mean_contact_force = 0.0;  ///< [N]

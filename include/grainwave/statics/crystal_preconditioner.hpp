@@ -1,0 +1,85 @@
+#pragma once
+// The stiffness of the packing's crystal, inverted exactly in O(N log N):
+// a preconditioner for K x = b on packings too large to factorise.
+//
+// The FCC crystal of square layers is translation invariant in x and y and
+// made of identical layers, so with the Fourier transform of each layer on
+// the particles' physical positions (docs/theory.md section 5.1) its
+// translational stiffness becomes, for every in-plane wavevector k, one
+// block-tridiagonal system over the mobile layers with the same 3 x 3
+// Hermitian blocks on every layer:
+//   L(k) x_{l-1} + D(k) x_l + L(k)^H x_{l+1} = r_l,  l = 1 .. nz,
+// which block Gaussian elimination solves in O(nz).  The blocks come from
+// the contact's own stiffness (contact/stiffness.hpp contact_blocks) on a
+// small crystal with the packing's mean radius and contact distance, so the
+// preconditioner is the exact K of the monodisperse crystal (plus the same
+// diagonal shift), and K of the relaxed packing differs from it by the
+// disorder alone.  Memory: nz nx ny Hermitian 3 x 3 inverses (144 B each).
+#include <Eigen/Dense>
+#include <complex>
+#include <vector>
+
+#include "grainwave/contact/stiffness.hpp"
+
+namespace grainwave {
+
+class CrystalPreconditioner {
+ public:
+  /// For the translational DOF map `dofs` (3 per mobile particle) of `p`,
+  /// with the prestress term scaled by `prestress` as in the matrix it
+  /// preconditions, and `shift` [N/m] added to the diagonal.  Throws
+  /// std::invalid_argument when p is not an FCC packing of square layers made
+  /// by make_fcc (every mobile particle's lattice site must be found).
+  CrystalPreconditioner(const Packing& p, const ContactLaw& law, const DofMap& dofs, double prestress, double shift);
+  ~CrystalPreconditioner();
+  CrystalPreconditioner(const CrystalPreconditioner&) = delete;
+  CrystalPreconditioner& operator=(const CrystalPreconditioner&) = delete;
+
+  /// z = P^-1 r (same bits for any thread count: every k and every layer is
+  /// computed on its own).
+  void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const;
+  /// The crystal operator itself, y = P x (for tests).
+  void multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  std::size_t bytes() const;
+
+ private:
+  using Block = Eigen::Matrix<std::complex<double>, 3, 3>;
+  void forward(const Eigen::VectorXd& v) const;
+  void backward(Eigen::VectorXd& v) const;
+
+  int nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<int> slot_;              ///< per DOF: index in the layer-major buffer
+  std::vector<Block> diag_, up_, down_;  ///< D(k) and the couplings to the layer above and below, per k
+  std::vector<Block> inverse_;         ///< Lambda_l(k)^-1 of the elimination, [l][k]
+  std::vector<std::complex<double>> phase_;  ///< e^{-i k . s d} of odd layers, per k
+  mutable std::vector<std::complex<double>> buffer_;  ///< [l][component][iy][ix]
+  void* plan_forward_ = nullptr;
+  void* plan_backward_ = nullptr;
+};
+
+/// K x = b by conjugate gradients with a symmetric two-level preconditioner:
+/// a damped block-Jacobi sweep (3 x 3 diagonal blocks of K, weight
+/// crystal_cg_omega), the crystal's exact inverse on the remaining residual,
+/// and the same sweep again.  The sweeps take the local stiffness of each
+/// particle (fewer contacts than the crystal's twelve, rattlers held by the
+/// shift alone); the crystal takes the long waves, which block-Jacobi alone
+/// would need O(nz^2) iterations for.  On the Da = 2 delta_bar column this
+/// takes ~12 iterations per Newton step to 1e-6 (docs/performance.md).  K
+/// symmetric positive definite, both triangles stored, 3 DOFs per particle.
+inline constexpr double crystal_cg_omega = 0.7;
+struct CgResult {
+  Eigen::VectorXd x;
+  int iterations = 0;
+  double relative_residual = 0.0;  ///< |b - K x| / |b| at the end
+  bool converged = false;          ///< reached the tolerance
+  bool indefinite = false;         ///< stopped on a direction with d.K d <= 0
+};
+CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const Eigen::VectorXd& b,
+                    double tolerance, int max_iterations);
+
+/// y = K x for a symmetric K stored column-major (both triangles): row r is
+/// column r, summed in its stored order, rows in parallel (same bits for any
+/// thread count).
+void symmetric_multiply(const SparseMatrix& K, const Eigen::VectorXd& x, Eigen::VectorXd& y);
+
+}  // namespace grainwave

@@ -1,0 +1,320 @@
+#include "grainwave/statics/crystal_preconditioner.hpp"
+
+#include <fftw3.h>
+
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "grainwave/util/threads.hpp"
+
+namespace grainwave {
+
+namespace {
+
+using cd = std::complex<double>;
+
+/// FFTW's planner is not thread-safe; realisations relax side by side.
+std::mutex& planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+struct Neighbour {
+  Eigen::Matrix3d block;  ///< K_ij = -uu of the contact
+  double dx, dy;          ///< in-plane offset r_j - r_i [m]
+  int dl;                 ///< layer of j minus layer of i
+};
+
+/// The 12 contacts of an interior particle of a small crystal with the
+/// packing's mean radius and contact distance, and its diagonal block.
+std::vector<Neighbour> crystal_contacts(const Packing& p, const ContactLaw& law, double d, double prestress,
+                                        Eigen::Matrix3d& diagonal) {
+  double mean_radius = 0.0;
+  for (double a : p.radius) mean_radius += a;
+  mean_radius /= double(p.size());
+  const double overlap = 2.0 * mean_radius - d;
+  if (!(overlap > 0.0))
+    throw std::invalid_argument("crystal preconditioner: the mean radius gives no overlap at the lattice spacing");
+  FccSpec spec;
+  spec.nx = spec.ny = 3;
+  spec.nz = 3;
+  spec.radius = mean_radius;
+  spec.overlap = overlap;
+  spec.density = p.density > 0 ? p.density : 1.0;
+  const Packing c = make_fcc(spec);
+  const std::uint32_t i = 2 * 9 + 4;  // layer 2, site (1, 1)
+  diagonal.setZero();
+  std::vector<Neighbour> out;
+  for (std::uint32_t j = 0; j < c.size(); ++j) {
+    if (j == i) continue;
+    ContactBlocks b;
+    const Pair pair{std::min(i, j), std::max(i, j)};
+    if (!contact_blocks(c, law, pair, prestress, b)) continue;
+    const Vec3 s = c.separation(i, j);
+    diagonal += b.uu;
+    out.push_back({-b.uu, s.x(), s.y(), c.layer[j] - c.layer[i]});
+  }
+  if (out.size() != 12)
+    throw std::invalid_argument("crystal preconditioner: the crystal has " + std::to_string(out.size()) +
+                                " contacts per particle, expected 12");
+  return out;
+}
+
+using Block3 = Eigen::Matrix<cd, 3, 3>;
+using Vec3c = Eigen::Matrix<cd, 3, 1>;
+}  // namespace
+
+CrystalPreconditioner::CrystalPreconditioner(const Packing& p, const ContactLaw& law, const DofMap& dofs,
+                                             double prestress, double shift) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("crystal preconditioner: " + what); };
+  if (dofs.dofs_per_particle != 3) fail("needs the translational DOF map (3 per particle)");
+  const double d = p.layer_spacing * std::numbers::sqrt2;
+  if (!(d > 0)) fail("the packing has no layer spacing");
+  nx_ = int(std::lround(p.box.lx / d));
+  ny_ = int(std::lround(p.box.ly / d));
+  nz_ = p.nz;
+  if (nx_ < 3 || ny_ < 3 || std::abs(nx_ * d - p.box.lx) > 1e-9 * p.box.lx ||
+      std::abs(ny_ * d - p.box.ly) > 1e-9 * p.box.ly)
+    fail("the box is not a whole number (>= 3) of lattice spacings");
+  const int nn = nx_ * ny_;
+  const std::size_t layer_stride = 3 * std::size_t(nn);
+
+  // Lattice site of every DOF.
+  slot_.resize(dofs.size());
+  std::vector<std::uint8_t> seen(std::size_t(nz_) * layer_stride, 0);
+  for (std::size_t r = 0; r < dofs.size(); ++r) {
+    const std::uint32_t i = dofs.particle[r];
+    const int l = p.layer[i], c = dofs.component[r];
+    if (l < 1 || l > nz_ || c > 2) fail("DOF " + std::to_string(r) + " is not a translation of a mobile layer");
+    const double shift_l = (l % 2) * 0.5 * d;
+    const double fx = (p.ref[i].x() - shift_l) / d, fy = (p.ref[i].y() - shift_l) / d;
+    const long ix = std::lround(fx), iy = std::lround(fy);
+    if (std::abs(fx - double(ix)) > 1e-6 || std::abs(fy - double(iy)) > 1e-6)
+      fail("particle " + std::to_string(i) + " is not on a lattice site of its layer");
+    const long sx = ((ix % nx_) + nx_) % nx_, sy = ((iy % ny_) + ny_) % ny_;
+    const std::size_t s = std::size_t(l - 1) * layer_stride + std::size_t(c) * nn + std::size_t(sy) * nx_ + sx;
+    if (seen[s]++) fail("two particles on one lattice site (layer " + std::to_string(l) + ")");
+    slot_[r] = int(s);
+  }
+
+  // Blocks per in-plane wavevector k = 2 pi (mx / (nx d), my / (ny d)).
+  Eigen::Matrix3d D0;
+  const std::vector<Neighbour> nb = crystal_contacts(p, law, d, prestress, D0);
+  diag_.resize(nn);
+  up_.resize(nn);
+  std::vector<Block> down(nn);
+  phase_.resize(nn);
+  const double two_pi = 2.0 * std::numbers::pi;
+  for (int my = 0; my < ny_; ++my)
+    for (int mx = 0; mx < nx_; ++mx) {
+      const int k = my * nx_ + mx;
+      const double kx = two_pi * mx / (nx_ * d), ky = two_pi * my / (ny_ * d);
+      Block D = (D0 + shift * Eigen::Matrix3d::Identity()).cast<cd>(), U = Block::Zero(), L = Block::Zero();
+      for (const Neighbour& n : nb) {
+        const cd e = std::polar(1.0, kx * n.dx + ky * n.dy);
+        Block& target = n.dl == 0 ? D : (n.dl > 0 ? U : L);
+        target += e * n.block.cast<cd>();
+      }
+      diag_[k] = D;
+      up_[k] = U;
+      down[k] = L;
+      phase_[k] = std::polar(1.0, -0.5 * d * (kx + ky));
+    }
+
+  // Block elimination: Lambda_1 = D, Lambda_l = D - L Lambda_{l-1}^-1 U.
+  inverse_.resize(std::size_t(nz_) * nn);
+  parallel_chunks(nn, 16, [&](long k0, long k1) {
+    for (long k = k0; k < k1; ++k) {
+      Block lambda = diag_[k];
+      for (int l = 0; l < nz_; ++l) {
+        if (l > 0) lambda = diag_[k] - down[k] * inverse_[std::size_t(l - 1) * nn + k] * up_[k];
+        inverse_[std::size_t(l) * nn + k] = lambda.inverse();
+      }
+    }
+  });
+  // The coupling to the layer below is kept as up_ = L^H's partner: store L.
+  down_ = std::move(down);
+
+  buffer_.assign(std::size_t(nz_) * layer_stride, cd(0.0, 0.0));
+  const std::lock_guard<std::mutex> lock(planner_mutex());
+  int n2[2] = {ny_, nx_};
+  auto* b = reinterpret_cast<fftw_complex*>(buffer_.data());
+  const unsigned flags = FFTW_ESTIMATE | FFTW_UNALIGNED;
+  plan_forward_ = fftw_plan_many_dft(2, n2, 3, b, nullptr, 1, nn, b, nullptr, 1, nn, FFTW_FORWARD, flags);
+  plan_backward_ = fftw_plan_many_dft(2, n2, 3, b, nullptr, 1, nn, b, nullptr, 1, nn, FFTW_BACKWARD, flags);
+  if (!plan_forward_ || !plan_backward_) fail("FFTW could not plan the layer transforms");
+}
+
+CrystalPreconditioner::~CrystalPreconditioner() {
+  const std::lock_guard<std::mutex> lock(planner_mutex());
+  if (plan_forward_) fftw_destroy_plan(static_cast<fftw_plan>(plan_forward_));
+  if (plan_backward_) fftw_destroy_plan(static_cast<fftw_plan>(plan_backward_));
+}
+
+std::size_t CrystalPreconditioner::bytes() const {
+  return inverse_.size() * sizeof(Block) + buffer_.size() * sizeof(cd) + slot_.size() * sizeof(int);
+}
+
+void CrystalPreconditioner::forward(const Eigen::VectorXd& v) const {
+  std::fill(buffer_.begin(), buffer_.end(), cd(0.0, 0.0));
+  for (std::size_t r = 0; r < slot_.size(); ++r) buffer_[slot_[r]] = v[Eigen::Index(r)];
+  const int nn = nx_ * ny_;
+  parallel_chunks(nz_, 8, [&](long l0, long l1) {
+    for (long l = l0; l < l1; ++l) {
+      auto* b = reinterpret_cast<fftw_complex*>(buffer_.data() + std::size_t(l) * 3 * nn);
+      fftw_execute_dft(static_cast<fftw_plan>(plan_forward_), b, b);
+      if ((l + 1) % 2 == 0) continue;  // layer index l + 1 even: no half-spacing shift
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < nn; ++k) buffer_[std::size_t(l) * 3 * nn + std::size_t(c) * nn + k] *= phase_[k];
+    }
+  });
+}
+
+void CrystalPreconditioner::backward(Eigen::VectorXd& v) const {
+  const int nn = nx_ * ny_;
+  parallel_chunks(nz_, 8, [&](long l0, long l1) {
+    for (long l = l0; l < l1; ++l) {
+      if ((l + 1) % 2 != 0)
+        for (int c = 0; c < 3; ++c)
+          for (int k = 0; k < nn; ++k)
+            buffer_[std::size_t(l) * 3 * nn + std::size_t(c) * nn + k] *= std::conj(phase_[k]);
+      auto* b = reinterpret_cast<fftw_complex*>(buffer_.data() + std::size_t(l) * 3 * nn);
+      fftw_execute_dft(static_cast<fftw_plan>(plan_backward_), b, b);
+    }
+  });
+  const double scale = 1.0 / nn;
+  v.resize(Eigen::Index(slot_.size()));
+  for (std::size_t r = 0; r < slot_.size(); ++r) v[Eigen::Index(r)] = buffer_[slot_[r]].real() * scale;
+}
+
+void CrystalPreconditioner::apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+  forward(r);
+  const int nn = nx_ * ny_;
+  auto at = [&](int l, long k) {
+    const std::size_t base = std::size_t(l) * 3 * nn + std::size_t(k);
+    return Eigen::Map<Vec3c, 0, Eigen::InnerStride<>>(buffer_.data() + base, Eigen::InnerStride<>(nn));
+  };
+  parallel_chunks(nn, 16, [&](long k0, long k1) {
+    for (long k = k0; k < k1; ++k) {
+      // y_l = r_l - L W_{l-1} y_{l-1}, then x_l = W_l (y_l - U x_{l+1}).
+      for (int l = 1; l < nz_; ++l) {
+        const Vec3c prev = at(l - 1, k);
+        at(l, k) -= down_[k] * (inverse_[std::size_t(l - 1) * nn + k] * prev);
+      }
+      at(nz_ - 1, k) = (inverse_[std::size_t(nz_ - 1) * nn + k] * Vec3c(at(nz_ - 1, k))).eval();
+      for (int l = nz_ - 2; l >= 0; --l) {
+        const Vec3c next = at(l + 1, k);
+        const Vec3c y = Vec3c(at(l, k)) - up_[k] * next;
+        at(l, k) = inverse_[std::size_t(l) * nn + k] * y;
+      }
+    }
+  });
+  backward(z);
+}
+
+void CrystalPreconditioner::multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  forward(x);
+  const int nn = nx_ * ny_;
+  std::vector<cd> out(buffer_.size());
+  for (int l = 0; l < nz_; ++l)
+    for (int k = 0; k < nn; ++k) {
+      auto get = [&](int m) {
+        Vec3c v;
+        for (int c = 0; c < 3; ++c) v[c] = buffer_[std::size_t(m) * 3 * nn + std::size_t(c) * nn + k];
+        return v;
+      };
+      Vec3c s = diag_[k] * get(l);
+      if (l > 0) s += down_[k] * get(l - 1);
+      if (l + 1 < nz_) s += up_[k] * get(l + 1);
+      for (int c = 0; c < 3; ++c) out[std::size_t(l) * 3 * nn + std::size_t(c) * nn + k] = s[c];
+    }
+  buffer_ = std::move(out);
+  backward(y);
+}
+
+void symmetric_multiply(const SparseMatrix& K, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+  y.resize(K.rows());
+  const int* outer = K.outerIndexPtr();
+  const int* inner = K.innerIndexPtr();
+  const double* value = K.valuePtr();
+  parallel_chunks(K.cols(), 4096, [&](long c0, long c1) {
+    for (long c = c0; c < c1; ++c) {
+      double s = 0.0;
+      for (int k = outer[c]; k < outer[c + 1]; ++k) s += value[k] * x[inner[k]];
+      y[c] = s;
+    }
+  });
+}
+
+CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const Eigen::VectorXd& b,
+                    double tolerance, int max_iterations) {
+  const Eigen::Index n = b.size(), np = n / 3;
+  // Block-Jacobi smoothing: the inverse 3 x 3 diagonal block of every
+  // particle (the DOF map is 3 per particle, in particle order).
+  std::vector<Eigen::Matrix3d> block_inverse(np);
+  parallel_chunks(np, 1024, [&](long q0, long q1) {
+    for (long q = q0; q < q1; ++q) {
+      Eigen::Matrix3d B;
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c) B(a, c) = K.coeff(3 * q + a, 3 * q + c);
+      block_inverse[q] = B.inverse();
+    }
+  });
+  auto smooth = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {  // z += omega D^-1 r
+    parallel_chunks(np, 4096, [&](long q0, long q1) {
+      for (long q = q0; q < q1; ++q)
+        z.segment<3>(3 * q) += crystal_cg_omega * (block_inverse[q] * r.segment<3>(3 * q));
+    });
+  };
+  // The symmetric two-level application: smooth, correct with the crystal's
+  // exact inverse, smooth again (docs/theory.md 5.1).
+  Eigen::VectorXd work, rr;
+  auto precondition = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
+    z = Eigen::VectorXd::Zero(n);
+    smooth(r, z);
+    symmetric_multiply(K, z, work);
+    rr = r - work;
+    P.apply(rr, work);
+    z += work;
+    symmetric_multiply(K, z, work);
+    rr = r - work;
+    smooth(rr, z);
+  };
+  CgResult out;
+  out.x = Eigen::VectorXd::Zero(n);
+  const double bnorm = b.norm();
+  if (bnorm == 0.0) {
+    out.converged = true;
+    return out;
+  }
+  Eigen::VectorXd r = b, z, d, kd;
+  precondition(r, z);
+  d = z;
+  double rz = r.dot(z);
+  const double target = tolerance * bnorm;
+  for (int k = 0; k < max_iterations; ++k) {
+    symmetric_multiply(K, d, kd);
+    const double curvature = d.dot(kd);
+    if (!(curvature > 0)) {
+      out.indefinite = true;
+      break;
+    }
+    const double a = rz / curvature;
+    out.x += a * d;
+    r -= a * kd;
+    out.iterations = k + 1;
+    if (r.norm() <= target) break;
+    precondition(r, z);
+    const double rz_new = r.dot(z);
+    d = z + (rz_new / rz) * d;
+    rz = rz_new;
+  }
+  out.relative_residual = r.norm() / bnorm;
+  out.converged = !out.indefinite && out.relative_residual <= tolerance;
+  return out;
+}
+
+}  // namespace grainwave
