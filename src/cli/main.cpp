@@ -17,6 +17,7 @@
 #include "grainwave/io/atomic_file.hpp"
 #include "grainwave/run/ensemble.hpp"
 #include "grainwave/run/figures.hpp"
+#include "grainwave/run/lammps_handoff.hpp"
 #include "grainwave/run/realisation.hpp"
 #include "grainwave/run/report.hpp"
 #include "grainwave/run/stages.hpp"
@@ -250,6 +251,24 @@ int cmd_analyse(const fs::path& dir, const std::string& case_override) {
   return 0;
 }
 
+int cmd_export_lammps(const std::string& case_path, const fs::path& out, bool quiet) {
+  const Case c = load_single_case(case_path, "export-lammps");
+  if (!quiet) print_case(c);
+  const LammpsExport e = export_lammps(c, out, !quiet);
+  std::printf("export-lammps: %zu particles, %ld steps of %.6g s (%s); run in %s: mpirun -np N lmp -in %s, then "
+              "grainwave import-lammps %s\n",
+              e.particles, e.deck.steps, e.deck.dt, e.reused ? "packing reused" : "packing relaxed",
+              out.string().c_str(), lammps_deck_file, out.string().c_str());
+  return 0;
+}
+
+int cmd_import_lammps(const fs::path& dir) {
+  const PulseResult r = import_lammps(dir);
+  std::printf("import-lammps: %zu samples of %d layers from %ld LAMMPS steps; wrote %s (grainwave analyse %s next)\n",
+              r.n_samples, r.n_layers, r.steps, (dir / "pulse.h5").string().c_str(), dir.string().c_str());
+  return 0;
+}
+
 const char* const exit_codes =
     "Exit codes: 0 success; 1 a run failed (numerical trouble, I/O); 2 bad input (case file, data file, "
     "arguments), nothing written.\n";
@@ -346,6 +365,12 @@ int main(int argc, char** argv) {
   analyse->add_option("DIR", dir, "output directory of a pulse run")->required();
   analyse->add_option("--case", case_override, "take the [analysis] settings from this case instead of the stored one");
 
+  auto* export_lmp = case_verb("export-lammps", "relax (or reuse) the packing and write a LAMMPS deck of the case's "
+                                                "pulse: packing.data, in.pulse, handoff.json (docs/lammps.md)");
+  auto* import_lmp = app.add_subcommand("import-lammps", "read the output of a LAMMPS run of an exported deck and write "
+                                                         "DIR/pulse.h5 (source = lammps)");
+  import_lmp->add_option("DIR", dir, "directory written by export-lammps, after the LAMMPS run")->required();
+
   for (CLI::App* v : app.get_subcommands([](CLI::App*) { return true; })) add_global_options(*v, threads, quiet);
 
   try {
@@ -368,6 +393,8 @@ int main(int argc, char** argv) {
     if (*analyse) return cmd_analyse(dir, case_override);
     if (*figures) return cmd_figures(dir);
     if (*runv) return cmd_run(case_path, out, quiet, with_modal);
+    if (*export_lmp) return cmd_export_lammps(case_path, out, quiet);
+    if (*import_lmp) return cmd_import_lammps(dir);
     if (*validate) return cmd_validate(cases_dir, validate_out, validation_doc, quiet);
   } catch (const InputError& e) {
     std::fprintf(stderr, "grainwave: error: %s\n", e.what());
