@@ -272,8 +272,8 @@ void check_counts(const LammpsLayerFrames& f, const Handoff& hd, const std::stri
     for (int l = 0; l < hd.n_layers; ++l)
       if (f.at(k, l, 0) != hd.counts[std::size_t(l)])
         throw InputError("LAMMPS output " + path + ":" + std::to_string(f.line[k] + 1 + l) + ": layer " +
-                         std::to_string(l) + " counts " + std::to_string(f.at(k, l, 0)) + " particles at step " +
-                         std::to_string(f.step[k]) + "; the packing has " + std::to_string(hd.counts[std::size_t(l)]) +
+                         std::to_string(l) + " counts " + std::to_string(std::llround(f.at(k, l, 0))) + " particles at step " +
+                         std::to_string(f.step[k]) + "; the packing has " + std::to_string(std::llround(hd.counts[std::size_t(l)])) +
                          " (a particle left its layer, or the output is another packing's)");
 }
 
