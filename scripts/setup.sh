@@ -17,7 +17,7 @@ packages=(
   libopenblas-dev liblapack-dev libfftw3-dev
   catch2 libtomlplusplus-dev libcli11-dev libhdf5-dev nlohmann-json3-dev
   gnuplot-nox universal-ctags help2man
-  lammps
+  lammps openmpi-bin
   python3-dev python3-pybind11 python3-numpy python3-scipy python3-matplotlib python3-h5py
   python3-ase python3-meshio python3-vtk9
 )

@@ -62,22 +62,14 @@ std::string lammps_pulse_deck(const LammpsDeck& d) {
   line("# layer l (0 = bottom wall) is chunk l + 1, from the positions at t = 0");
   line("variable layer atom floor((z-(" + num(d.z_layer0) + "))/" + num(d.layer_spacing) + "+0.5)+1");
   line("compute layer all chunk/atom v_layer nchunk once ids once compress no");
-  line("compute count all property/chunk layer count");
   line("# per-particle virial of the contacts only [Pa m^3]; displacement from t = 0 [m]");
   line("compute stress all stress/atom NULL pair");
   line("compute disp all displace/atom");
-  line("variable vz atom vz");
-  line("variable vx atom vx");
-  // One value per reduce/chunk: the 29 Sep 2021 release clears only the first
-  // nchunk entries of a multi-value reduce/chunk between steps.
-  const char* values[] = {"c_stress[3]", "c_stress[5]", "c_disp[3]", "c_disp[1]", "v_vz", "v_vx"};
-  std::string cols = "c_count";
-  for (int k = 0; k < 6; ++k) {
-    line("compute sum" + std::to_string(k + 1) + " all reduce/chunk layer sum " + values[k]);
-    cols += " c_sum" + std::to_string(k + 1);
-  }
+  // norm none: each chunk's value is the sum over its particles (one sample
+  // per output, Nrepeat = 1); one MPI reduction per step for all six.
   line("# every step: chunk, count, sums of szz, sxz [Pa m^3], dz, dx [m], vz, vx [m/s] over the layer");
-  line("fix layers all ave/time 1 1 1 " + cols + " mode vector file " + lammps_layers_file + " format \" %.17g\"");
+  line("fix layers all ave/chunk 1 1 1 layer c_stress[3] c_stress[5] c_disp[3] c_disp[1] vz vx norm none ave one "
+       "file " + std::string(lammps_layers_file) + " format \" %.17g\"");
   line("compute ke mobile ke");
   line("compute erot mobile erotate/sphere");
   line("compute contact all contact/atom");

@@ -91,19 +91,21 @@ LammpsLayerFrames read_lammps_layers(const std::string& path, int n_layers, long
   r.n_layers = n_layers;
   Lines in(path);
   std::string s;
-  double head[2], row[1 + LammpsLayerFrames::columns];
+  double head[3], row[1 + LammpsLayerFrames::columns];
   while (in.next(s)) {
     const long hl = in.line();
     if (long(r.step.size()) == frames)
       refuse(path, hl, "more frames than the deck's " + std::to_string(frames - 1) + " steps (another deck's output?)");
-    numbers(path, hl, s, 2, head);
+    numbers(path, hl, s, 3, head);
     const long step = whole(path, hl, head[0], "time step");
     if (step != long(r.step.size()))
       refuse(path, hl, "time step " + std::to_string(step) + " where step " + std::to_string(r.step.size()) +
                            " was expected (the deck writes every step from 0)");
-    if (whole(path, hl, head[1], "row count") != n_layers)
-      refuse(path, hl, "the frame has " + std::to_string(long(head[1])) + " rows; the packing has " +
+    if (whole(path, hl, head[1], "chunk count") != n_layers)
+      refuse(path, hl, "the frame has " + std::to_string(long(head[1])) + " chunks; the packing has " +
                            std::to_string(n_layers) + " layers");
+    const long total = whole(path, hl, head[2], "total count");
+    double sum = 0.0;
     r.step.push_back(step);
     r.line.push_back(int(hl));
     for (int l = 0; l < n_layers; ++l) {
@@ -112,9 +114,14 @@ LammpsLayerFrames read_lammps_layers(const std::string& path, int n_layers, long
                                     std::to_string(l + 1) + " of " + std::to_string(n_layers) + " missing): cut short");
       numbers(path, in.line(), s, 1 + LammpsLayerFrames::columns, row);
       if (row[0] != double(l + 1))
-        refuse(path, in.line(), "row " + std::to_string(row[0]) + " where row " + std::to_string(l + 1) + " was expected");
+        refuse(path, in.line(), "chunk " + std::to_string(row[0]) + " where chunk " + std::to_string(l + 1) +
+                                    " was expected");
+      sum += row[1];
       r.values.insert(r.values.end(), row + 1, row + 1 + LammpsLayerFrames::columns);
     }
+    if (sum != double(total))
+      refuse(path, hl, "the chunk counts sum to " + std::to_string(std::llround(sum)) + ", the frame says " +
+                           std::to_string(total));
   }
   if (long(r.step.size()) < frames)
     refuse(path, in.line(), "the file ends after " + std::to_string(r.step.size()) + " frames; the deck writes " +

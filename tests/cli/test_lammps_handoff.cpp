@@ -131,16 +131,18 @@ struct Synthetic {
     L = hd["n_layers"].get<int>();
     area_h = hd["box_lx_m"].get<double>() * hd["box_ly_m"].get<double>() * hd["layer_spacing_m"].get<double>();
     std::ofstream lay(dir / "layers.txt"), en(dir / "energy.txt");
-    lay << "# Time-averaged data for fix layers\n# TimeStep Number-of-rows\n# Row c_count c_sum1 c_sum2 c_sum3 c_sum4 "
-           "c_sum5 c_sum6\n";
+    lay << "# Chunk-averaged data for fix layers and group all\n# Timestep Number-of-chunks Total-count\n"
+           "# Chunk Ncount c_stress[3] c_stress[5] c_disp[3] c_disp[1] vz vx\n";
+    double total = 0;
+    for (int l = 0; l < L; ++l) total += hd["layer_counts"][std::size_t(l)].get<double>();
     en << "# Time-averaged data for fix energy\n# TimeStep c_ke c_erot c_contacts\n";
     char b[400];
     for (long k = 0; k <= steps; ++k) {
       const double t = double(k) * dt;
-      lay << k << " " << L << "\n";
+      lay << k << " " << L << " " << total << "\n";
       for (int l = 0; l < L; ++l) {
         const double n = hd["layer_counts"][std::size_t(l)].get<double>();
-        std::snprintf(b, sizeof b, "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", l + 1, n, -szz(t, l) * area_h,
+        std::snprintf(b, sizeof b, "  %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", l + 1, n, -szz(t, l) * area_h,
                       -sxz(t) * area_h, n * uz(t), 0.0, n * vz(t), 0.0);
         lay << b;
       }
@@ -238,13 +240,19 @@ TEST_CASE("import-lammps: bad or truncated output refused with file and line, ex
   nan[3 + 2 * block + 1] = "1 16 nan 0 0 0 0 0";
   bad.push_back({"nan", "layers.txt", nan, nan.size(), "layers.txt:" + std::to_string(3 + 2 * block + 2) + ": a value is not a finite number"});
   std::vector<std::string> count = layers;
-  count[3 + 9 * block + 3] = "3 15 0 0 0 0 0 0";
+  count[3 + 9 * block + 3] = "3 15 0 0 0 0 0 0";  // a particle moved from layer 2 to layer 3
+  count[3 + 9 * block + 4] = "4 17 0 0 0 0 0 0";
   bad.push_back({"a count", "layers.txt", count, count.size(),
                  "layers.txt:" + std::to_string(3 + 9 * block + 4) + ": layer 2 counts 15"});
   std::vector<std::string> gap = layers;
-  gap[3 + 4 * block] = "5 " + std::to_string(syn.L);
+  gap[3 + 4 * block] = "5 " + std::to_string(syn.L) + " " + std::to_string(16 * syn.L);
   bad.push_back({"a step out of order", "layers.txt", gap, gap.size(),
                  "layers.txt:" + std::to_string(3 + 4 * block + 1) + ": time step 5 where step 4 was expected"});
+  std::vector<std::string> sum = layers;
+  sum[3 + 6 * block + 2] = "2 15 0 0 0 0 0 0";
+  bad.push_back({"counts and total", "layers.txt", sum, sum.size(),
+                 "layers.txt:" + std::to_string(3 + 6 * block + 1) + ": the chunk counts sum to " +
+                     std::to_string(16 * syn.L - 1)});
   bad.push_back({"energy cut", "energy.txt", energy, 2 + 50, "energy.txt:52: the file ends after 50 lines"});
   for (const Bad& b : bad) {
     INFO(b.what);

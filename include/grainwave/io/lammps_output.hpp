@@ -1,7 +1,8 @@
 #pragma once
 // What the deck of io/lammps_deck.hpp makes LAMMPS write, read back for
 // `grainwave import-lammps` (run/lammps_handoff.hpp): the per-layer sums of
-// fix ave/time (mode vector, layers.txt) and the energies (energy.txt), one
+// fix ave/chunk (norm none, layers.txt) and the energies (fix ave/time,
+// energy.txt), one
 // block or line per time step.  Every refusal is an InputError naming the
 // file and the line.
 #include <string>
@@ -28,9 +29,10 @@ struct LammpsEnergyFrames {
   std::vector<double> translation, rotation, contacts2;
 };
 
-/// Read layers.txt: the three header lines of fix ave/time, then per frame a
-/// line "step rows" with rows = n_layers and n_layers lines "row c1 .. c7"
-/// (row = 1..n_layers).  Steps are 0, 1, 2, ... with no gap.  Refused: a
+/// Read layers.txt: the three header lines of fix ave/chunk, then per frame a
+/// line "step chunks total-count" with chunks = n_layers and n_layers lines
+/// "chunk count c1 .. c6" (chunk = 1..n_layers, the counts summing to the
+/// total).  Steps are 0, 1, 2, ... with no gap.  Refused: a
 /// missing or unreadable file, a line that is not that (too few or too many
 /// numbers, a word, a non-finite value), a wrong row count or row number, a
 /// step out of sequence, a frame cut short, fewer than `min_frames` frames.
