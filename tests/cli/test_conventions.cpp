@@ -213,7 +213,10 @@ TEST_CASE("cli: the man page (help2man) lists every verb and the exit codes", "[
   CHECK(text.find(grainwave::version) != std::string::npos);
   for (const auto& v : verbs(dir)) {
     INFO(v);
-    CHECK(text.find(v) != std::string::npos);
+    // roff writes a hyphen of the help text as "\-" (export-lammps -> export\-lammps)
+    std::string roff;
+    for (char ch : v) roff += ch == '-' ? std::string("\\-") : std::string(1, ch);
+    CHECK(text.find(roff) != std::string::npos);
   }
   CHECK(text.find("Exit codes") != std::string::npos);
   fs::remove_all(dir);
