@@ -187,6 +187,8 @@ LammpsExport export_lammps(const Case& c, const fs::path& dir, bool progress) {
   // packing.data of the very packing the deck runs (also when packing.h5 was reused)
   write_lammps_data((dir / lammps_data_file).string(), p);
   write_lammps_deck((dir / lammps_deck_file).string(), d);
+  // an earlier deck's LAMMPS output is not this deck's: import-lammps must not find it
+  for (const char* stale : {lammps_layers_file, lammps_energy_file}) fs::remove(dir / stale);
   return e;
 }
 

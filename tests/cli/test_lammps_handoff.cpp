@@ -208,6 +208,11 @@ TEST_CASE("import-lammps: a synthetic output of closed forms, at the sample time
   const H5File f = H5File::open((out / "pulse.h5").string());
   CHECK(f.read_string_attribute("source") == "lammps");
   CHECK(f.read_string_attribute("case") == std::string(poly50));
+  // a new export into the directory removes the earlier deck's LAMMPS output
+  REQUIRE(run_cli("export-lammps " + c.string() + " -o " + out.string() + " -q", dir).exit_code == 0);
+  CHECK_FALSE(fs::exists(out / "layers.txt"));
+  CHECK_FALSE(fs::exists(out / "energy.txt"));
+  CHECK(run_cli("import-lammps " + out.string(), dir).exit_code == 2);
   fs::remove_all(dir);
 }
 
