@@ -9,6 +9,10 @@ option(GRAINWAVE_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(GRAINWAVE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
 option(GRAINWAVE_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/test.sh --sanitize)" OFF)
 option(GRAINWAVE_PYTHON "Build the Python module in python/ (skipped with a message when pybind11 is not found)" ON)
+# The distributed modes route (src/mpi: PETSc + SLEPc over MPI, [modes]
+# solver = "slepc"): on by default when MPI, PETSc and SLEPc are found
+# (cmake/GrainwaveMpi.cmake); the serial build needs none of them.
+include(GrainwaveMpi)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -97,12 +101,27 @@ target_link_libraries(grainwave_core
 
 add_executable(grainwave src/cli/main.cpp)
 target_link_libraries(grainwave PRIVATE grainwave_core grainwave_warnings CLI11::CLI11)
+if(GRAINWAVE_MPI)
+  # src/mpi: its own static library (not installed: libgrainwave.a stays
+  # free of MPI), linked into the CLI and the tests; GRAINWAVE_MPI=1 for them.
+  file(GLOB_RECURSE GRAINWAVE_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/mpi/*.cpp)
+  add_library(grainwave_mpi STATIC ${GRAINWAVE_MPI_SOURCES})
+  target_link_libraries(grainwave_mpi PUBLIC grainwave_core PRIVATE grainwave_warnings PkgConfig::GRAINWAVE_SLEPC
+                        PkgConfig::GRAINWAVE_PETSC MPI::MPI_CXX)
+  target_compile_definitions(grainwave_mpi INTERFACE GRAINWAVE_MPI=1)
+  target_link_libraries(grainwave PRIVATE grainwave_mpi)
+  target_compile_definitions(grainwave_core PRIVATE GRAINWAVE_MPI=1)  # case.cpp accepts solver = "slepc"
+endif()
 
 include(GrainwaveInstall)
 
 if(GRAINWAVE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # tests/mpi run `mpirun -np 2 grainwave modes` (skipped with a warning in the serial build).
+  if(GRAINWAVE_MPI)
+    target_compile_definitions(grainwave_tests PRIVATE GRAINWAVE_MPIEXEC="${GRAINWAVE_MPIEXEC}")
+  endif()
 endif()
 if(GRAINWAVE_BUILD_BENCH)
   add_subdirectory(bench)

@@ -43,7 +43,8 @@ declare -A allowed=(
   [crosscheck]="modes pulse statics contact fit core util"
   [io]="modes pulse statics contact core util"
   [run]="crosscheck io modes pulse statics contact fit core util"
-  [cli]="run crosscheck io modes pulse statics contact fit core util"
+  [mpi]="modes statics contact fit core util"
+  [cli]="run mpi crosscheck io modes pulse statics contact fit core util"
 )
 for area in "${!allowed[@]}"; do
   for f in $(sources src/$area include/grainwave/$area 2>/dev/null); do

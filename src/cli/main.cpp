@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "grainwave/io/console.hpp"
@@ -24,6 +25,11 @@
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
 #include "grainwave/version.hpp"
+#ifdef GRAINWAVE_MPI
+#include "grainwave/mpi/modes.hpp"
+#include "grainwave/mpi/session.hpp"
+#include "grainwave/run/modes_stage.hpp"
+#endif
 
 namespace fs = std::filesystem;
 using namespace grainwave;
@@ -133,8 +139,22 @@ int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
   return 0;
 }
 
+#ifdef GRAINWAVE_MPI
+/// Under mpirun: rank 0 tells the other ranks to stop when the verb ends (or throws).
+struct StopWorkers {
+  ~StopWorkers() { mpi::stop(); }
+};
+#endif
+
 int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
-  const Case c = load_single_case(case_path, "modes");
+  const Case c = load_single_case(case_path, "modes");  // every rank reads and validates the case
+#ifdef GRAINWAVE_MPI
+  // solver = "slepc": rank 0 runs the stage and writes; the others answer its commands (src/mpi).
+  if (mpi::rank() > 0) return c.modes.solver == "slepc" ? mpi::serve(c.contact) : 0;
+  const bool distributed = c.modes.solver == "slepc";
+  std::optional<StopWorkers> stop_workers;
+  if (distributed) stop_workers.emplace();
+#endif
   StartedRun run = start_run(c, out, options(quiet));
   const ModesSummary& m = *(run.summary.modes = run_modes_stage(c, run.prep, out, !quiet));
   finish_run(run, out);
@@ -290,6 +310,16 @@ int unknown_verb(const CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef GRAINWAVE_MPI
+  mpi::Session mpi_session(&argc, &argv);
+  set_distributed_modes_route({mpi::share_system, mpi::kpm_moments, mpi::window});
+  // Output from rank 0 only: the other ranks print nothing (not even errors:
+  // they read the same case and fail alike).
+  if (mpi::rank() > 0) discard_standard_output();
+  const bool speaks = mpi::rank() == 0;
+#else
+  const bool speaks = true;
+#endif
   install_interrupt_cleanup();
   for (int i = 0; i < argc; ++i) command_line += (i ? " " : "") + std::string(argv[i]);
   CLI::App app{"grainwave " + std::string(version) +
@@ -359,6 +389,9 @@ int main(int argc, char** argv) {
   set_library_threads(threads);
   try {
     if (quiet) discard_standard_output();
+#ifdef GRAINWAVE_MPI
+    if (mpi::rank() > 0 && !*modes) return 0;  // under mpirun only `modes` is distributed
+#endif
     if (*check) return cmd_check(case_path);
     if (*pack) return cmd_pack(case_path, out, quiet);
     if (*pulse) return cmd_pulse(case_path, out, quiet);
@@ -370,13 +403,13 @@ int main(int argc, char** argv) {
     if (*runv) return cmd_run(case_path, out, quiet, with_modal);
     if (*validate) return cmd_validate(cases_dir, validate_out, validation_doc, quiet);
   } catch (const InputError& e) {
-    std::fprintf(stderr, "grainwave: error: %s\n", e.what());
+    if (speaks) std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "grainwave: error: %s\n", e.what());
+    if (speaks) std::fprintf(stderr, "grainwave: error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "grainwave: failed: %s\n", e.what());
+    if (speaks) std::fprintf(stderr, "grainwave: failed: %s\n", e.what());
     return 1;
   }
   return 0;

@@ -320,7 +320,13 @@ void read_modes(const toml::table& root, Case& c) {
   Section md = open_section(root, "modes", c.path);
   ModesConfig& m = c.modes;
   m.spectrum = md.string("spectrum", m.spectrum, {"kpm", "full"});
-  m.solver = md.string("solver", m.solver, {"auto", "dense", "banded", "spectra", "arpack", "block"});
+  m.solver = md.string("solver", m.solver, {"auto", "dense", "banded", "spectra", "arpack", "block", "slepc"});
+  // "slepc": the distributed route (src/mpi, docs/scaling.md), KPM and the window on PETSc/SLEPc.
+#ifndef GRAINWAVE_MPI
+  if (m.solver == "slepc") md.fail("solver", "this grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
+#endif
+  if (m.solver == "slepc" && m.spectrum != "kpm")
+    md.fail("solver", "solver = \"slepc\" needs spectrum = \"kpm\" (the distributed route has no full spectrum)");
   if (m.spectrum == "full" && (m.solver == "spectra" || m.solver == "arpack" || m.solver == "block"))
     md.fail("solver", "a full spectrum needs solver = \"auto\", \"dense\" or \"banded\"");
   if (m.spectrum == "kpm" && (m.solver == "dense" || m.solver == "banded"))

@@ -4,7 +4,10 @@
 #include "grainwave/run/modes_stage.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <numbers>
+#include <stdexcept>
 #include <limits>
 #include <ostream>
 
@@ -56,6 +59,11 @@ void analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const
 }
 
 namespace {
+
+DistributedModesRoute& distributed() {
+  static DistributedModesRoute r;
+  return r;
+}
 
 /// The system the modes stage works on: K, M and the grids.
 struct ModesSystem {
@@ -118,12 +126,16 @@ Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSumma
   ko.polarisation = Polarisation::P;
   Progress line_p("modes: KPM, DOS and P spectral function", progress);
   ko.progress = line_p.callback();
-  const KpmResult rp = kpm_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
+  // solver = "slepc": the same moments on the distributed K (src/mpi), a = b as kpm_moments sets them.
+  const bool mpi = mc.solver == "slepc";
+  const double ab = mpi ? 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m) : 0.0;
+  auto moments = [&] { return mpi ? distributed().kpm(ko, ab) : kpm_moments(sys.p, sys.dofs, sys.K, sys.m, ko); };
+  const KpmResult rp = moments();
   ko.dos = false;
   ko.polarisation = Polarisation::S;
   Progress line_s("modes: KPM, S spectral function", progress);
   ko.progress = line_s.callback();
-  const KpmResult rs = kpm_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
+  const KpmResult rs = moments();
   Densities d;
   d.dos = kpm_dos(rp, sys.bins);
   d.sp = kpm_spectral_function(rp, sys.k, sys.bins);
@@ -137,7 +149,8 @@ Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSumma
 void window_modes(const ModesConfig& mc, const ModesSystem& sys, const fs::path& dir, ModesFileWriter& out,
                   ModesSummary& s, bool progress) {
   ModeRequest rq;
-  rq.solver = mc.solver == "auto" || mc.spectrum == "full" ? ModeSolver::block : mode_solver_from_string(mc.solver);
+  const bool mpi = mc.solver == "slepc";
+  rq.solver = mc.solver == "auto" || mc.spectrum == "full" || mpi ? ModeSolver::block : mode_solver_from_string(mc.solver);
   rq.nev = std::min<int>(mc.nev, int(sys.dofs.size()) - 2);
   rq.target_hz = mc.target_hz;
   rq.lowest = mc.lowest;
@@ -147,7 +160,18 @@ void window_modes(const ModesConfig& mc, const ModesSystem& sys, const fs::path&
   else std::snprintf(label, sizeof label, "modes: window of %d modes near %.1f kHz", rq.nev, mc.target_hz / 1e3);
   Progress line(label, progress);
   rq.progress = line.callback();
-  const Modes w = solve_modes(sys.K, sys.m, rq);
+  Modes w;
+  if (mpi) {  // SLEPc on the distributed K (src/mpi) at the serial solvers' shift; residuals as theirs
+    const double sigma = mc.lowest ? -1e-8 * gershgorin_bound(sys.K, sys.m)
+                                   : std::pow(2.0 * std::numbers::pi * mc.target_hz, 2);
+    line.update(0.0);
+    w = distributed().window(rq, sigma);
+    w.throw_if_failed();
+    w.residual = mode_residuals(sys.K, sys.m, w.omega2, w.vectors);
+    line.update(1.0);
+  } else {
+    w = solve_modes(sys.K, sys.m, rq);
+  }
   w.throw_if_failed();
   out.window(w.frequency, w.residual, participation_ratio(sys.dofs, sys.m, w.vectors),
              layer_amplitude(sys.p, sys.dofs, sys.m, w.vectors), w.vectors);
@@ -200,6 +224,10 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
     write_matrix_files(dir, sys.K, sys.m, sys.dofs);
   }
   out.grid(std::vector<double>(sys.k.data(), sys.k.data() + sys.k.size()), bins.centres());
+  if (mc.solver == "slepc") {
+    if (!distributed().share) throw std::logic_error("modes: solver = \"slepc\" without the distributed route");
+    distributed().share(p, c.contact, prep.contacts.pairs, prep.structure.rattler, c.contact.tangential, mc.prestress);
+  }
 
   const Densities d = mc.spectrum == "full" ? full_spectrum(mc, sys, out, s, progress) : kpm_spectrum(mc, sys, s, progress);
   out.spectra(d.dos, d.sp.S, d.ss.S);
@@ -209,5 +237,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
   out.commit();
   return s;
 }
+
+void set_distributed_modes_route(DistributedModesRoute route) { distributed() = std::move(route); }
 
 }  // namespace grainwave

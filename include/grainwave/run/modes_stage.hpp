@@ -2,7 +2,13 @@
 // The analyses of the spectral functions that one realisation's modes stage
 // (run_modes_stage, run/stages.hpp) and the ensemble average
 // (average_modes, run/ensemble.hpp) share.
+#include <functional>
+#include <vector>
+
+#include "grainwave/contact/list.hpp"
 #include "grainwave/io/modes_file.hpp"
+#include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/summary.hpp"
@@ -18,5 +24,18 @@ void analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const
                                 const FrequencyBins& bins, ModesFileWriter& out, ModesSummary& s);
 
 BinsSummary to_summary(const FrequencyBins& bins);
+
+/// The distributed route of [modes] solver = "slepc" (src/mpi, docs/scaling.md):
+/// installed by the CLI of an MPI build (grainwave::mpi share_system,
+/// kpm_moments, window); empty otherwise.  The modes stage calls it on rank 0
+/// and writes every file itself.
+struct DistributedModesRoute {
+  std::function<void(const Packing&, const ContactLaw&, const std::vector<Pair>&, const std::vector<std::uint8_t>&,
+                     bool rotations, bool prestress)>
+      share;
+  std::function<KpmResult(const KpmOptions&, double ab)> kpm;
+  std::function<Modes(const ModeRequest&, double sigma)> window;
+};
+void set_distributed_modes_route(DistributedModesRoute route);
 
 }  // namespace grainwave

@@ -1,0 +1,48 @@
+#pragma once
+// The distributed modes route of [modes] solver = "slepc" (docs/scaling.md):
+// K and M as PETSc MPIAIJ matrices, each rank assembling the contacts of its
+// slab of layers from the blocks of contact/stiffness.hpp (ContactBlocks);
+// the window of modes by SLEPc's Krylov-Schur with shift-invert on a MUMPS
+// factorisation; the kernel polynomial method by PETSc products.
+//
+// Rank 0 drives (run/modes_stage.cpp, through the route the CLI installs):
+// each call below is one command broadcast to the other ranks, which wait in
+// serve() until stop().  Results come back on rank 0.  No PETSc header here.
+#include <cstdint>
+#include <vector>
+
+#include "grainwave/contact/law.hpp"
+#include "grainwave/contact/list.hpp"
+#include "grainwave/core/packing.hpp"
+#include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/modes/kpm.hpp"
+
+namespace grainwave::mpi {
+
+/// Rank 0: hands the system to every rank (broadcast: the packing, its
+/// candidate pairs, the particles without DOFs); each rank then makes the
+/// DofMap (make_dof_map) and assembles its rows of K and M.  `law` is rank
+/// 0's; the others use the one they passed to serve() (all read the same case).
+void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pair>& pairs, const std::vector<std::uint8_t>& exclude,
+                  bool rotations, bool prestress);
+
+/// Rank 0: KPM moments of the shared system (as modes/kpm.hpp kpm_moments,
+/// with the scaling a = b = ab given, 0.5 (1 + 1e-3) lambda_G); the local
+/// sums of each rank are added in rank order.  The progress callback runs on
+/// rank 0.
+KpmResult kpm_moments(const KpmOptions& options, double ab);
+
+/// Rank 0: the window of `request` (nev, tolerance, max_iterations, ncv) at
+/// the shift sigma [rad^2/s^2] (the serial solvers' shift: (2 pi target)^2,
+/// or -1e-8 lambda_G for the lowest): omega2 and frequency ascending,
+/// M-normalised vectors gathered on rank 0; residual left empty (the caller
+/// has K: modes/eigensolver.hpp mode_residuals).
+Modes window(const ModeRequest& request, double sigma);
+
+/// Rank 0: ends serve() on the other ranks.
+void stop();
+
+/// Ranks > 0: answer rank 0's commands until stop(); returns 0.
+int serve(const ContactLaw& law);
+
+}  // namespace grainwave::mpi

@@ -1,0 +1,104 @@
+// Rank 0's commands and the other ranks' loop that answers them.
+#include "grainwave/mpi/modes.hpp"
+
+#include <mpi.h>
+
+#include "grainwave/mpi/session.hpp"
+#include "system.hpp"
+
+namespace grainwave::mpi {
+
+using detail::Command;
+
+namespace {
+
+/// The numbers of a KPM or window command (the callbacks stay on rank 0).
+struct KpmParameters {
+  int moments, random_vectors;
+  std::uint64_t seed;
+  bool dos, spectral;
+  int polarisation;
+  double ab;
+};
+struct WindowParameters {
+  int nev, ncv, max_iterations;
+  double tolerance, sigma;
+};
+
+template <class T>
+void broadcast_value(T& x) {
+  MPI_Bcast(&x, int(sizeof(T)), MPI_BYTE, 0, MPI_COMM_WORLD);
+}
+
+KpmResult kpm_command(KpmOptions o, double ab) {
+  KpmParameters k{o.moments, o.random_vectors, o.seed, o.dos, o.spectral, int(o.polarisation), ab};
+  broadcast_value(k);
+  o.moments = k.moments;
+  o.random_vectors = k.random_vectors;
+  o.seed = k.seed;
+  o.dos = k.dos;
+  o.spectral = k.spectral;
+  o.polarisation = Polarisation(k.polarisation);
+  return detail::run_kpm(detail::system(), o, k.ab);
+}
+
+Modes window_command(ModeRequest r, double sigma) {
+  WindowParameters w{r.nev, r.ncv, r.max_iterations, r.tolerance, sigma};
+  broadcast_value(w);
+  r.nev = w.nev;
+  r.ncv = w.ncv;
+  r.max_iterations = w.max_iterations;
+  r.tolerance = w.tolerance;
+  return detail::run_window(detail::system(), r, w.sigma);
+}
+
+}  // namespace
+
+void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pair>& pairs,
+                  const std::vector<std::uint8_t>& exclude, bool rotations, bool prestress) {
+  detail::send(Command::share);
+  detail::System& s = detail::system();
+  s.p = p;
+  s.law = law;
+  s.pairs = pairs;
+  s.exclude = exclude;
+  s.rotations = rotations;
+  s.prestress = prestress;
+  detail::share(s);
+}
+
+KpmResult kpm_moments(const KpmOptions& options, double ab) {
+  detail::send(Command::kpm);
+  return kpm_command(options, ab);
+}
+
+Modes window(const ModeRequest& request, double sigma) {
+  detail::send(Command::window);
+  return window_command(request, sigma);
+}
+
+void stop() {
+  if (size() < 2) {
+    detail::system().release();
+    return;
+  }
+  detail::send(Command::stop);
+  detail::system().release();
+}
+
+int serve(const ContactLaw& law) {
+  detail::System& s = detail::system();
+  s.law = law;
+  for (;;) {
+    int c = 0;
+    MPI_Bcast(&c, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    switch (Command(c)) {
+      case Command::share: detail::share(s); break;
+      case Command::kpm: kpm_command({}, 0.0); break;
+      case Command::window: window_command({}, 0.0); break;
+      case Command::stop: s.release(); return 0;
+    }
+  }
+}
+
+}  // namespace grainwave::mpi

@@ -1,0 +1,49 @@
+#pragma once
+// The distributed system every rank holds (private to src/mpi): the
+// broadcast packing, the DOF map, the owned rows and the PETSc matrices.
+#include <petscmat.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "grainwave/contact/law.hpp"
+#include "grainwave/contact/list.hpp"
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/core/packing.hpp"
+#include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/modes/kpm.hpp"
+
+namespace grainwave::mpi::detail {
+
+/// The commands rank 0 broadcasts to the ranks waiting in serve().
+enum class Command : int { stop = 0, share = 1, kpm = 2, window = 3 };
+void send(Command c);  ///< rank 0: MPI_Bcast of the command
+
+/// Aborts every rank on a PETSc error (inside collective calls).
+void check(PetscErrorCode e, const char* what);
+
+struct System {
+  Packing p;
+  std::vector<Pair> pairs;
+  std::vector<std::uint8_t> exclude;
+  ContactLaw law;
+  bool rotations = false, prestress = true;
+  DofMap dofs;
+  Eigen::VectorXd m;            ///< mass diagonal, every row (as mass_diagonal)
+  PetscInt lo = 0, hi = 0;      ///< rows [lo, hi) of this rank
+  Mat K = nullptr, M = nullptr; ///< MPIAIJ
+  void release();  ///< destroys K and M (before PetscFinalize)
+  ~System();
+};
+
+/// The one system of this process (made by share_system / serve).
+System& system();
+
+/// Receives (ranks > 0) or sends (rank 0) the system and assembles K and M.
+void share(System& s);
+
+/// The command bodies, the same on every rank; results on rank 0.
+KpmResult run_kpm(System& s, const KpmOptions& o, double ab);
+Modes run_window(System& s, const ModeRequest& r, double sigma);
+
+}  // namespace grainwave::mpi::detail

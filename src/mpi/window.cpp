@@ -1,0 +1,120 @@
+// The window of modes on the distributed K and M: SLEPc Krylov-Schur on
+// K x = w^2 M x (generalised Hermitian), shift-invert at the serial
+// solvers' sigma with a MUMPS factorisation (KSPPREONLY + PCCHOLESKY), the
+// nev eigenvalues nearest sigma, M-normalised vectors gathered on rank 0.
+// PETSC_OPTIONS (e.g. "-eps_view -st_pc_type lu") can change the setup.
+#include <slepceps.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include "grainwave/mpi/session.hpp"
+#include "system.hpp"
+
+namespace grainwave::mpi::detail {
+
+namespace {
+
+void configure(EPS eps, const System& s, const ModeRequest& r, double sigma) {
+  check(EPSSetOperators(eps, s.K, s.M), "EPSSetOperators");
+  check(EPSSetProblemType(eps, EPS_GHEP), "EPSSetProblemType");
+  check(EPSSetType(eps, EPSKRYLOVSCHUR), "EPSSetType");
+  check(EPSSetDimensions(eps, r.nev, r.ncv > 0 ? r.ncv : PETSC_DEFAULT, PETSC_DEFAULT), "EPSSetDimensions");
+  check(EPSSetTarget(eps, sigma), "EPSSetTarget");
+  check(EPSSetWhichEigenpairs(eps, EPS_TARGET_MAGNITUDE), "EPSSetWhichEigenpairs");
+  check(EPSSetTolerances(eps, r.tolerance, r.max_iterations), "EPSSetTolerances");
+  ST st;
+  check(EPSGetST(eps, &st), "EPSGetST");
+  check(STSetType(st, STSINVERT), "STSetType");
+  KSP ksp;
+  check(STGetKSP(st, &ksp), "STGetKSP");
+  check(KSPSetType(ksp, KSPPREONLY), "KSPSetType");
+  PC pc;
+  check(KSPGetPC(ksp, &pc), "KSPGetPC");
+  check(PCSetType(pc, PCCHOLESKY), "PCSetType");
+  check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  check(EPSSetFromOptions(eps), "EPSSetFromOptions");
+}
+
+/// Column j of `out` on rank 0 from the distributed x (x^T M x = 1 first).
+void gather(const System& s, Vec x, Eigen::MatrixXd& out, long j) {
+  Vec mx;
+  check(VecDuplicate(x, &mx), "VecDuplicate");
+  check(MatMult(s.M, x, mx), "MatMult(M)");
+  PetscScalar xmx;
+  check(VecDot(x, mx, &xmx), "VecDot");
+  check(VecScale(x, 1.0 / std::sqrt(xmx)), "VecScale");
+  VecDestroy(&mx);
+  VecScatter sc;
+  Vec all;
+  check(VecScatterCreateToZero(x, &sc, &all), "VecScatterCreateToZero");
+  check(VecScatterBegin(sc, x, all, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+  check(VecScatterEnd(sc, x, all, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+  if (rank() == 0) {
+    const PetscScalar* a;
+    check(VecGetArrayRead(all, &a), "VecGetArrayRead");
+    for (long i = 0; i < out.rows(); ++i) out(i, j) = a[i];
+    VecRestoreArrayRead(all, &a);
+  }
+  VecScatterDestroy(&sc);
+  VecDestroy(&all);
+}
+
+}  // namespace
+
+Modes run_window(System& s, const ModeRequest& r, double sigma) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const long n = long(s.dofs.size());
+  if (r.nev < 1 || r.nev >= n) throw std::invalid_argument("window: nev must be in [1, ndof)");
+  EPS eps;
+  check(EPSCreate(PETSC_COMM_WORLD, &eps), "EPSCreate");
+  configure(eps, s, r, sigma);
+  check(EPSSolve(eps), "EPSSolve");
+  PetscInt nconv = 0, its = 0;
+  check(EPSGetConverged(eps, &nconv), "EPSGetConverged");
+  check(EPSGetIterationNumber(eps, &its), "EPSGetIterationNumber");
+  Modes out;
+  out.solver = "slepc";
+  out.sigma = sigma;
+  out.iterations = int(its);
+  if (nconv < r.nev) {
+    std::ostringstream m;
+    m << "slepc Krylov-Schur converged " << nconv << " of " << r.nev << " modes near sigma = " << sigma
+      << " rad^2/s^2 in " << its << " restarts; raise max_iterations or ncv, or loosen the tolerance";
+    out.status = ModeStatus::not_converged;
+    out.message = m.str();
+    EPSDestroy(&eps);
+    return out;
+  }
+  // The nev nearest sigma (SLEPc's order), then ascending.
+  std::vector<double> lambda(static_cast<std::size_t>(r.nev));
+  for (int i = 0; i < r.nev; ++i) check(EPSGetEigenvalue(eps, i, &lambda[std::size_t(i)], nullptr), "EPSGetEigenvalue");
+  std::vector<int> order(static_cast<std::size_t>(r.nev));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return lambda[std::size_t(a)] < lambda[std::size_t(b)]; });
+  out.omega2.resize(r.nev);
+  out.frequency.resize(r.nev);
+  if (rank() == 0) out.vectors.resize(n, r.nev);
+  Vec x;
+  check(MatCreateVecs(s.K, &x, nullptr), "MatCreateVecs");
+  for (int k = 0; k < r.nev; ++k) {
+    const int i = order[std::size_t(k)];
+    const double w2 = lambda[std::size_t(i)];
+    out.omega2[k] = w2;
+    out.frequency[k] = std::copysign(std::sqrt(std::abs(w2)), w2) / (2.0 * std::numbers::pi);
+    check(EPSGetEigenvector(eps, i, x, nullptr), "EPSGetEigenvector");
+    gather(s, x, out.vectors, k);
+  }
+  VecDestroy(&x);
+  EPSDestroy(&eps);
+  out.operations = 0;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace grainwave::mpi::detail
