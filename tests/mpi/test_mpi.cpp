@@ -1,0 +1,138 @@
+// The distributed route ([modes] solver = "slepc", src/mpi) against the
+// serial one: `mpirun -np 2 grainwave modes` on a 4 x 4 x 50 Da = 2
+// delta_bar packing with tangential springs (4800 DOFs, 6 per particle)
+// gives the serial block solver's window and the serial KPM DOS and S(k, f);
+// bad input prints its message once.  Skipped with a warning when grainwave
+// was built without MPI (-DGRAINWAVE_MPI=ON).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "grainwave/io/h5.hpp"
+#include "grainwave/util/process.hpp"
+#include "support/cli.hpp"
+
+using namespace grainwave;
+namespace fs = std::filesystem;
+
+namespace {
+
+#ifdef GRAINWAVE_MPIEXEC
+constexpr const char* mpiexec = GRAINWAVE_MPIEXEC;
+#else
+constexpr const char* mpiexec = "";
+#endif
+
+/// A 4 x 4 x 50 packing, radii a0 + U(-2 delta_bar, 2 delta_bar), with friction; `solver` for the window.
+std::string small_case(const std::string& solver, const std::string& extra = "") {
+  return "[case]\nname = \"mpi_small\"\n"
+         "[packing]\nnx = 4\nny = 4\nnz = 50\nradius_m = 1e-3\ndensity_kg_m3 = 2000\noverlap_m = 1e-6\n"
+         "radius_spread_overlaps = 2.0\nseeds = [1]\n"
+         "[contact]\nmodel = \"linear\"\nk_N_m = 1e5\ntangential = true\nkt_over_k = 0.2\nmu = 0.5\n"
+         "[modes]\nspectrum = \"kpm\"\nsolver = \"" +
+         solver + "\"\nnev = 40\ntarget_khz = 20\nkpm_moments = 128\nkpm_vectors = 2\nbins = 80\n" + extra;
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+/// `mpirun -np 2 grainwave --threads 1 -q ARGS`, output and errors in `log`.
+ProgramResult mpirun2(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> argv{mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", "2", GRAINWAVE_CLI,
+                                "--threads", "1"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_program(argv, {}, log);
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("mpirun -np 2 modes with solver = slepc: the serial block window and the serial KPM", "[mpi][physics]") {
+  if (!*mpiexec) {
+    WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
+    return;
+  }
+  const fs::path dir = test::fresh_test_dir("mpi-window");
+  write(dir / "block.toml", small_case("block"));
+  write(dir / "slepc.toml", small_case("slepc"));
+  const test::CliResult serial = test::run_cli("-q modes " + (dir / "block.toml").string() + " -o " +
+                                                   (dir / "serial").string(), dir);
+  REQUIRE(serial.exit_code == 0);
+  // The same relaxed packing (reused: the solver is not a packing parameter).
+  fs::create_directories(dir / "mpi");
+  fs::copy_file(dir / "serial" / "packing.h5", dir / "mpi" / "packing.h5");
+  const ProgramResult r = mpirun2({"-q", "modes", (dir / "slepc.toml").string(), "-o", (dir / "mpi").string()},
+                                  dir / "mpirun.log");
+  INFO(test::read_text(dir / "mpirun.log"));
+  REQUIRE(r.ok());
+  const H5File a = H5File::open((dir / "serial" / "modes.h5").string());
+  const H5File b = H5File::open((dir / "mpi" / "modes.h5").string());
+  const std::vector<double> fa = a.read_doubles("window/frequency"), fb = b.read_doubles("window/frequency");
+  REQUIRE(fa.size() == 40);
+  REQUIRE(fb.size() == 40);
+  for (std::size_t i = 0; i < fa.size(); ++i) CHECK(std::abs(fb[i] - fa[i]) <= 1e-9 * std::abs(fa[i]));
+  CHECK(max_abs(b.read_doubles("window/residual")) < 1e-9);
+  CHECK(b.unit("window/frequency") == "Hz");
+  // M-normalised vectors: sum_r m_r phi_r^2 = 1 is checked through the
+  // participation ratios agreeing with the serial ones (they use phi and m).
+  const std::vector<double> pa = a.read_doubles("window/participation_ratio"),
+                            pb = b.read_doubles("window/participation_ratio");
+  REQUIRE(pa.size() == pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) CHECK(std::abs(pb[i] - pa[i]) <= 1e-6 * pa[i]);
+  // KPM: the DOS and S(k, f) to 1e-10 of their largest value (the sums of
+  // the moments differ from the serial ones in their order only).
+  for (const char* name : {"dos", "spectral/S_P", "spectral/S_S"}) {
+    INFO(name);
+    const std::vector<double> x = a.read_doubles(name), y = b.read_doubles(name);
+    REQUIRE(x.size() == y.size());
+    double diff = 0.0;
+    for (std::size_t i = 0; i < x.size(); ++i) diff = std::max(diff, std::abs(x[i] - y[i]));
+    CHECK(diff <= 1e-10 * max_abs(x));
+    CHECK(max_abs(x) > 0.0);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("mpirun -np 2 modes with bad input: one message, exit code 2, nothing written", "[mpi][cli]") {
+  if (!*mpiexec) {
+    WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
+    return;
+  }
+  const fs::path dir = test::fresh_test_dir("mpi-bad");
+  const std::string text = small_case("slepc", "kpm_vectors_typo = 3\n");
+  write(dir / "bad.toml", text);
+  const auto line = std::count(text.begin(), text.begin() + long(text.find("kpm_vectors_typo")), '\n') + 1;
+  const ProgramResult r = mpirun2({"modes", (dir / "bad.toml").string(), "-o", (dir / "out").string()},
+                                  dir / "mpirun.log");
+  const std::string log = test::read_text(dir / "mpirun.log");
+  INFO(log);
+  CHECK(r.exit_code == 2);
+  const std::string message = "bad.toml:" + std::to_string(line) + ":";
+  std::size_t count = 0;
+  for (std::size_t at = log.find(message); at != std::string::npos; at = log.find(message, at + 1)) ++count;
+  CHECK(count == 1);
+  CHECK(log.find("kpm_vectors_typo") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("solver = slepc without spectrum = kpm is refused", "[mpi][unit]") {
+  const fs::path dir = test::fresh_test_dir("mpi-full");
+  std::string text = small_case("slepc");
+  text.replace(text.find("spectrum = \"kpm\""), 16, "spectrum = \"full\"");
+  write(dir / "full.toml", text);
+  const test::CliResult r = test::run_cli("check " + (dir / "full.toml").string(), dir);
+  CHECK(r.exit_code == 2);
+  if (*mpiexec) CHECK(r.err.find("needs spectrum = \"kpm\"") != std::string::npos);
+  else CHECK(r.err.find("this grainwave was built without MPI (-DGRAINWAVE_MPI=ON)") != std::string::npos);
+  fs::remove_all(dir);
+}
