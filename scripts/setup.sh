@@ -6,7 +6,16 @@
 #   scripts/setup.sh            # install missing packages, build everything (Release)
 #   scripts/setup.sh grainwave  # ... build only these targets (the CLI and its library)
 #   GRAINWAVE_BUILD_DIR=dir scripts/setup.sh
+#   scripts/setup.sh --mpi [targets]   # also MPI, PETSc, SLEPc (the distributed route, docs/scaling.md);
+#                                      # or GRAINWAVE_SETUP_MPI=1.  The build turns GRAINWAVE_MPI on
+#                                      # whenever they are installed.
 set -euo pipefail
+
+with_mpi="${GRAINWAVE_SETUP_MPI:-0}"
+if [[ ${1:-} == --mpi ]]; then
+  with_mpi=1
+  shift
+fi
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${GRAINWAVE_BUILD_DIR:-$here/build}"
@@ -21,6 +30,9 @@ packages=(
   python3-dev python3-pybind11 python3-numpy python3-scipy python3-matplotlib python3-h5py
   python3-ase python3-meshio python3-vtk9
 )
+if [[ $with_mpi == 1 ]]; then
+  packages+=(openmpi-bin libopenmpi-dev libpetsc-real3.18-dev libslepc-real3.18-dev)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -38,6 +50,12 @@ if ((${#missing[@]})); then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  # PETSc pulls in the MPI build of HDF5, whose hdf5.pc alternative then wins:
+  # grainwave links the serial HDF5, so point hdf5.pc back at it.
+  serial_pc=/usr/lib/x86_64-linux-gnu/pkgconfig/hdf5-serial.pc
+  if [[ $with_mpi == 1 && -f $serial_pc ]]; then
+    update-alternatives --set hdf5.pc "$serial_pc" >/dev/null
+  fi
 else
   echo "setup: all packages present"
 fi

@@ -382,6 +382,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const bool no_verb = dynamic_cast<const CLI::RequiredError*>(&e) || dynamic_cast<const CLI::ExtrasError*>(&e);
+    if (!speaks) return e.get_exit_code() == 0 ? 0 : 2;  // rank 0 says it
     if (no_verb && app.get_subcommands().empty()) return unknown_verb(app);
     return app.exit(e) == 0 ? 0 : 2;
   }

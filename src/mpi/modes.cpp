@@ -56,6 +56,7 @@ Modes window_command(ModeRequest r, double sigma) {
 
 void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pair>& pairs,
                   const std::vector<std::uint8_t>& exclude, bool rotations, bool prestress) {
+  start();  // one process without mpirun: MPI as a singleton
   detail::send(Command::share);
   detail::System& s = detail::system();
   s.p = p;
@@ -78,11 +79,7 @@ Modes window(const ModeRequest& request, double sigma) {
 }
 
 void stop() {
-  if (size() < 2) {
-    detail::system().release();
-    return;
-  }
-  detail::send(Command::stop);
+  if (size() > 1) detail::send(Command::stop);
   detail::system().release();
 }
 

@@ -9,17 +9,36 @@ namespace grainwave::mpi {
 
 namespace {
 bool started = false;
-}
+int* saved_argc = nullptr;
+char*** saved_argv = nullptr;
 
-Session::Session(int* argc, char*** argv) {
-  MPI_Init(argc, argv);
+/// Started by mpirun / mpiexec / srun (Open MPI, MPICH, PMIx, Slurm's PMI).
+bool launched() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+}  // namespace
+
+void start() {
+  if (started) return;
+  int ready = 0;
+  MPI_Initialized(&ready);
+  if (!ready) MPI_Init(saved_argc, saved_argv);
   // PETSc reads PETSC_OPTIONS; the command line (grainwave's -o DIR ...) is not PETSc's.
   PetscOptionsSetValue(nullptr, "-no_signal_handler", nullptr);
   SlepcInitialize(nullptr, nullptr, nullptr, nullptr);
   started = true;
 }
 
+Session::Session(int* argc, char*** argv) {
+  saved_argc = argc;
+  saved_argv = argv;
+  if (launched()) start();
+}
+
 Session::~Session() {
+  if (!started) return;
   SlepcFinalize();
   MPI_Finalize();
   started = false;

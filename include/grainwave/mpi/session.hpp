@@ -6,8 +6,11 @@ namespace grainwave::mpi {
 
 /// MPI_Init + SlepcInitialize (PETSc options from the environment variable
 /// PETSC_OPTIONS only: grainwave's own arguments are not PETSc's; PETSc's
-/// signal handler off, so that grainwave's interrupt clean-up stays).
-/// SlepcFinalize + MPI_Finalize on destruction.
+/// signal handler off, so that grainwave's interrupt clean-up stays) when
+/// the program was started by mpirun (or mpiexec, srun); otherwise only
+/// when start() is called (the distributed route on one process), so that
+/// the serial verbs do not pay for MPI.  SlepcFinalize + MPI_Finalize on
+/// destruction, if started.
 class Session {
  public:
   Session(int* argc, char*** argv);
@@ -15,6 +18,9 @@ class Session {
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 };
+
+/// Starts MPI, PETSc and SLEPc now if they are not yet (after the Session is made).
+void start();
 
 int rank();   ///< of MPI_COMM_WORLD (0 before the Session)
 int size();   ///< of MPI_COMM_WORLD (1 before the Session)
