@@ -225,7 +225,9 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
   }
   out.grid(std::vector<double>(sys.k.data(), sys.k.data() + sys.k.size()), bins.centres());
   if (mc.solver == "slepc") {
-    if (!distributed().share) throw std::logic_error("modes: solver = \"slepc\" without the distributed route");
+    if (!distributed().share)
+      throw std::invalid_argument("[modes] solver = \"slepc\" runs through the grainwave program "
+                                  "(mpirun -np N grainwave modes CASE -o DIR), not the library alone");
     distributed().share(p, c.contact, prep.contacts.pairs, prep.structure.rattler, c.contact.tangential, mc.prestress);
   }
 
