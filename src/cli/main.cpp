@@ -50,9 +50,13 @@ Case load_checked(const std::string& case_path, bool dense_crosscheck = false) {
 
 void print_estimates(const Case& c) {
   const ResourceEstimate e = estimate_resources(c);
-  std::printf("  estimates (memory of the large arrays; limit %s):\n", format_bytes(memory_limit_bytes()).c_str());
+  const double limit = memory_limit_bytes();
+  std::printf("  estimates (memory of the large arrays; limit %s; time from the cost models of docs/performance.md):\n",
+              format_bytes(limit).c_str());
   for (const StageEstimate& s : e.stages)
-    std::printf("    %-22s %9s  %.3g %s\n", s.stage.c_str(), format_bytes(s.bytes).c_str(), s.work, s.work_unit.c_str());
+    std::printf("    %-36s memory %9s  time %-10s (%.3g %s; %s)%s\n", s.stage.c_str(), format_bytes(s.bytes).c_str(),
+                format_seconds(s.seconds).c_str(), s.work, s.work_unit.c_str(), s.basis.c_str(),
+                s.bytes <= limit ? "" : s.checked ? "  DOES NOT FIT" : "  does not fit: crosscheck --modal refused");
 }
 
 int cmd_check(const std::string& case_path) {

@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "grainwave/util/timer.hpp"
+#include "dense_spectrum.hpp"
 #include "lapack.hpp"
 #include "solvers.hpp"
 
@@ -98,38 +99,48 @@ void finish(Modes& out, const SparseMatrix& K, const Eigen::VectorXd& m) {
 
 // ---------------------------------------------------------------- full spectrum
 
+double request_limit(const ModeRequest& r);
+
 void check_memory(std::size_t need, long n, const ModeRequest& r, const char* what) {
   if (!r.check_memory) return;
-  const std::size_t avail = r.memory_limit_bytes ? r.memory_limit_bytes : available_memory_bytes();
+  const std::size_t avail = std::size_t(request_limit(r));
   if (avail == 0 || need <= avail * 0.9) return;
   std::ostringstream s;
-  s << what << " full spectrum of " << n << " DOFs needs about " << need / 1e9 << " GB but only " << avail / 1e9
-    << " GB are available (" << (r.memory_limit_bytes ? "memory_limit_bytes" : "MemAvailable") << "); ask for a window instead (solver block/spectra/arpack with nev modes"
-       " around target_hz), or the eigenvalues only (vectors = false) with the banded solver";
+  s.precision(3);
+  s << what << " full spectrum of " << n << " DOFs" << (r.vectors ? " with vectors" : "") << " needs about "
+    << double(need) / 1e9 << " GB but only " << double(avail) / 1e9 << " GB are available ("
+    << (r.memory_limit_bytes ? "memory_limit_bytes" : "MemAvailable")
+    << "); use spectrum = \"kpm\" (DOS and spectral functions without eigenvectors), a window of modes (nev modes"
+       " around target_hz), or participation ratios per frequency bin from windows (slices)"
+    << (r.vectors ? ", or the eigenvalues only (vectors = false) with the banded solver" : "");
   throw std::runtime_error(s.str());
 }
 
-Modes solve_dense(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
-  const int n = int(K.rows());
-  check_memory(full_spectrum_bytes(n, 0, ModeSolver::dense, r.vectors), n, r, "the dense");
-  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  Eigen::MatrixXd A = Eigen::MatrixXd(modes_internal::scaled(K, s));
-  Modes out;
-  out.solver = "dense";
-  Eigen::VectorXd w(n);
-  const char jobz = r.vectors ? 'V' : 'N', uplo = 'L';
-  int lwork = -1, liwork = -1, info = 0, iq = 0;
-  double wq = 0;
-  dsyevd_(&jobz, &uplo, &n, A.data(), &n, w.data(), &wq, &lwork, &iq, &liwork, &info, 1, 1);
-  lwork = int(wq);
-  liwork = iq;
-  std::vector<double> work(std::size_t(std::max(lwork, 1)));
-  std::vector<int> iwork(std::size_t(std::max(liwork, 1)));
-  dsyevd_(&jobz, &uplo, &n, A.data(), &n, w.data(), work.data(), &lwork, iwork.data(), &liwork, &info, 1, 1);
-  if (info != 0) throw std::runtime_error("dense eigensolver dsyevd failed, info = " + std::to_string(info));
-  out.omega2 = w;
-  if (r.vectors) out.vectors = s.asDiagonal() * A;
-  return out;
+/// The memory limit of a request [bytes] (0: unknown).
+double request_limit(const ModeRequest& r) {
+  return double(r.memory_limit_bytes ? r.memory_limit_bytes : available_memory_bytes());
+}
+
+/// The request's stage callback and the overall fraction (stages weighted by the cost model).
+modes_internal::StageReport stage_reporter(const ModeRequest& r, ProgressThrottle& progress,
+                                           const std::vector<double>& stage_seconds) {
+  std::vector<double> start(stage_seconds.size() + 1, 0.0);
+  for (std::size_t i = 0; i < stage_seconds.size(); ++i) start[i + 1] = start[i] + stage_seconds[i];
+  return [&r, &progress, start](int stage, int stages, const char* name, double f) {
+    if (r.stage_progress) r.stage_progress(stage, stages, name, f);
+    const double total = start.back();
+    if (total > 0 && stage + 1 < int(start.size())) progress((start[stage] + f * (start[stage + 1] - start[stage])) / total);
+  };
+}
+
+Modes solve_dense(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r, ProgressThrottle& progress) {
+  const std::size_t n = std::size_t(K.rows());
+  DenseMethod method = r.dense_method;
+  if (method == DenseMethod::automatic)
+    method = plan_full_spectrum(n, n, r.vectors, r.check_memory ? 0.9 * request_limit(r) : 0.0).method;
+  check_memory(full_spectrum_bytes(n, 0, ModeSolver::dense, r.vectors, method), long(n), r, "the dense");
+  return modes_internal::solve_dense_staged(
+      K, m, r, method, stage_reporter(r, progress, full_spectrum_stage_seconds(n, 0, ModeSolver::dense, r.vectors, method)));
 }
 
 Modes solve_banded(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRequest& r) {
@@ -142,6 +153,7 @@ Modes solve_banded(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRe
   for (int c = 0; c < K.outerSize(); ++c)
     for (SparseMatrix::InnerIterator it(K, c); it; ++it)
       if (it.row() >= c) ab[std::size_t(c) * ldab + (it.row() - c)] = it.value() * s[it.row()] * s[c];
+  if (r.stage_progress) r.stage_progress(0, 1, "banded solve", 0.0);
   Modes out;
   out.solver = "banded";
   Eigen::VectorXd w(n);
@@ -165,9 +177,11 @@ Modes solve_banded(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeRe
     std::vector<int> iwork(std::size_t(std::max(liwork, 1)));
     dsbevd_(&jobz, &uplo, &n, &kd, ab.data(), &ldab, w.data(), Z.data(), &n, work.data(), &lwork, iwork.data(),
             &liwork, &info, 1, 1);
-    out.vectors = s.asDiagonal() * Z;
+    Z.array().colwise() *= s.array();  // phi = M^-1/2 y, in place
+    out.vectors.swap(Z);
   }
   if (info != 0) throw std::runtime_error("banded eigensolver dsbev(d) failed, info = " + std::to_string(info));
+  if (r.stage_progress) r.stage_progress(0, 1, "banded solve", 1.0);
   out.omega2 = w;
   return out;
 }
@@ -207,13 +221,23 @@ std::size_t available_memory_bytes() {
   return 0;
 }
 
-std::size_t full_spectrum_bytes(std::size_t n, std::size_t kd, ModeSolver solver, bool vectors) {
+std::string_view to_string(DenseMethod m) {
+  switch (m) {
+    case DenseMethod::automatic: return "auto";
+    case DenseMethod::divide_conquer: return "divide and conquer";
+    case DenseMethod::mrrr: return "MRRR";
+  }
+  return "?";
+}
+
+std::size_t full_spectrum_bytes(std::size_t n, std::size_t kd, ModeSolver solver, bool vectors, DenseMethod method) {
   const std::size_t d = sizeof(double);
   if (solver == ModeSolver::banded)
     return vectors ? ((kd + 1) * n + 3 * n * n + 6 * n) * d  // AB, Z, work 1+5n+2n^2
                    : ((kd + 1) * n + 4 * n) * d;
-  // dense: A (n^2) plus dsyevd work 1+6n+2n^2 (vectors) or 2n+1
-  return vectors ? (3 * n * n + 8 * n) * d : (n * n + 4 * n) * d;
+  if (!vectors) return (n * n + 4 * n) * d;  // A, d, e, tau
+  // A (reflectors), Z, and dstedc's workspace 1 + 4n + n^2; dstemr's 18n + 10n ints
+  return method == DenseMethod::mrrr ? (2 * n * n + 24 * n) * d : (3 * n * n + 10 * n) * d;
 }
 
 int half_bandwidth(const SparseMatrix& K) {
@@ -236,7 +260,7 @@ Modes solve_modes(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeReq
   Modes out;
   ProgressThrottle progress(request.progress);
   switch (request.solver) {
-    case ModeSolver::dense: out = solve_dense(K, m, request); break;
+    case ModeSolver::dense: out = solve_dense(K, m, request, progress); break;
     case ModeSolver::banded: out = solve_banded(K, m, request); break;
     case ModeSolver::spectra: out = solve_spectra(K, m, request, progress); break;
     case ModeSolver::arpack: out = solve_arpack(K, m, request, progress); break;

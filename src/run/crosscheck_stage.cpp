@@ -12,6 +12,7 @@
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/run/limits.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/version.hpp"
@@ -34,16 +35,24 @@ ModalSummary modal_comparison(const Case& c, const PreparedPacking& prep, const 
   const Packing& p = prep.packing;
   const DofMap dofs = make_dof_map(p, false, prep.structure.rattler);
   const SparseMatrix K = assemble_stiffness(p, c.contact, prep.contacts, dofs, true);
+  // The dense solver, its tridiagonal method by the rule of solver = "auto"
+  // (divide and conquer when its workspace fits, else MRRR).
+  const FullSpectrumPlan plan = plan_full_spectrum(dofs.size(), dofs.size(), true, 0.9 * double(available_memory_bytes()));
   ModeRequest rq;
   rq.solver = ModeSolver::dense;
+  rq.dense_method = plan.method;
   rq.vectors = true;
-  Progress line("crosscheck: all " + std::to_string(dofs.size()) + " modes with vectors (dense)", progress);
-  line.update(0.0);
-  rq.progress = line.callback();
+  SpectrumProgress lines("crosscheck: all " + std::to_string(dofs.size()) + " modes with vectors (dense, " +
+                             std::string(to_string(plan.method)) + ")",
+                         plan.cpu_seconds, progress);
+  rq.stage_progress = lines.callback();
   const Modes md = solve_modes(K, mass_diagonal(p, dofs), rq);
   md.throw_if_failed();
+  Progress superposition("crosscheck: modal superposition of " + std::to_string(dofs.size()) + " modes", progress);
+  superposition.update(0.0);
   const ModalResponse m = modal_pulse_response(p, c.contact, prep.contacts, dofs, md, c.pulse.source,
                                                c.pulse.duration, c.pulse.record_interval);
+  superposition.update(1.0);
   const PulseResult r = read_pulse_h5((dir / "pulse.h5").string());
   if (r.n_samples != m.n_samples || r.n_layers != m.n_layers)
     throw InputError("crosscheck: " + (dir / "pulse.h5").string() + " has " + std::to_string(r.n_samples) + " samples x " +
@@ -60,6 +69,9 @@ ModalSummary modal_comparison(const Case& c, const PreparedPacking& prep, const 
   f.write("modal/u_z", m.u_z, {m.n_samples, std::size_t(m.n_layers)}, "m");
   f.write("modal/u_x", m.u_x, {m.n_samples, std::size_t(m.n_layers)}, "m");
   f.write("relative_l2_difference", diff, {diff.size()}, "1");
+  // The frequencies of the modes the superposition used (the dense stage's), ascending.
+  f.write("modal/frequency", std::span<const double>(md.frequency.data(), std::size_t(md.frequency.size())),
+          {std::size_t(md.frequency.size())}, "Hz");
   f.set_attribute("quantity", zz ? "sigma_zz" : "sigma_xz");
   f.set_attribute("grainwave_version", version);
   f.set_attribute("case", c.text);

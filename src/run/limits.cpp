@@ -3,7 +3,10 @@
 #include "grainwave/contact/list.hpp"
 #include "grainwave/io/lammps.hpp"
 #include "grainwave/io/snapshot_file.hpp"
+#include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/pulse/stability.hpp"
+#include "grainwave/util/progress.hpp"
+#include "grainwave/util/timer.hpp"
 
 #include <unistd.h>
 
@@ -48,14 +51,26 @@ double half_bandwidth(const Case& c, int per_particle) {
   return 2.0 * double(c.packing.fcc.nx) * double(c.packing.fcc.ny) * per_particle;
 }
 
+// Calibration of the time estimates (docs/performance.md, "Estimates of
+// grainwave check"): cases/default.toml (4 x 4 x 200, 9600 DOFs) run on this
+// machine (2-core AMD EPYC, 2 threads), and bench/full_spectrum.cpp (one core).
+constexpr double kRelaxSeconds = 0.63;         // Newton relaxation, 3232 particles (4 x 4 per layer)
+constexpr double kPulseStepsPerSecond = 3.0e7; // particle-steps/s of the pulse
+constexpr double kKpmSecondsPerFlop = 1.5e-10; // 25 s for 2 x 1024 x nnz(K) x 216 vectors
+constexpr double kWindowSecondsPerUnit = 2.4e-9;  // 0.21 s for 100 modes: ndof x bandwidth^2 = 8.9e7
+constexpr double kFiguresSeconds = 3.0;        // gnuplot, the default case's nine figures
+
 StageEstimate relax_stage(const Case& c, double n, double dofs) {
   // Newton: K (values + indices), its sparse Cholesky factor (fill within the band).
   const double k = stiffness_entries(3.0 * n, 3) * 12.0;
   const double factor = 3.0 * n * half_bandwidth(c, 3) * 12.0;
   (void)dofs;
-  return {"relax", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + k + factor,
-          double(c.relax.max_steps) * n, "particle-steps (FIRE, at most)",
-          "[packing] nx, ny, nz"};
+  StageEstimate e{"relax", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + k + factor,
+                  double(c.relax.max_steps) * n, "particle-steps (FIRE, at most)", "[packing] nx, ny, nz"};
+  const double per_layer = double(c.packing.fcc.nx) * double(c.packing.fcc.ny);
+  e.seconds = kRelaxSeconds * (n / 3232.0) * (per_layer / 16.0);
+  e.basis = "Newton relaxation of cases/default.toml, 0.63 s for 3232 particles, x particles x particles per layer";
+  return e;
 }
 
 StageEstimate pulse_stage(const Case& c, double n) {
@@ -76,8 +91,29 @@ StageEstimate pulse_stage(const Case& c, double n) {
   }
   const double steps = dt > 0.0 ? std::ceil(po.duration / dt) : 0.0;
   const double snapshot = po.snapshot_interval > 0.0 ? n * kSnapshotMemoryPerParticle : 0.0;
-  return {"pulse", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + recorded + analysis + snapshot, steps * n,
-          "particle-steps", "[pulse] duration_s, record_interval_s; [packing] nz"};
+  StageEstimate e{"pulse", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + recorded + analysis + snapshot,
+                  steps * n, "particle-steps", "[pulse] duration_s, record_interval_s; [packing] nz"};
+  e.seconds = steps * n / kPulseStepsPerSecond;
+  e.basis = "3.0e7 particle-steps/s, the pulse of cases/default.toml on 2 threads";
+  return e;
+}
+
+/// The full spectrum with vectors by the rule of solver = "auto" (or the
+/// case's solver): the solver's arrays, K, the plane-wave weights, the grids.
+StageEstimate full_spectrum_estimate(const std::string& stage, double dofs, double kd, const std::string& solver,
+                                     double extra_bytes, const std::string& lower) {
+  const std::size_t n = std::size_t(dofs), band = std::size_t(std::max(1.0, kd));
+  FullSpectrumPlan plan = plan_full_spectrum(n, band, true, 0.9 * memory_limit_bytes());
+  if (solver == "banded") {
+    plan.solver = ModeSolver::banded;
+    plan.bytes = double(full_spectrum_bytes(n, band, plan.solver, true));
+    plan.cpu_seconds = full_spectrum_seconds(n, band, plan.solver, true, plan.method);
+  }
+  StageEstimate e{stage, plan.bytes + extra_bytes, dofs * dofs * dofs, "flops (~n^3)", lower};
+  e.seconds = plan.cpu_seconds;
+  e.basis = std::string(plan.solver == ModeSolver::dense ? "dense, " + std::string(to_string(plan.method)) : "banded") +
+            ": bench_full_spectrum on one core (dsytrd ~15 GFLOP/s, dormtr ~20 GFLOP/s)";
+  return e;
 }
 
 void modes_stages(const Case& c, double dofs, int per_particle, std::vector<StageEstimate>& out) {
@@ -86,25 +122,63 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
   const double layers = double(c.packing.fcc.nz);
   const double grid = double(mc.bins) * layers * kDouble * 4.0;  // DOS, S_P, S_S, weights
   if (mc.spectrum == "full") {
-    // Dense with vectors (dsyevd: the matrix, its vectors and the workspace, ~2.5 n^2)
-    // or banded (the band and all vectors, n^2); the plane-wave weights of all modes.
-    const double dense = 2.5 * dofs * dofs * kDouble;
-    out.push_back({"modes: full spectrum", k + dense + dofs * layers * kDouble * 2.0 + grid, dofs * dofs * dofs,
-                   "flops", "[modes] spectrum = \"kpm\" (no eigenvectors), or [packing] nx, ny, nz"});
+    out.push_back(full_spectrum_estimate("modes: full spectrum", dofs, half_bandwidth(c, per_particle), mc.solver,
+                                         k + dofs * layers * kDouble * 2.0 + grid,
+                                         "[modes] spectrum = \"kpm\" (DOS and S(k, f) without eigenvectors), a window "
+                                         "(nev, target_hz) or participation ratios per bin from windows (slices); or "
+                                         "[packing] nx, ny, nz"));
   } else {
     // Chebyshev recursion on q = nz plane waves + the random vectors, three blocks of q vectors.
     const double q = layers + double(mc.kpm_vectors);
-    out.push_back({"modes: kpm", k * 2.0 + 3.0 * q * dofs * kDouble + grid,
-                   2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
-                   "[modes] kpm_moments, kpm_vectors, bins"});
+    StageEstimate e{"modes: kpm", k * 2.0 + 3.0 * q * dofs * kDouble + grid,
+                    2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
+                    "[modes] kpm_moments, kpm_vectors, bins"};
+    e.seconds = e.work * kKpmSecondsPerFlop;
+    e.basis = "6.6 GFLOP/s-equivalent, the KPM of cases/default.toml (25 s)";
+    out.push_back(e);
   }
   if (mc.nev > 0) {
     // Shift-invert: the factor within the band, a Krylov basis of ~3 nev + block vectors.
     const double factor = dofs * half_bandwidth(c, per_particle) * 12.0;
     const double basis = (3.0 * mc.nev + 64.0) * dofs * kDouble;
-    out.push_back({"modes: window", k + factor + basis, dofs * half_bandwidth(c, per_particle) * half_bandwidth(c, per_particle),
-                   "flops (factor)", "[modes] nev"});
+    StageEstimate e{"modes: window", k + factor + basis,
+                    dofs * half_bandwidth(c, per_particle) * half_bandwidth(c, per_particle), "flops (factor)",
+                    "[modes] nev"};
+    e.seconds = e.work * kWindowSecondsPerUnit * std::max(1.0, mc.nev / 40.0);
+    e.basis = "the window of cases/default.toml (0.21 s for 9600 DOFs, 40 modes), x DOFs x bandwidth^2 x nev/40";
+    out.push_back(e);
   }
+}
+
+/// Dispersion (Bloch matrices of the crystal's cell), the cross-check's tables and
+/// its modal superposition (all modes with vectors), the figures.
+void other_stages(const Case& c, double dofs, double layers, bool dense_crosscheck, std::vector<StageEstimate>& out) {
+  double points = 0.0;
+  for (std::size_t i = 1; i < c.dispersion.path.size(); ++i) points += c.dispersion.points_per_segment;
+  StageEstimate d{"dispersion", (points + 1.0) * 64.0 * kDouble, (points + 1.0) * 2.0, "Bloch matrices (6 x 6)",
+                  "[dispersion] points_per_segment"};
+  d.seconds = 1e-5 * (points + 1.0);
+  d.basis = "one small Hermitian eigenproblem per q point (~10 us)";
+  out.push_back(d);
+  StageEstimate t{"crosscheck (tables)", 1e4, 4.0, "comparisons", "-"};
+  t.seconds = 0.01;
+  t.basis = "compares the pulse's and the modes' summaries";
+  out.push_back(t);
+  const double samples = c.pulse.record ? std::floor(c.pulse.duration / c.pulse.record_interval) + 1.0 : 0.0;
+  // Dense (frictionless: 3 DOFs per particle), then the maps J Phi (4 L x n) and 4 L n per sample.
+  const double n3 = c.contact.tangential ? dofs / 2.0 : dofs;
+  StageEstimate m = full_spectrum_estimate("crosscheck: all modes with vectors", n3, n3, "dense",
+                                           4.0 * (layers + 2.0) * n3 * 2.0 * kDouble,
+                                           "[packing] nx, ny, nz (or run crosscheck without --modal)");
+  const double superposition = 4.0 * (layers + 2.0) * n3 * (n3 + samples);
+  m.seconds += superposition * 2e-10;
+  m.basis += "; the superposition 4 L n (n + samples) flops at ~5 GFLOP/s";
+  m.checked = dense_crosscheck;
+  out.push_back(m);
+  StageEstimate f{"figures", double(c.modes.bins) * (layers + 2.0) * kDouble * 8.0, 9.0, "gnuplot runs", "-"};
+  f.seconds = kFiguresSeconds;
+  f.basis = "gnuplot, the nine figures of cases/default.toml";
+  out.push_back(f);
 }
 
 double cgroup_limit() {
@@ -122,8 +196,9 @@ double cgroup_limit() {
 
 const StageEstimate* ResourceEstimate::peak() const {
   if (stages.empty()) return nullptr;
-  return &*std::max_element(stages.begin(), stages.end(),
-                            [](const StageEstimate& a, const StageEstimate& b) { return a.bytes < b.bytes; });
+  return &*std::max_element(stages.begin(), stages.end(), [](const StageEstimate& a, const StageEstimate& b) {
+    return (a.checked ? a.bytes : 0.0) < (b.checked ? b.bytes : 0.0);
+  });
 }
 
 namespace {
@@ -153,9 +228,7 @@ ResourceEstimate estimate_resources(const Case& given, bool dense_crosscheck) {
   e.stages.push_back(relax_stage(c, e.particles, e.dofs));
   e.stages.push_back(pulse_stage(c, e.particles));
   modes_stages(c, e.dofs, per_particle, e.stages);
-  if (dense_crosscheck)
-    e.stages.push_back({"crosscheck: all modes with vectors", 2.5 * e.dofs * e.dofs * kDouble,
-                        e.dofs * e.dofs * e.dofs, "flops", "[packing] nx, ny, nz (or run crosscheck without --modal)"});
+  other_stages(c, e.dofs, double(c.packing.fcc.nz), dense_crosscheck, e.stages);
   return e;
 }
 
@@ -179,6 +252,40 @@ std::string format_bytes(double b) {
   char s[64];
   std::snprintf(s, sizeof s, b < 10 ? "%.1f %s" : "%.0f %s", b, unit[u]);
   return s;
+}
+
+std::string format_seconds(double t) {
+  if (!(t >= 0.0) || !std::isfinite(t)) return "unknown";
+  const char* unit = "s";
+  if (t >= 3.0 * 86400.0) t /= 86400.0, unit = "days";
+  else if (t >= 7200.0) t /= 3600.0, unit = "h";
+  else if (t >= 120.0) t /= 60.0, unit = "min";
+  // two significant digits, no exponent
+  const int decimals = t > 0.0 ? std::max(0, 1 - int(std::floor(std::log10(t)))) : 0;
+  char s[64];
+  std::snprintf(s, sizeof s, "~%.*f %s", std::min(decimals, 9), t, unit);
+  return s;
+}
+
+SpectrumProgress::SpectrumProgress(std::string label, double expected, bool enabled)
+    : label_(std::move(label)), expected_(expected), enabled_(enabled) {}
+
+SpectrumProgress::~SpectrumProgress() = default;
+
+std::function<void(int, int, const char*, double)> SpectrumProgress::callback() {
+  if (!enabled_) return {};
+  return [this](int stage, int stages, const char* name, double f) {
+    if (stage != stage_) {
+      stage_ = stage;
+      line_ = std::make_unique<Progress>(label_ + ": stage " + std::to_string(stage + 1) + "/" +
+                                             std::to_string(stages) + " " + name,
+                                         true);
+    }
+    char detail[160];
+    std::snprintf(detail, sizeof detail, "%.1f s into the solve; expected total %s CPU on one core, cost model of "
+                  "docs/performance.md", clock_.seconds(), format_seconds(expected_).c_str());
+    line_->update(f, detail);
+  };
 }
 
 /// An explicit time step checked on the crystal before any work: the same
@@ -250,7 +357,7 @@ void check_resources(const Case& c, bool dense_crosscheck) {
   const ResourceEstimate e = estimate_resources(c, dense_crosscheck);
   const double limit = memory_limit_bytes();
   for (const StageEstimate& s : e.stages) {
-    if (!(s.bytes <= limit))
+    if (s.checked && !(s.bytes <= limit))
       throw CaseError(c.path + ": stage '" + s.stage + "' needs about " + format_bytes(s.bytes) + " of memory, more than the " +
                       format_bytes(limit) + " this machine allows; lower " + s.lower +
                       " (or set GRAINWAVE_MEMORY_BYTES to raise the limit)");

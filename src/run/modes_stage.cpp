@@ -16,6 +16,7 @@
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
 #include "grainwave/run/crystal_theory.hpp"
+#include "grainwave/run/limits.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/version.hpp"
@@ -73,28 +74,64 @@ struct Densities {
   SpectralFunction sp, ss;
 };
 
+/// The full spectrum's solver: the rule of solver = "auto" (plan_full_spectrum,
+/// with vectors and the memory the machine has now), or the one the case names.
+ModeRequest full_spectrum_request(const ModesConfig& mc, const ModesSystem& sys, FullSpectrumPlan& plan) {
+  const std::size_t n = sys.dofs.size(), kd = std::size_t(std::max(1, half_bandwidth(sys.K)));
+  plan = plan_full_spectrum(n, kd, true, 0.9 * double(available_memory_bytes()));
+  ModeRequest rq;
+  rq.solver = mc.solver == "auto" ? plan.solver : mode_solver_from_string(mc.solver);
+  rq.dense_method = plan.method;
+  rq.vectors = true;
+  if (rq.solver != plan.solver) {
+    plan.solver = rq.solver;
+    plan.cpu_seconds = full_spectrum_seconds(n, kd, rq.solver, true, plan.method);
+  }
+  return rq;
+}
+
+/// The participation ratios and the P and S plane-wave weights of all modes,
+/// 512 modes at a time (no second n x n array beside the vectors).
+void weights_by_blocks(const ModesSystem& sys, const Eigen::MatrixXd& v, Eigen::VectorXd& pr, Eigen::MatrixXd& wP,
+                       Eigen::MatrixXd& wS) {
+  const long n = v.cols(), block = 512;
+  pr.resize(n);
+  for (long j = 0; j < n; j += block) {
+    const long w = std::min(block, n - j);
+    const Eigen::MatrixXd vb = v.middleCols(j, w);
+    const Eigen::MatrixXd bp = plane_wave_weights(sys.p, sys.dofs, sys.m, vb, Polarisation::P);
+    const Eigen::MatrixXd bs = plane_wave_weights(sys.p, sys.dofs, sys.m, vb, Polarisation::S);
+    if (j == 0) {
+      wP.resize(bp.rows(), n);
+      wS.resize(bs.rows(), n);
+    }
+    wP.middleCols(j, w) = bp;
+    wS.middleCols(j, w) = bs;
+    pr.segment(j, w) = participation_ratio(sys.dofs, sys.m, vb);
+  }
+}
+
 /// All modes with vectors (dense or banded): the DOS as a histogram, S(k, f)
 /// from the plane-wave weights; full/* of modes.h5.
 Densities full_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesFileWriter& out, ModesSummary& s,
                         bool progress) {
-  ModeRequest rq;
-  rq.solver = mc.solver == "auto" ? (sys.dofs.size() <= 4000 ? ModeSolver::dense : ModeSolver::banded)
-                                  : mode_solver_from_string(mc.solver);
-  rq.vectors = true;
-  Progress line("modes: full spectrum of " + std::to_string(sys.dofs.size()) + " DOFs (" +
-                    std::string(to_string(rq.solver)) + ")",
-                progress);
-  line.update(0.0);
-  rq.progress = line.callback();
+  FullSpectrumPlan plan;
+  ModeRequest rq = full_spectrum_request(mc, sys, plan);
+  std::string label = "modes: full spectrum of " + std::to_string(sys.dofs.size()) + " DOFs (" +
+                      std::string(to_string(rq.solver));
+  if (rq.solver == ModeSolver::dense) label += ", " + std::string(to_string(rq.dense_method));
+  SpectrumProgress lines(label + ")", plan.cpu_seconds, progress);
+  rq.stage_progress = lines.callback();
   const Modes md = solve_modes(sys.K, sys.m, rq);
   md.throw_if_failed();
-  const Eigen::MatrixXd wP = plane_wave_weights(sys.p, sys.dofs, sys.m, md.vectors, Polarisation::P);
-  const Eigen::MatrixXd wS = plane_wave_weights(sys.p, sys.dofs, sys.m, md.vectors, Polarisation::S);
+  Eigen::VectorXd pr;
+  Eigen::MatrixXd wP, wS;
+  weights_by_blocks(sys, md.vectors, pr, wP, wS);
   Densities d;
   d.sp = spectral_function(sys.k, wP, md.frequency, sys.bins);
   d.ss = spectral_function(sys.k, wS, md.frequency, sys.bins);
   d.dos = dos_histogram(md.frequency, sys.bins);
-  out.full(md.frequency, participation_ratio(sys.dofs, sys.m, md.vectors), md.residual);
+  out.full(md.frequency, pr, md.residual);
   const auto tg = fit::transmission_gaps(wP, md.frequency, sys.bins, mc.gap_threshold);
   s.full = FullSpectrumSummary{md.solver,
                                long(md.frequency.size()),

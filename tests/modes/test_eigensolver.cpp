@@ -340,3 +340,99 @@ TEST_CASE("progress callbacks: nondecreasing, at most ~50 calls, ending at 1", "
   check(f);
   CHECK(f.size() >= 10);
 }
+
+TEST_CASE("auto: the rule of the full-spectrum solver", "[unit][modes][solvers]") {
+  const std::size_t n = 4800, kd = 95;
+  const double gb = 1e9;
+  // With vectors: dense, divide and conquer (3 n^2 doubles) when it fits ...
+  FullSpectrumPlan p = plan_full_spectrum(n, kd, true, 100 * gb);
+  CHECK(p.solver == ModeSolver::dense);
+  CHECK(p.method == DenseMethod::divide_conquer);
+  CHECK(p.bytes == double(full_spectrum_bytes(n, kd, ModeSolver::dense, true, DenseMethod::divide_conquer)));
+  CHECK(p.bytes >= 3.0 * n * n * 8);
+  CHECK(p.fits);
+  // ... MRRR (2 n^2) when only that fits, and no fit below it.
+  const double dc = p.bytes;
+  const double mrrr = double(full_spectrum_bytes(n, kd, ModeSolver::dense, true, DenseMethod::mrrr));
+  CHECK(mrrr < 2.01 * n * n * 8);
+  CHECK(mrrr >= 2.0 * n * n * 8);
+  p = plan_full_spectrum(n, kd, true, 0.5 * (dc + mrrr));
+  CHECK(p.method == DenseMethod::mrrr);
+  CHECK(p.fits);
+  p = plan_full_spectrum(n, kd, true, 0.9 * mrrr);
+  CHECK(p.solver == ModeSolver::dense);
+  CHECK_FALSE(p.fits);
+  // No limit: the fastest.
+  CHECK(plan_full_spectrum(n, kd, true, 0.0).method == DenseMethod::divide_conquer);
+  // Values only: banded while its ~n^2 kd model is cheaper than the dense ~n^3 one.
+  CHECK(plan_full_spectrum(n, kd, false, 0.0).solver == ModeSolver::banded);
+  CHECK(plan_full_spectrum(1200, 1100, false, 0.0).solver == ModeSolver::dense);
+  CHECK(plan_full_spectrum(1200, 1100, false, 1e6).solver == ModeSolver::banded);  // dense does not fit
+  // The cost model: positive, cubic in n for the dense solver, the stages summing to the total.
+  const double t1 = full_spectrum_seconds(2400, kd, ModeSolver::dense, true, DenseMethod::divide_conquer);
+  const double t2 = full_spectrum_seconds(4800, kd, ModeSolver::dense, true, DenseMethod::divide_conquer);
+  CHECK(t1 > 0);
+  CHECK(t2 / t1 == Approx(8.0).epsilon(0.02));
+  const auto st = full_spectrum_stage_seconds(4800, kd, ModeSolver::dense, true, DenseMethod::divide_conquer);
+  REQUIRE(st.size() == 4);
+  CHECK(st[0] + st[1] + st[2] + st[3] == Approx(t2));
+}
+
+TEST_CASE("dense divide and conquer and MRRR give the banded frequencies and M-orthonormal modes",
+          "[physics][modes][solvers]") {
+  ContactLaw tangential;
+  tangential.tangential = true;
+  for (const ContactLaw& law : {ContactLaw{}, tangential}) {
+    Sys s = make(4, 8, law);
+    ModeRequest rq;
+    rq.solver = ModeSolver::banded;
+    const Modes b = solve_modes(s.K, s.m, rq);
+    const double w2max = b.omega2.cwiseAbs().maxCoeff();
+    for (DenseMethod method : {DenseMethod::divide_conquer, DenseMethod::mrrr}) {
+      INFO(to_string(method) << ", " << s.m.size() << " DOFs");
+      rq.solver = ModeSolver::dense;
+      rq.dense_method = method;
+      std::vector<std::string> stages;
+      rq.stage_progress = [&](int stage, int count, const char* name, double f) {
+        CHECK(count == 4);
+        CHECK((f >= 0.0 && f <= 1.0));
+        if (stages.size() == std::size_t(stage)) stages.push_back(name);
+        CHECK(stages.size() == std::size_t(stage) + 1);  // in order, none skipped
+      };
+      const Modes d = solve_modes(s.K, s.m, rq);
+      CHECK(stages == std::vector<std::string>{"reduction", "tridiagonalisation", "tridiagonal eigenproblem",
+                                               "back-transformation"});
+      REQUIRE(d.omega2.size() == b.omega2.size());
+      for (long i = 0; i < d.omega2.size(); ++i) {
+        CHECK(std::abs(d.omega2[i] - b.omega2[i]) <= 1e-12 * w2max);
+        if (b.omega2[i] > 1e-4 * w2max) CHECK(std::abs(d.frequency[i] - b.frequency[i]) <= 1e-10 * b.frequency[i]);
+      }
+      const Eigen::MatrixXd g = d.vectors.transpose() * s.m.asDiagonal() * d.vectors;
+      CHECK((g - Eigen::MatrixXd::Identity(g.rows(), g.cols())).cwiseAbs().maxCoeff() < 1e-12);
+      CHECK(d.max_residual() < 1e-10);
+    }
+    // Values only (dsterf) agree too.
+    rq.vectors = false;
+    rq.stage_progress = {};
+    const Modes v = solve_modes(s.K, s.m, rq);
+    CHECK((v.omega2 - b.omega2).cwiseAbs().maxCoeff() <= 1e-12 * w2max);
+  }
+}
+
+TEST_CASE("an oversized dense spectrum is refused before any work, with the memory it needs", "[unit][modes][solvers]") {
+  Sys s = make(4, 6, ContactLaw{});
+  ModeRequest rq;
+  rq.solver = ModeSolver::dense;
+  rq.memory_limit_bytes = 100000;
+  bool called = false;
+  rq.stage_progress = [&](int, int, const char*, double) { called = true; };
+  try {
+    solve_modes(s.K, s.m, rq);
+    FAIL("not refused");
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    CHECK_THAT(m, Catch::Contains("GB") && Catch::Contains("available") && Catch::Contains("kpm") &&
+                      Catch::Contains("window") && Catch::Contains(std::to_string(s.m.size()) + " DOFs"));
+  }
+  CHECK_FALSE(called);
+}

@@ -4,6 +4,11 @@
 #include <cstdlib>
 
 #include "grainwave/run/limits.hpp"
+#include "support/cli.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
 
 using namespace grainwave;
 
@@ -69,4 +74,60 @@ TEST_CASE("a LAMMPS packing is sized by its file, not by [packing] nx, ny, nz", 
   CHECK(e.particles == 96);
   CHECK(e.dofs == 3 * 16 * 4);
   CHECK_NOTHROW(check_resources(c));
+}
+
+TEST_CASE("check prints a memory and time estimate for every stage", "[cli][limits][solvers]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = grainwave::test::fresh_test_dir("check-estimates");
+  for (const std::string spectrum : {"kpm", "full"}) {
+    const fs::path file = dir / ("case-" + spectrum + ".toml");
+    {
+      std::ofstream f(file);
+      f << "[packing]\nnx = 4\nny = 4\nnz = 20\n[modes]\nspectrum = \"" << spectrum << "\"\n";
+    }
+    const grainwave::test::CliResult r = grainwave::test::run_cli("check " + file.string(), dir);
+    INFO(r.out << r.err);
+    REQUIRE(r.exit_code == 0);
+    const std::string modes = spectrum == "full" ? "modes: full spectrum" : "modes: kpm";
+    for (const std::string stage : {"relax", "pulse", modes.c_str(), "modes: window", "dispersion",
+                                    "crosscheck (tables)", "crosscheck: all modes with vectors", "figures"}) {
+      INFO(stage);
+      const std::size_t at = r.out.find("    " + stage + " ");
+      REQUIRE(at != std::string::npos);
+      const std::string line = r.out.substr(at, r.out.find('\n', at) - at);
+      const std::size_t mem = line.find("memory "), time = line.find("time ~");
+      REQUIRE(mem != std::string::npos);
+      REQUIRE(time != std::string::npos);
+      const double bytes = std::strtod(line.c_str() + mem + 7, nullptr);
+      const double seconds = std::strtod(line.c_str() + time + 6, nullptr);
+      CHECK(std::isfinite(bytes));
+      CHECK(bytes > 0);
+      CHECK(std::isfinite(seconds));
+      CHECK(seconds > 0);
+      CHECK(line.find('(') != std::string::npos);  // the basis of the estimate
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a full spectrum beyond the memory is refused by the estimate, with what to set instead",
+          "[unit][limits][solvers]") {
+  Case c = small_case();
+  c.modes.spectrum = "full";
+  c.packing.fcc.nx = c.packing.fcc.ny = 16;
+  c.packing.fcc.nz = 100;  // 76,800 DOFs: 2 n^2 doubles = 94 GB at least
+  try {
+    check_resources(c);
+    FAIL("not refused");
+  } catch (const CaseError& e) {
+    const std::string m = e.what();
+    CHECK_THAT(m, Catch::Contains("modes: full spectrum") && Catch::Contains("GB") && Catch::Contains("kpm") &&
+                      Catch::Contains("window") && Catch::Contains("small.toml"));
+  }
+  // The cross-check's dense stage counts only when asked for.
+  Case small = small_case();
+  small.packing.fcc.nx = small.packing.fcc.ny = 16;
+  small.packing.fcc.nz = 100;
+  CHECK_NOTHROW(check_resources(small));
+  CHECK_THROWS_WITH(check_resources(small, true), Catch::Contains("crosscheck"));
 }

@@ -7,7 +7,12 @@
 //   A = M^(-1/2) K M^(-1/2),   A y = w^2 y,   phi = M^(-1/2) y,
 // so the returned vectors are M-orthonormal (phi^T M phi = 1) whatever the
 // solver.  Solvers:
-//   dense    LAPACK dsyevd on the dense A: the reference, O(n^3), n^2 memory.
+//   dense    the dense A in LAPACK's stages (src/modes/dense_spectrum.cpp):
+//            tridiagonalisation (dsytrd's panels: dlatrd + dsyr2k), the
+//            tridiagonal eigenproblem (dsterf for values only; with vectors
+//            dstedc, divide and conquer as in dsyevd, or dstemr, MRRR as in
+//            dsyevr), back-transformation (dormtr by column blocks); O(n^3),
+//            3 n^2 (divide and conquer) or 2 n^2 (MRRR) doubles with vectors.
 //   banded   LAPACK dsbev (values only) / dsbevd (with vectors) on the banded
 //            storage of A; K in DOF order is banded because particles are
 //            stored layer by layer (bandwidth ~ 2 layers of DOFs).
@@ -41,6 +46,13 @@ namespace grainwave {
 
 enum class ModeSolver { dense, banded, spectra, arpack, block };
 std::string_view to_string(ModeSolver s);
+/// The dense solver's tridiagonal eigensolver with vectors (values only: dsterf).
+enum class DenseMethod {
+  automatic,       ///< divide_conquer when its 3 n^2 doubles fit the memory limit, else mrrr
+  divide_conquer,  ///< dstedc (dsyevd's): the faster here, n^2 doubles of workspace
+  mrrr,            ///< dstemr (dsyevr's): O(n) workspace
+};
+std::string_view to_string(DenseMethod m);
 /// "dense", "banded", "spectra", "arpack", "block"; throws std::invalid_argument otherwise.
 ModeSolver mode_solver_from_string(std::string_view s);
 
@@ -90,6 +102,16 @@ struct ModeRequest {
   /// dense, banded: 1.0 when LAPACK returns (one call, no finer steps).
   /// Empty: not called.
   std::function<void(double fraction_done)> progress;
+  /// dense: the tridiagonal eigensolver (see DenseMethod).
+  DenseMethod dense_method = DenseMethod::automatic;
+  /// dense, banded: called at the start of each stage of the solve and
+  /// during the long ones (after every panel of the tridiagonalisation, every
+  /// column block of the back-transformation), on the calling thread, with
+  /// the stage's number (0-based), the number of stages, its name
+  /// ("reduction", "tridiagonalisation", "tridiagonal eigenproblem",
+  /// "back-transformation", "banded solve") and the fraction of the stage
+  /// done (work counted in flops).  Empty: not called.
+  std::function<void(int stage, int stages, const char* name, double stage_fraction)> stage_progress;
 };
 
 enum class ModeStatus { ok, not_converged };
@@ -133,8 +155,33 @@ Modes solve_modes(const SparseMatrix& K, const Eigen::VectorXd& m, const ModeReq
 /// Lattice layer of each DOF row (p.layer of its particle), shape (ndof).
 std::vector<int> dof_layers(const Packing& p, const DofMap& dofs);
 
-/// Bytes a full-spectrum solve would allocate (matrix, vectors, LAPACK work).
-std::size_t full_spectrum_bytes(std::size_t n, std::size_t bandwidth, ModeSolver solver, bool vectors);
+/// Bytes a full-spectrum solve would allocate (matrix, vectors, LAPACK work);
+/// dense with vectors: 3 n^2 doubles (divide_conquer, also automatic) or 2 n^2 (mrrr).
+std::size_t full_spectrum_bytes(std::size_t n, std::size_t bandwidth, ModeSolver solver, bool vectors,
+                                DenseMethod method = DenseMethod::automatic);
+
+/// How a full spectrum is computed (the rule of solver = "auto",
+/// docs/case-file.md; its measurements in docs/performance.md).
+struct FullSpectrumPlan {
+  ModeSolver solver = ModeSolver::dense;                 ///< dense or banded
+  DenseMethod method = DenseMethod::divide_conquer;      ///< dense with vectors: the tridiagonal solver
+  double bytes = 0.0;        ///< peak memory of its arrays [bytes] (full_spectrum_bytes)
+  double cpu_seconds = 0.0;  ///< expected CPU time on one core of the calibration machine [s]
+  bool fits = true;          ///< bytes <= the memory limit given
+};
+/// The rule: with vectors the dense solver (divide and conquer when 3 n^2
+/// doubles fit `memory_limit_bytes`, else MRRR with 2 n^2; the banded dsbevd
+/// is 2-3 x slower at every size measured); values only the banded dsbev when
+/// its cost model (~ n^2 kd) is below the dense one (~ n^3), else dense with
+/// dsterf.  `memory_limit_bytes` <= 0: no limit.  n: DOFs, kd: half-bandwidth.
+FullSpectrumPlan plan_full_spectrum(std::size_t n, std::size_t kd, bool vectors, double memory_limit_bytes);
+/// Expected CPU seconds [s] on one core of a full-spectrum solve (the cost
+/// model behind plan_full_spectrum, calibrated in docs/performance.md), and of
+/// each of its stages (reduction, tridiagonalisation, tridiagonal
+/// eigenproblem, back-transformation; banded: one stage).
+double full_spectrum_seconds(std::size_t n, std::size_t kd, ModeSolver solver, bool vectors, DenseMethod method);
+std::vector<double> full_spectrum_stage_seconds(std::size_t n, std::size_t kd, ModeSolver solver, bool vectors,
+                                                DenseMethod method);
 /// MemAvailable of /proc/meminfo [bytes], or 0 when unknown.
 std::size_t available_memory_bytes();
 /// Half-bandwidth kd of K (max |i - j| over stored entries).

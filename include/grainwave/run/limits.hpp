@@ -8,10 +8,13 @@
 // (the recorded signals, K and its factor, the KPM vectors, dense matrices),
 // not of every byte; they are meant to tell a 1 GB run from a 1 TB one.
 #include <cstddef>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "grainwave/run/case.hpp"
+#include "grainwave/util/timer.hpp"
 
 namespace grainwave {
 
@@ -21,6 +24,13 @@ struct StageEstimate {
   double work = 0.0;      ///< its dominant operation count (particle-steps, flops, ...)
   std::string work_unit;  ///< what `work` counts
   std::string lower;      ///< the case keys that lower it
+  /// Expected time [s] from the cost model calibrated on this machine
+  /// (docs/performance.md, "Estimates of grainwave check"); an order of magnitude, not a promise.
+  double seconds = 0.0;
+  std::string basis;      ///< what `seconds` is scaled from ("dsytrd at 20 GFLOP/s-equivalent ...")
+  /// Checked against the memory limit by check_resources (the cross-check's
+  /// modal superposition only when asked for; shown by `grainwave check` either way).
+  bool checked = true;
 };
 
 struct ResourceEstimate {
@@ -32,8 +42,11 @@ struct ResourceEstimate {
 };
 
 /// Estimates for one realisation of `c` (every realisation of an ensemble
-/// costs the same and they run one after another).  `dense_crosscheck`: the
-/// cross-check's diagonalisation with vectors (crosscheck --modal) is included.
+/// costs the same and they run one after another): relax, pulse, modes (KPM
+/// or full spectrum, window), dispersion, crosscheck (tables), crosscheck:
+/// modal superposition, figures.  `dense_crosscheck`: the cross-check's
+/// diagonalisation with vectors (crosscheck --modal) is checked against the
+/// memory limit too (it is listed, unchecked, otherwise).
 ResourceEstimate estimate_resources(const Case& c, bool dense_crosscheck = false);
 
 /// Memory grainwave may use [bytes]: GRAINWAVE_MEMORY_BYTES when set, else the
@@ -55,5 +68,29 @@ void check_resources(const Case& c, bool dense_crosscheck = false);
 
 /// "1.5 GB" etc.
 std::string format_bytes(double bytes);
+/// "~35 s", "~4.2 min", "~6.1 h": a time estimate without false precision.
+std::string format_seconds(double seconds);
+
+class Progress;
+
+/// Progress lines of a full-spectrum solve, fed by ModeRequest::stage_progress:
+/// a line when each stage starts, then at most every 5 s (util/progress.hpp),
+///   LABEL: stage 2/4 tridiagonalisation: 40 % (expected total ~35 s CPU ...), 3.1 s elapsed, ~4.6 s left
+/// with the expected total of the cost model (plan_full_spectrum).  Disabled: prints nothing.
+class SpectrumProgress {
+ public:
+  SpectrumProgress(std::string label, double expected_cpu_seconds, bool enabled);
+  ~SpectrumProgress();
+  /// For ModeRequest::stage_progress; empty when disabled.
+  std::function<void(int stage, int stages, const char* name, double fraction)> callback();
+
+ private:
+  std::string label_;
+  double expected_;
+  bool enabled_;
+  int stage_ = -1;
+  std::unique_ptr<Progress> line_;
+  Stopwatch clock_;
+};
 
 }  // namespace grainwave
