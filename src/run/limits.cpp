@@ -112,7 +112,7 @@ StageEstimate full_spectrum_estimate(const std::string& stage, double dofs, doub
   StageEstimate e{stage, plan.bytes + extra_bytes, dofs * dofs * dofs, "flops (~n^3)", lower};
   e.seconds = plan.cpu_seconds;
   e.basis = std::string(plan.solver == ModeSolver::dense ? "dense, " + std::string(to_string(plan.method)) : "banded") +
-            ": bench_full_spectrum on one core (dsytrd ~15 GFLOP/s, dormtr ~20 GFLOP/s)";
+            ": bench_full_spectrum on one core of the 2-core EPYC (dsytrd ~12 GFLOP/s, dormtr ~29 GFLOP/s)";
   return e;
 }
 
