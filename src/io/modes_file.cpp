@@ -129,6 +129,27 @@ void ModesFileWriter::ridge(Polarisation p, const RidgeAnalysis& r, double cryst
   if (std::isfinite(crystal_speed_m_s)) file_.write_scalar(v + "/crystal_speed", crystal_speed_m_s, "m/s");
 }
 
+void ModesFileWriter::participation(const ParticipationBins& p) {
+  const std::size_t nb = p.count.size(), nm = p.frequency_hz.size();
+  const auto ints = [](const std::vector<long>& v) { return std::vector<std::int64_t>(v.begin(), v.end()); };
+  file_.write("participation/edges", p.edges_hz, {nb + 1}, "Hz");
+  file_.write("participation/count", ints(p.count), {nb}, "1");
+  file_.write("participation/found", ints(p.found), {nb}, "1");
+  file_.write("participation/mean_pr", p.mean_pr, {nb}, "1");
+  file_.write("participation/std_pr", p.std_pr, {nb}, "1");
+  file_.write("participation/stderr_pr", p.stderr_pr, {nb}, "1");
+  file_.write("participation/histogram", ints(p.histogram), {nb, std::size_t(p.histogram_bins)}, "1");
+  file_.write("participation/frequency", p.frequency_hz, {nm}, "Hz");
+  file_.write("participation/pr", p.pr, {nm}, "1");
+  file_.set_attribute("estimator", p.estimator, "/participation");
+  file_.set_attribute("band_modes", double(p.band_modes), "/participation");
+  file_.set_attribute("note",
+                      "count: modes per bin [edges_k, edges_k+1) by Sylvester inertia (exact); found: modes computed; "
+                      "mean_pr, std_pr: of the modes found; stderr_pr: standard error of mean_pr as the bin's mean "
+                      "(0 when found = count); histogram: modes found per PR bin on [0, 1]",
+                      "/participation");
+}
+
 void ModesFileWriter::ensemble_note(const std::string& text) { file_.set_attribute("ensemble", text); }
 
 ModesSpectra read_modes_spectra(const std::string& path) {
@@ -189,6 +210,27 @@ std::optional<ModeList> read_mode_list(const std::string& path, bool* full) {
     return m;
   }
   return std::nullopt;
+}
+
+std::optional<ModesParticipation> read_modes_participation(const std::string& path) {
+  const H5File in = H5File::open(path);
+  if (!in.exists("participation/edges")) return std::nullopt;
+  ModesParticipation p;
+  p.edges_hz = in.read_finite_doubles("participation/edges");
+  if (p.edges_hz.size() < 2)
+    throw InputError("modes file " + path + ": participation/edges needs 2 edges or more");
+  for (std::size_t b = 1; b < p.edges_hz.size(); ++b)
+    if (!(p.edges_hz[b] > p.edges_hz[b - 1]))
+      throw InputError("modes file " + path + ": participation/edges is not increasing at edge " + std::to_string(b));
+  const std::size_t nb = p.edges_hz.size() - 1;
+  p.count = in.read_ints("participation/count", {nb});
+  p.found = in.read_ints("participation/found", {nb});
+  p.mean_pr = in.read_doubles("participation/mean_pr", {nb}, false);  // NaN: no mode found
+  p.stderr_pr = in.read_doubles("participation/stderr_pr", {nb}, false);
+  p.frequency_hz = in.read_finite_doubles("participation/frequency");
+  p.pr = in.read_doubles("participation/pr", {p.frequency_hz.size()}, true);
+  p.estimator = in.read_string_attribute("estimator", "/participation");
+  return p;
 }
 
 std::optional<ModesWindow> read_modes_window(const std::string& path) {

@@ -54,7 +54,12 @@ struct CholmodBlockInverse : BlockInverse {
 /// LAPACK.
 class LayerBlockInverse : public BlockInverse {
  public:
-  LayerBlockInverse(const SparseMatrix& K, const Eigen::VectorXd& sc, double sigma, const std::vector<int>& blk_of_row);
+  /// With `negative` set, also counts the negative eigenvalues of every
+  /// Schur complement into *negative (Sylvester inertia of A - sigma I,
+  /// count_below_shift); without `keep_inverse` the packed inverses are not
+  /// stored (inertia only: solve() must not be called).
+  LayerBlockInverse(const SparseMatrix& K, const Eigen::VectorXd& sc, double sigma, const std::vector<int>& blk_of_row,
+                    long* negative = nullptr, bool keep_inverse = true);
   void solve(const double* X, int ldx, int p, double* Y, int ldy) override;
 
  private:
@@ -66,15 +71,17 @@ class LayerBlockInverse : public BlockInverse {
   int n = 0;
 
   const double* Sinv(int t) const { return store->data() + offset[t]; }
-  void layout(const std::vector<int>& blk_of_row);
+  void layout(const std::vector<int>& blk_of_row, bool keep_inverse);
   void couplings(const SparseMatrix& K, const Eigen::VectorXd& sc, const std::vector<int>& blk_of_row);
   void diagonal_block(const SparseMatrix& K, const Eigen::VectorXd& sc, double sigma,
                       const std::vector<int>& blk_of_row, int t, double* D) const;
   static void invert(double* S, int b, int t, double sigma, std::vector<int>& ipiv, std::vector<double>& work);
+  static long negative_eigenvalues(const double* S, int b, int t, double sigma, std::vector<double>& scratch,
+                                   std::vector<int>& ipiv, std::vector<double>& work);
 };
 
 /// Blocks of rows and the offsets of the packed inverses.
-void LayerBlockInverse::layout(const std::vector<int>& blk_of_row) {
+void LayerBlockInverse::layout(const std::vector<int>& blk_of_row, bool keep_inverse) {
   const int T = blk_of_row.back() + 1;
   start.assign(T, 0);
   size.assign(T, 0);
@@ -82,7 +89,7 @@ void LayerBlockInverse::layout(const std::vector<int>& blk_of_row) {
   for (int i = 0; i < n; ++i) ++size[blk_of_row[i]];
   offset.assign(T + 1, 0);
   for (int t = 0; t < T; ++t) offset[t + 1] = offset[t] + packed_size(size[t]);
-  store = std::make_unique<HugeBuffer<double>>(offset[T]);
+  if (keep_inverse) store = std::make_unique<HugeBuffer<double>>(offset[T]);
 }
 
 /// Couplings B_t from the columns of layer t+1 (rows of layer t).
@@ -149,11 +156,49 @@ void LayerBlockInverse::invert(double* Sd, int b, int t, double sigma, std::vect
     for (int i = j + 1; i < b; ++i) S(i, j) = S(j, i) = 0.5 * (S(i, j) + S(j, i));
 }
 
+/// Negative eigenvalues of the symmetric b x b block S (full, column-major):
+/// Bunch-Kaufman S = P L D L^T P^T (dsytrf on a copy), D of 1 x 1 and 2 x 2
+/// blocks, congruent to S.  A 2 x 2 block [a c; c d] has one negative
+/// eigenvalue when its determinant is negative, two when it is positive and
+/// a + d < 0.
+long LayerBlockInverse::negative_eigenvalues(const double* S, int b, int t, double sigma, std::vector<double>& F,
+                                             std::vector<int>& ipiv, std::vector<double>& work) {
+  F.assign(S, S + std::size_t(b) * b);
+  ipiv.resize(b);
+  const char uplo = 'L';
+  int lwork = -1, info = 0;
+  double wq = 0;
+  dsytrf_(&uplo, &b, F.data(), &b, ipiv.data(), &wq, &lwork, &info, 1);
+  lwork = std::max(1, int(wq));
+  if (work.size() < std::size_t(lwork)) work.resize(lwork);
+  dsytrf_(&uplo, &b, F.data(), &b, ipiv.data(), work.data(), &lwork, &info, 1);
+  if (info != 0) {
+    std::ostringstream s;
+    s << "inertia of A - sigma I: LDL^T of the Schur complement of layer block " << t << " failed (sigma = " << sigma
+      << " rad^2/s^2, LAPACK dsytrf info " << info << "): sigma is (numerically) an eigenvalue; move it slightly";
+    throw std::runtime_error(s.str());
+  }
+  long neg = 0;
+  for (int k = 0; k < b;) {
+    const double a = F[std::size_t(k) * b + k];
+    if (ipiv[k] > 0 || k + 1 == b) {
+      neg += a < 0.0;
+      k += 1;
+    } else {  // 2 x 2 pivot block rows k, k+1
+      const double c = F[std::size_t(k) * b + k + 1], d = F[std::size_t(k + 1) * b + k + 1];
+      const double det = a * d - c * c;
+      neg += det < 0.0 ? 1 : (a + d < 0.0 ? 2 : 0);
+      k += 2;
+    }
+  }
+  return neg;
+}
+
 LayerBlockInverse::LayerBlockInverse(const SparseMatrix& K, const Eigen::VectorXd& sc, double sigma,
-                                     const std::vector<int>& blk_of_row) {
+                                     const std::vector<int>& blk_of_row, long* negative, bool keep_inverse) {
   const double ta = cpu_seconds();
   n = int(K.rows());
-  layout(blk_of_row);
+  layout(blk_of_row, keep_inverse);
   couplings(K, sc, blk_of_row);
   const int T = int(start.size());
   const int bmax = *std::max_element(size.begin(), size.end());
@@ -165,14 +210,16 @@ LayerBlockInverse::LayerBlockInverse(const SparseMatrix& K, const Eigen::VectorX
   double t_lu = 0, t_pack = 0, t_schur = 0;
   Eigen::MatrixXd Y, Yt;
   std::vector<int> ipiv;
-  std::vector<double> work;
+  std::vector<double> work, scratch;
+  if (negative) *negative = 0;
   for (int t = 0; t < T; ++t) {
     const int b = size[t];
     const double t0 = cpu_seconds();
+    if (negative) *negative += negative_eigenvalues(cur.data(), b, t, sigma, scratch, ipiv, work);
     invert(cur.data(), b, t, sigma, ipiv, work);
     const double t1 = cpu_seconds();
     t_lu += t1 - t0;
-    pack_lower(cur.data(), b, store->data() + offset[t]);
+    if (keep_inverse) pack_lower(cur.data(), b, store->data() + offset[t]);
     const double t2 = cpu_seconds();
     t_pack += t2 - t1;
     if (t + 1 < T) {
@@ -247,7 +294,30 @@ std::vector<int> layer_blocks(const SparseMatrix& K, const std::vector<int>& giv
   return blk;
 }
 
+/// The factor route of a request: blocks for the layer factor, or empty for CHOLMOD.
+std::vector<int> route_blocks(const SparseMatrix& K, const ModeRequest& r) {
+  if (r.factor == ShiftFactor::cholmod) return {};
+  std::vector<int> blk = layer_blocks(K, r.dof_block);
+  if (blk.empty() && r.factor == ShiftFactor::layers)
+    throw std::invalid_argument("solve_modes: factor = layers needs couplings between neighbouring layers only; "
+                                "dof_block couples layers further apart (use factor = cholmod)");
+  return blk;
+}
+
 }  // namespace
+
+long count_below_shift(const SparseMatrix& K, const Eigen::VectorXd& m, const Eigen::VectorXd& sc,
+                       const ModeRequest& r, double sigma) {
+  const std::vector<int> blk = route_blocks(K, r);
+  if (blk.empty()) {
+    CholmodShiftInvert op(K, m, r.ordering);
+    op.set_shift(sigma);
+    return op.negative_pivots();
+  }
+  long negative = 0;
+  LayerBlockInverse(K, sc, sigma, blk, &negative, false);
+  return negative;
+}
 
 std::unique_ptr<BlockInverse> make_shift_inverse(const SparseMatrix& K, const Eigen::VectorXd& m,
                                                  const Eigen::VectorXd& sc, const ModeRequest& r, double sigma,

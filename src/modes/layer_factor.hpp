@@ -25,4 +25,14 @@ std::unique_ptr<BlockInverse> make_shift_inverse(const SparseMatrix& K, const Ei
                                                  const Eigen::VectorXd& sc, const ModeRequest& r, double sigma,
                                                  std::string& solver);
 
+/// Sylvester inertia of A - sigma I: the number of eigenvalues of A = S K S
+/// below sigma, i.e. the negative eigenvalues of the congruent block
+/// diagonal factor D of A - sigma I = L D L^T, from the factor route
+/// make_shift_inverse would take for r (layers: the Schur complements S_t,
+/// each counted by a Bunch-Kaufman LDL^T, LAPACK dsytrf; CHOLMOD: the
+/// negative pivots of its simplicial LDL^T).  Throws std::runtime_error when
+/// a pivot block is exactly singular (sigma is an eigenvalue).
+long count_below_shift(const SparseMatrix& K, const Eigen::VectorXd& m, const Eigen::VectorXd& sc,
+                       const ModeRequest& r, double sigma);
+
 }  // namespace grainwave::modes_internal

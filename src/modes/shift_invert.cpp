@@ -104,6 +104,18 @@ void CholmodShiftInvert::set_shift(double sigma) {
   }
 }
 
+long CholmodShiftInvert::negative_pivots() const {
+  const cholmod_factor* L = impl_->L;
+  if (!L || L->is_super || L->is_ll)
+    throw std::logic_error("CholmodShiftInvert::negative_pivots needs a simplicial LDL^T factor (call set_shift first)");
+  // Simplicial LDL^T: the first entry of column j is D(j, j).
+  const int* p = static_cast<const int*>(L->p);
+  const double* x = static_cast<const double*>(L->x);
+  long neg = 0;
+  for (std::size_t j = 0; j < L->n; ++j) neg += x[p[j]] < 0.0;
+  return neg;
+}
+
 void CholmodShiftInvert::perform_op(const double* x, double* y) const {
   cholmod_dense b{};
   b.nrow = std::size_t(n_);

@@ -315,6 +315,31 @@ std::vector<int> read_vtk_modes(Section& md, int nev) {
   return out;
 }
 
+/// [modes] participation*: the PR per bin by spectrum slicing.  The other
+/// participation_* keys need participation = "slices".
+void read_participation(Section& md, ModesConfig& m) {
+  m.participation = md.string("participation", m.participation, {"none", "slices"});
+  const bool on = m.participation == "slices";
+  for (const char* key : {"participation_f_min_khz", "participation_f_max_khz", "participation_bins",
+                          "participation_modes_per_slice", "participation_modes_per_bin", "participation_bin_stride"})
+    if (!on && md.has(key)) {
+      md.node(key);
+      md.fail(key, "needs participation = \"slices\"");
+    }
+  m.participation_f_min_hz = 1e3 * md.number("participation_f_min_khz", 0.0, 0.0, 1e9, ">= 0 kHz");
+  m.participation_f_max_hz =
+      1e3 * md.number("participation_f_max_khz", 0.0, 0.0, 1e9, ">= 0 kHz (0: the bins' f_max_khz)");
+  if (m.participation_f_max_hz > 0.0 && m.participation_f_max_hz <= m.participation_f_min_hz)
+    md.fail("participation_f_max_khz", "must exceed participation_f_min_khz (or be 0: the bins' f_max_khz)");
+  if (m.f_max_hz > 0.0 && m.participation_f_max_hz == 0.0 && m.participation_f_min_hz >= m.f_max_hz)
+    md.fail("participation_f_min_khz", "must be below f_max_khz, the top of the band");
+  m.participation_bins = int(md.integer("participation_bins", m.participation_bins, 1, 100000));
+  m.participation_modes_per_slice =
+      int(md.integer("participation_modes_per_slice", m.participation_modes_per_slice, 1, 100000));
+  m.participation_modes_per_bin = int(md.integer("participation_modes_per_bin", m.participation_modes_per_bin, 0, 100000));
+  m.participation_bin_stride = int(md.integer("participation_bin_stride", m.participation_bin_stride, 1, 100000));
+}
+
 /// [modes]: the spectrum route and its solver, the window, the bins, KPM.
 void read_modes(const toml::table& root, Case& c) {
   Section md = open_section(root, "modes", c.path);
@@ -337,6 +362,7 @@ void read_modes(const toml::table& root, Case& c) {
   m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
   m.vtk_modes = read_vtk_modes(md, m.nev);
   m.write_matrices = md.boolean("write_matrices", m.write_matrices);
+  read_participation(md, m);
   md.finish();
 }
 

@@ -362,6 +362,31 @@ std::optional<fs::path> participation(const fs::path& modes, const fs::path& fig
   return std::nullopt;
 }
 
+/// The participation ratio per frequency bin by spectrum slicing
+/// (participation/* of modes.h5): each bin's mean PR with its standard
+/// error over the PR of every mode found; nothing without the group.
+std::optional<fs::path> participation_per_bin(const fs::path& modes, const fs::path& fig, const std::string& title) {
+  const std::optional<ModesParticipation> p = read_modes_participation(modes.string());
+  if (!p) return std::nullopt;
+  GnuplotFigure g(fig, "participation_bins.gp", "modes_participation_bins.png", 900, 500);
+  const fs::path dots = g.data("participation_modes.dat", [&](std::ostream& d) {
+    for (std::size_t i = 0; i < p->frequency_hz.size(); ++i) d << p->frequency_hz[i] / 1e3 << " " << p->pr[i] << "\n";
+  });
+  const fs::path bins = g.data("participation_bins.dat", [&](std::ostream& d) {
+    for (std::size_t b = 0; b < p->mean_pr.size(); ++b)
+      if (std::isfinite(p->mean_pr[b]))
+        d << 0.5 * (p->edges_hz[b] + p->edges_hz[b + 1]) / 1e3 << " " << p->mean_pr[b] << " "
+          << (std::isfinite(p->stderr_pr[b]) ? p->stderr_pr[b] : 0.0) << "\n";
+  });
+  g.script() << "set title '" << title << ": participation ratio per bin (" << gnuplot_text(p->estimator) << ")'\n"
+             << "set xlabel 'frequency f [kHz]'\nset ylabel 'participation ratio'\nset yrange [0:1]\nset grid\n"
+             << "set xrange [" << p->edges_hz.front() / 1e3 << ":" << p->edges_hz.back() / 1e3 << "]\n"
+             << "plot '" << dots.filename().string() << "' w p pt 7 ps 0.3 lc rgb 'gray60' title 'modes', '"
+             << bins.filename().string() << "' u 1:2:3 w yerrorlines pt 7 ps 0.8 lc rgb 'black' "
+             << "title 'mean per bin +- standard error'\n";
+  return g.draw();
+}
+
 /// The pulse's dispersion map (fig4's data) beside the modes' S(k, f)
 /// (modes_spectral_function's data), on the same axes.
 fs::path compare_dispersion(const AnalysisFile& an, const ModesData& m, const fs::path& fig, const std::string& title) {
@@ -476,6 +501,7 @@ std::vector<fs::path> write_figures(const fs::path& dir, const std::string& name
     made.push_back(modes_dos(modes, m, fig, title));
     made.push_back(modes_spectral_function(m, fig, title, bloch));
     if (auto png = participation(modes, fig, title)) made.push_back(*png);
+    if (auto png = participation_per_bin(modes, fig, title)) made.push_back(*png);
     if (fs::exists(fig / "dispersion.dat") && an) made.push_back(compare_dispersion(*an, m, fig, title));
   }
   if (bloch) made.push_back(dispersion_bands(*bloch, fig, title));

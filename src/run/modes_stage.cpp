@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <limits>
 #include <ostream>
+#include <tuple>
+#include <utility>
 
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/contact/stiffness.hpp"
@@ -15,6 +17,7 @@
 #include "grainwave/io/vtk.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/slicing.hpp"
 #include "grainwave/run/crystal_theory.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/progress.hpp"
@@ -161,6 +164,44 @@ void window_modes(const ModesConfig& mc, const ModesSystem& sys, const fs::path&
     }
 }
 
+/// The band of the PR per bin ([modes] participation_f_*; f_max 0: the bins'
+/// top), refused before any work when empty.
+std::pair<double, double> participation_band(const Case& c, const FrequencyBins& bins) {
+  const ModesConfig& mc = c.modes;
+  const double hi = mc.participation_f_max_hz > 0 ? mc.participation_f_max_hz : bins.f_max;
+  if (!(mc.participation_f_min_hz < hi))
+    throw CaseError(c.path + ": [modes] participation_f_min_khz = " + std::to_string(mc.participation_f_min_hz / 1e3) +
+                    ": must be below the top of the band, " + std::to_string(hi / 1e3) +
+                    " kHz (participation_f_max_khz, or f_max_khz / 1.02 x the highest mode estimate)");
+  return {mc.participation_f_min_hz, hi};
+}
+
+/// The participation ratio per bin by spectrum slicing (modes/slicing.hpp);
+/// participation/* of modes.h5.
+void participation_slices(const Case& c, const ModesSystem& sys, ModesFileWriter& out, ModesSummary& s,
+                          bool progress) {
+  const ModesConfig& mc = c.modes;
+  SliceOptions o;
+  std::tie(o.f_lo_hz, o.f_hi_hz) = participation_band(c, sys.bins);
+  o.bins = mc.participation_bins;
+  o.modes_per_slice = mc.participation_modes_per_slice;
+  o.modes_per_bin = mc.participation_modes_per_bin;
+  o.bin_stride = mc.participation_bin_stride;
+  o.window.dof_block = dof_layers(sys.p, sys.dofs);
+  char label[128];
+  std::snprintf(label, sizeof label, "modes: participation ratio by spectrum slicing, %.1f-%.1f kHz", o.f_lo_hz / 1e3,
+                o.f_hi_hz / 1e3);
+  Progress line(label, progress);
+  o.progress = line.callback();
+  const ParticipationBins r = participation_by_slices(sys.dofs, sys.K, sys.m, o);
+  out.participation(r);
+  double mean = 0.0;
+  for (double v : r.pr) mean += v;
+  s.participation = ParticipationSummary{r.estimator, o.f_lo_hz, o.f_hi_hz, o.bins, r.modes_per_slice,
+                                         r.band_modes, long(r.pr.size()), r.slices, r.inertia_counts, r.solves,
+                                         r.pr.empty() ? 0.0 : mean / double(r.pr.size()), r.max_residual, r.seconds};
+}
+
 /// dos.csv: frequency, DOS.
 void write_dos_csv(const fs::path& path, const ModesConfig& mc, const ModesSystem& sys, const Eigen::VectorXd& dos) {
   write_file_atomically(path, [&](std::ostream& csv) {
@@ -192,6 +233,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
   FrequencyBins bins = make_bins(mc.f_max_hz > 0 ? mc.f_max_hz : 1.02 * f_bound, mc.bins);
   const ModesSystem sys{p, std::move(dofs), std::move(K), std::move(m), bins, wavenumbers(p)};
   ModesSummary s = system_summary(mc, sys, prep.structure.rattlers, f_bound);
+  if (mc.participation == "slices") participation_band(c, bins);  // refused before any work
 
   ModesFileWriter out((dir / "modes.h5").string(), version, c.text);
   out.dofs(sys.dofs);
@@ -206,6 +248,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
   analyse_spectral_functions(c, d.sp, d.ss, bins, out, s);
   write_dos_csv(dir / "dos.csv", mc, sys, d.dos);
   if (mc.nev > 0) window_modes(mc, sys, dir, out, s, progress);
+  if (mc.participation == "slices") participation_slices(c, sys, out, s, progress);
   out.commit();
   return s;
 }

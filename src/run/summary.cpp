@@ -163,6 +163,16 @@ json to_json(const ModesSummary& s) {
                    {"lowest", w.lowest},   {"seconds", w.seconds},     {"max_residual", w.max_residual},
                    {"lowest_hz", w.lowest_hz}, {"highest_hz", w.highest_hz}};
   }
+  if (s.participation) {
+    const ParticipationSummary& p = *s.participation;
+    j["participation"] = {{"estimator", p.estimator},         {"f_min_hz", p.f_min_hz},
+                          {"f_max_hz", p.f_max_hz},           {"bins", p.bins},
+                          {"modes_per_slice", p.modes_per_slice}, {"band_modes", p.band_modes},
+                          {"modes_found", p.modes_found},     {"slices", p.slices},
+                          {"inertia_counts", p.inertia_counts}, {"solves", p.solves},
+                          {"mean_pr", p.mean_pr},             {"max_residual", p.max_residual},
+                          {"seconds", p.seconds}};
+  }
   j["P"] = to_json(s.P);
   j["S"] = to_json(s.S);
   if (s.realisations > 0) j["realisations"] = s.realisations;

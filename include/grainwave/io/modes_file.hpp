@@ -11,6 +11,7 @@
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/core/polarisation.hpp"
 #include "grainwave/io/h5.hpp"
+#include "grainwave/modes/slicing.hpp"
 #include "grainwave/modes/spectrum.hpp"
 
 namespace grainwave {
@@ -72,6 +73,10 @@ class ModesFileWriter {
   /// k_min, k_max, converged), velocity/P|S (frequency, k, phase, group,
   /// group_error; crystal_f0, crystal_speed when finite).
   void ridge(Polarisation p, const RidgeAnalysis& r, double crystal_f0_hz, double crystal_speed_m_s);
+  /// participation/*: the PR per bin by spectrum slicing (edges [Hz],
+  /// count, found, mean_pr, std_pr, stderr_pr, histogram [bins][H]; the
+  /// modes found: frequency [Hz], pr), attributes estimator, band_modes.
+  void participation(const ParticipationBins& p);
   /// The root attribute "ensemble" of an average.
   void ensemble_note(const std::string& text);
   void commit() { file_.commit(); }
@@ -88,6 +93,17 @@ struct ModesWindow {
   std::vector<double> vectors;                                   ///< [n][W] kg^-1/2
   std::size_t dofs = 0, layers = 0;                              ///< n, nz
 };
+
+/// participation/* of modes.h5 (the PR per bin by slicing): bins edges
+/// [nb + 1] Hz increasing, mean_pr and stderr_pr [nb] (NaN where no mode was
+/// found), the modes found (frequency [Hz], pr).
+struct ModesParticipation {
+  std::vector<double> edges_hz, mean_pr, stderr_pr, frequency_hz, pr;
+  std::vector<std::int64_t> count, found;
+  std::string estimator;
+};
+/// nullopt when the file has no participation group.
+std::optional<ModesParticipation> read_modes_participation(const std::string& path);
 
 /// Checked: k [nk] and frequency [nb] finite, nb >= 2 increasing bin centres,
 /// dos [nb], S_P and S_S [nk][nb], finite.  Throws InputError naming the file.

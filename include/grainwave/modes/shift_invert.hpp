@@ -33,6 +33,9 @@ class CholmodShiftInvert {
   /// Y = (A - sigma I)^(-1) X, shape (n, k), in one CHOLMOD call.
   void solve_block(const Eigen::MatrixXd& X, Eigen::MatrixXd& Y) const;
   long solves() const { return solves_; }
+  /// Negative entries of D in the LDL^T of the last set_shift: by
+  /// Sylvester's law of inertia the number of eigenvalues of A below sigma.
+  long negative_pivots() const;
 
  private:
   struct Impl;

@@ -118,6 +118,15 @@ struct ModesConfig {
   double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
   bool write_matrices = false;    ///< K and M in modes.h5 (CSR) and as K.mtx, M.mtx
+  /// Participation ratio per bin by spectrum slicing (modes/slicing.hpp):
+  /// "none" or "slices"; its band [Hz] (f_max 0: the bins' f_max), bins,
+  /// modes per window, sampling (modes per bin, 0 = all; every k-th bin).
+  std::string participation = "none";
+  double participation_f_min_hz = 0.0, participation_f_max_hz = 0.0;
+  int participation_bins = 50;
+  int participation_modes_per_slice = 64;
+  int participation_modes_per_bin = 0;
+  int participation_bin_stride = 1;
 };
 
 /// The Bloch dispersion of the crystal ([dispersion] section; docs/theory.md section 9).

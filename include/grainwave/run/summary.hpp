@@ -138,6 +138,16 @@ struct WindowSummary {
   double seconds = 0.0, max_residual = 0.0, lowest_hz = 0.0, highest_hz = 0.0;
 };
 
+/// The PR per bin by spectrum slicing ([modes] participation = "slices"; modes.h5 participation/*).
+struct ParticipationSummary {
+  std::string estimator;
+  double f_min_hz = 0.0, f_max_hz = 0.0;
+  int bins = 0, modes_per_slice = 0;
+  long band_modes = 0, modes_found = 0, slices = 0, inertia_counts = 0, solves = 0;
+  double mean_pr = 0.0;  ///< of all modes found
+  double max_residual = 0.0, seconds = 0.0;
+};
+
 /// The analyses of one polarisation's spectral function (docs/theory.md section 8).
 struct PolarisationSummary {
   double wave_speed_m_s = 0.0;
@@ -156,6 +166,7 @@ struct ModesSummary {
   std::optional<FullSpectrumSummary> full;
   std::optional<KpmSummary> kpm;
   std::optional<WindowSummary> window;
+  std::optional<ParticipationSummary> participation;
   PolarisationSummary P, S;
   std::size_t realisations = 0;  ///< of an ensemble average; 0: one realisation
   const PolarisationSummary& of(Polarisation p) const { return p == Polarisation::P ? P : S; }
