@@ -146,6 +146,9 @@ bool solve_slice(const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorX
   rq.nev = nev;
   rq.seed = seed;
   rq.target_hz = hz_of(sigma);
+  // A window converges in 3-6 cycles; one whose last pairs stall at the
+  // factor's round-off floor is judged by its returned residuals after 40.
+  rq.max_iterations = std::min(rq.max_iterations, 40);
   rq.progress = nullptr;
   const Modes md = solve_modes(K, m, rq);
   kept.solves += md.operations;

@@ -46,7 +46,8 @@ struct SliceOptions {
   int bin_stride = 1;         ///< slice the bins b with b % bin_stride == 0 only (>= 1)
   int histogram_bins = 20;    ///< PR histogram per bin, equal bins on [0, 1] (>= 1)
   /// Settings of each window (tolerance, block_size, factor, dof_block,
-  /// seed, max_iterations); solver, nev, target and vectors are set per slice.
+  /// seed, max_iterations, at most 40 cycles); solver, nev, target and
+  /// vectors are set per slice.
   ModeRequest window;
   /// Fraction done in [0, 1] (modes of the slices done over all to compute).
   std::function<void(double)> progress;
