@@ -131,15 +131,18 @@ std::string describe(const Slice& s) {
   return t.str();
 }
 
-/// Solves one window of nev modes nearest sigma for the slice s; returns
+/// Solves one window of nev modes nearest sigma for the slice s (on
+/// CHOLMOD's factor when `cholmod`, else the request's); returns
 /// false (with `why`) when it did not find the modes the inertia counts, or
 /// did not converge and one of the modes kept has a returned residual above
 /// 100 x the tolerance (a window whose last pairs stall just above the
 /// tolerance at the factor's round-off floor is kept: the residuals of its
 /// modes are measured, not estimated).
 bool solve_slice(const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m, const SliceOptions& o,
-                 const Slice& s, double sigma, int nev, std::uint64_t seed, Kept& kept, std::string& why) {
+                 const Slice& s, double sigma, int nev, std::uint64_t seed, bool cholmod, Kept& kept,
+                 std::string& why) {
   ModeRequest rq = o.window;
+  if (cholmod) rq.factor = ShiftFactor::cholmod;
   rq.solver = ModeSolver::block;
   rq.vectors = true;
   rq.lowest = false;
@@ -289,17 +292,18 @@ ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix
     const int nev0 = int(std::min<long>(want + margin, n - 2));
     Kept kept;
     std::string why;
-    if (!solve_slice(dofs, K, m, o, s, mid, nev0, o.window.seed, kept, why)) {
-      // Again from a shift moved by 0.3 half-widths (away from an eigenvalue
-      // the midpoint may sit on, which limits the factor's accuracy), with
-      // as many modes as the inertia counts within the farther edge.
+    if (!solve_slice(dofs, K, m, o, s, mid, nev0, o.window.seed, false, kept, why)) {
+      // Again on CHOLMOD's factor (the layer factor's explicit inverses have a
+      // round-off floor near 1e-10 in parts of the spectrum) from a shift
+      // moved by 0.3 half-widths (off an eigenvalue the midpoint may sit on),
+      // with as many modes as the inertia counts within the farther edge.
       // A sampled bin: twice the window, the N nearest the midpoint checked
       // against the inertia of the interval they span.
       const double sigma = mid + (s.sampled ? 0.05 : 0.3) * half, reach = 1.3 * half;
       const long cover = s.sampled ? 2 * (want + margin) : in.below(sigma + reach) - in.below(sigma - reach);
       const int nev1 = int(std::min<long>(cover + 2 * margin, n - 2));
       std::string why1;
-      if (!solve_slice(dofs, K, m, o, s, sigma, nev1, o.window.seed + 1, kept, why1) ||
+      if (!solve_slice(dofs, K, m, o, s, sigma, nev1, o.window.seed + 1, true, kept, why1) ||
           (s.sampled && !nearest_complete(in, kept.omega2, mid, want, why1)))
         throw std::runtime_error("participation by spectrum slicing: " + why + "; again with " +
                                  std::to_string(nev1) + " modes nearest " + std::to_string(hz_of(sigma)) +
