@@ -299,7 +299,10 @@ ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix
       // with as many modes as the inertia counts within the farther edge.
       // A sampled bin: twice the window, the N nearest the midpoint checked
       // against the inertia of the interval they span.
-      const double sigma = mid + (s.sampled ? 0.05 : 0.3) * half, reach = 1.3 * half;
+      // (A sampled bin's N modes span ~N / count of it: the shift moves by a
+      // tenth of that.)
+      const double move = s.sampled ? 0.1 * double(want) / double(s.count) : 0.3;
+      const double sigma = mid + move * half, reach = 1.3 * half;
       const long cover = s.sampled ? 2 * (want + margin) : in.below(sigma + reach) - in.below(sigma - reach);
       const int nev1 = int(std::min<long>(cover + 2 * margin, n - 2));
       std::string why1;
