@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "grainwave/util/threads.hpp"
 #include "state.hpp"
 
 namespace grainwave {
@@ -148,12 +149,34 @@ bool Dem::Impl::evaluate(double tau, bool record, double kick) {
     return false;
   }
   if (law.tangential) {
-    evaluate_tangential(tau, record);
-    told_valid = false;
-    return false;
+    evaluate_tangential(tau, record, kick);
+    return kick != 0.0;
   }
   evaluate_frictionless(record, kick);
   return kick != 0.0;
+}
+
+void Dem::Impl::update_flags() {
+  const std::size_t m = pi.size();
+  constexpr long grain = 8192;
+  std::vector<std::int64_t> counts(2 * std::size_t((long(m) + grain - 1) / grain), 0);
+  parallel_chunks(long(m), grain, [&](long c0, long c1) {
+    std::int64_t o = 0, cl = 0;
+    for (long c = c0; c < c1; ++c) {
+      const std::uint8_t now = now_d[c] > 0.5, before = touch[c];
+      o += before & (now ^ 1);
+      cl += now & (before ^ 1);
+      ever[c] |= before ^ now;
+      touch[c] = now;
+    }
+    counts[2 * (c0 / grain)] = o;
+    counts[2 * (c0 / grain) + 1] = cl;
+  });
+  for (std::size_t k = 0; k < counts.size(); k += 2) {
+    opened += counts[k];
+    closed += counts[k + 1];
+  }
+  std::swap(now_d, told_d);
 }
 
 double Dem::Impl::kinetic() const {
@@ -221,29 +244,31 @@ void Dem::drive(std::vector<std::uint32_t> particles, std::function<Vec3(double)
   impl_->drive_u = std::move(displacement);
 }
 
-void Dem::advance(double tau, bool record) {
-  Impl& s = *impl_;
+double Dem::Impl::first_half(double tau) {
+  // v += F/m tau/2, u += v tau (mobile), w += T/I tau/2; the largest squared
+  // displacement since the last list build.  Element by element (chunks of
+  // particles in parallel); the maximum per chunk, then over the chunks.
   const double h = 0.5 * tau;
-  const std::size_t n = s.n;
-  double dmax2 = 0.0;
-  s.rec_sums_valid = false;
-  {
-    double* __restrict Vx = s.vx.data();
-    double* __restrict Vy = s.vy.data();
-    double* __restrict Vz = s.vz.data();
-    double* __restrict Ux = s.ux.data();
-    double* __restrict Uy = s.uy.data();
-    double* __restrict Uz = s.uz.data();
-    const double* __restrict Fx = s.fx.data();
-    const double* __restrict Fy = s.fy.data();
-    const double* __restrict Fz = s.fz.data();
-    const double* __restrict IM = s.inv_m.data();
-    const double* __restrict Mv = s.move.data();
-    const double* __restrict Bx = s.ubx.data();
-    const double* __restrict By = s.uby.data();
-    const double* __restrict Bz = s.ubz.data();
-#pragma omp simd reduction(max : dmax2)
-    for (std::size_t i = 0; i < n; ++i) {
+  constexpr long grain = 4096;
+  std::vector<double> dmax(std::size_t((long(n) + grain - 1) / grain), 0.0);
+  parallel_chunks(long(n), grain, [&](long b, long e) {
+    double* __restrict Vx = vx.data();
+    double* __restrict Vy = vy.data();
+    double* __restrict Vz = vz.data();
+    double* __restrict Ux = ux.data();
+    double* __restrict Uy = uy.data();
+    double* __restrict Uz = uz.data();
+    const double* __restrict Fx = fx.data();
+    const double* __restrict Fy = fy.data();
+    const double* __restrict Fz = fz.data();
+    const double* __restrict IM = inv_m.data();
+    const double* __restrict Mv = move.data();
+    const double* __restrict Bx = ubx.data();
+    const double* __restrict By = uby.data();
+    const double* __restrict Bz = ubz.data();
+    double d2 = 0.0;
+#pragma omp simd reduction(max : d2)
+    for (long i = b; i < e; ++i) {
       Vx[i] += Fx[i] * IM[i] * h;
       Vy[i] += Fy[i] * IM[i] * h;
       Vz[i] += Fz[i] * IM[i] * h;
@@ -252,15 +277,30 @@ void Dem::advance(double tau, bool record) {
       Uz[i] += Mv[i] * Vz[i] * tau;
       const double ex = Ux[i] - Bx[i], ey = Uy[i] - By[i], ez = Uz[i] - Bz[i];
       const double e2 = ex * ex + ey * ey + ez * ez;
-      dmax2 = e2 > dmax2 ? e2 : dmax2;
+      d2 = e2 > d2 ? e2 : d2;
     }
+    dmax[std::size_t(b / grain)] = d2;
+    if (law.tangential) angular_kick(b, e, h);
+  });
+  double d2 = 0.0;
+  for (double d : dmax) d2 = std::max(d2, d);
+  return d2;
+}
+
+void Dem::Impl::angular_kick(long b, long e, double h) {
+  for (long i = b; i < e; ++i) {
+    wx[i] += tx[i] * inv_I[i] * h;
+    wy[i] += ty[i] * inv_I[i] * h;
+    wz[i] += tz[i] * inv_I[i] * h;
   }
-  if (s.law.tangential)
-    for (std::size_t i = 0; i < n; ++i) {
-      s.wx[i] += s.tx[i] * s.inv_I[i] * h;
-      s.wy[i] += s.ty[i] * s.inv_I[i] * h;
-      s.wz[i] += s.tz[i] * s.inv_I[i] * h;
-    }
+}
+
+void Dem::advance(double tau, bool record) {
+  Impl& s = *impl_;
+  const double h = 0.5 * tau;
+  const std::size_t n = s.n;
+  s.rec_sums_valid = false;
+  double dmax2 = s.first_half(tau);
   std::vector<Vec3> du;
   if (!s.driven.empty()) {
     const Vec3 target = s.drive_u(t_ + tau);
@@ -276,23 +316,21 @@ void Dem::advance(double tau, bool record) {
     }
   }
   if (!s.bonded && dmax2 > 0.25 * s.cl.skin() * s.cl.skin()) s.rebuild();
+  // the force loops apply the second half kick themselves (the reference loop does not)
   const bool kicked = s.evaluate(tau, record, h);
   for (std::size_t k = 0; k < s.driven.size(); ++k) {
     const std::uint32_t i = s.driven[k];
     s.work -= 0.5 * Vec3(s.fx[i], s.fy[i], s.fz[i]).dot(du[k]);
   }
   if (!kicked)
-    for (std::size_t i = 0; i < n; ++i) {
-      s.vx[i] += s.fx[i] * s.inv_m[i] * h;
-      s.vy[i] += s.fy[i] * s.inv_m[i] * h;
-      s.vz[i] += s.fz[i] * s.inv_m[i] * h;
-    }
-  if (s.law.tangential)
-    for (std::size_t i = 0; i < n; ++i) {
-      s.wx[i] += s.tx[i] * s.inv_I[i] * h;
-      s.wy[i] += s.ty[i] * s.inv_I[i] * h;
-      s.wz[i] += s.tz[i] * s.inv_I[i] * h;
-    }
+    parallel_chunks(long(n), 4096, [&](long b, long e) {
+      for (long i = b; i < e; ++i) {
+        s.vx[i] += s.fx[i] * s.inv_m[i] * h;
+        s.vy[i] += s.fy[i] * s.inv_m[i] * h;
+        s.vz[i] += s.fz[i] * s.inv_m[i] * h;
+      }
+      if (s.law.tangential) s.angular_kick(b, e, h);
+    });
   t_ += tau;
 }
 

@@ -45,6 +45,16 @@ struct PairTable {
   std::vector<std::uint32_t> jstart, jlist;  // pairs jlist[jstart[p] .. jstart[p+1]) have j = p
 };
 
+/// Per pair results of the frictional loop (forces/tangential.cpp), one array
+/// per component: the force on j, the torques on i and on j, and the virial
+/// terms 1/2 f_z r_z, 1/2 f_x r_z of the pair (zero for pairs not touching).
+struct FrictionPairs {
+  std::vector<double> gx, gy, gz;        // force on j [N]
+  std::vector<double> tix, tiy, tiz;     // torque on i [N m]
+  std::vector<double> tjx, tjy, tjz;     // torque on j [N m]
+  std::vector<double> wzz, wxz;          // [N m]
+};
+
 /// Touching state of the pairs and the clapping counters.
 struct ContactFlags {
   std::vector<std::uint8_t> touch, ever;
@@ -56,7 +66,7 @@ struct ContactFlags {
   std::int64_t opened = 0, closed = 0;
 };
 
-struct Dem::Impl : ParticleArrays, PairTable, ContactFlags {
+struct Dem::Impl : ParticleArrays, PairTable, ContactFlags, FrictionPairs {
   Impl(const Packing& packing, const ContactLaw& contact_law, ContactList list)
       : p(packing), law(contact_law), cl(std::move(list)) {}
   Packing p;
@@ -97,6 +107,9 @@ struct Dem::Impl : ParticleArrays, PairTable, ContactFlags {
   /// Forces at the current positions.  kick > 0: the frictionless loop also
   /// applies the half kick v += F/m kick and returns true (else the caller kicks).
   bool evaluate(double tau, bool record, double kick = 0.0);
+  /// The first half kick and the drift of a step of length tau (integrator.cpp).
+  double first_half(double tau);
+  void angular_kick(long begin, long end, double h);  // w += T/I h of the particles [begin, end)
   // forces/frictionless.cpp
   void evaluate_frictionless(bool record, double kick);
   template <NormalModel M, bool Rec, bool Bond>
@@ -104,11 +117,20 @@ struct Dem::Impl : ParticleArrays, PairTable, ContactFlags {
   void record_sums();  // layer stress, layer sums and kinetic energy from virial_zz/xz and the state
   std::vector<double> u4_store;
   const double* pack_u4();  // rows (u_x, u_y, u_z, 0), 32-byte aligned
+  /// The touching flags from now_d and the clapping counters, pair by pair
+  /// (after an evaluation in which some pair opened or closed); now_d and
+  /// told_d swap.
+  void update_flags();
+  /// Per block of forces/blocks.hpp kBlock particles: results of the pair
+  /// pass (energy, changes of the touching flags, normal force sum, contacts,
+  /// sliding contacts), summed in block order.
+  std::vector<double> block_sums;
   // forces/tangential.cpp
-  void evaluate_tangential(double tau, bool record);
-  template <NormalModel M, bool Tang, bool Rec, bool Bond>
-  void kernel(double tau);
+  void evaluate_tangential(double tau, bool record, double kick);
+  template <NormalModel M, bool Rec, bool Bond>
+  void kernel_tangential(double tau, double kick);
   void layer_stress_from_virials();  // szz, sxz from virial_zz/xz
+  void record_tangential();  // layer stress, layer sums (as Dem::sum_layers) and kinetic energy
   // forces/reference.cpp
   void reference_kernel(double tau, bool record);
   double kinetic() const;

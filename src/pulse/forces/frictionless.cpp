@@ -24,6 +24,7 @@
 #endif
 
 #include "../state.hpp"
+#include "blocks.hpp"
 
 namespace grainwave {
 
@@ -207,9 +208,11 @@ const double* Dem::Impl::pack_u4() {
   u4_store.resize(4 * n + 4);
   double* u4 = u4_store.data();
   u4 += (4 - (reinterpret_cast<std::uintptr_t>(u4) / sizeof(double)) % 4) % 4;
-  for (std::size_t q = 0; q < n; ++q) {
-    u4[4 * q] = ux[q]; u4[4 * q + 1] = uy[q]; u4[4 * q + 2] = uz[q]; u4[4 * q + 3] = 0.0;
-  }
+  parallel_chunks(long(n), 4096, [&](long q0, long q1) {
+    for (long q = q0; q < q1; ++q) {
+      u4[4 * q] = ux[q]; u4[4 * q + 1] = uy[q]; u4[4 * q + 2] = uz[q]; u4[4 * q + 3] = 0.0;
+    }
+  });
   return u4;
 }
 
@@ -243,32 +246,34 @@ void Dem::Impl::kernel_frictionless(double kick) {
   }
   double* __restrict VirZ = virial_zz.data();
   double* __restrict VirX = virial_xz.data();
-  // Blocks of particles, so that the pair results are still in cache when
-  // they are summed: after pass 1 over the pairs with i < q1, every pair of a
-  // particle q < q1 is done (j > i for every pair).
-  constexpr std::size_t block = 64;
-  for (std::size_t q0 = 0; q0 < n; q0 += block) {
-    const std::size_t q1 = std::min(n, q0 + block);
-    a.begin = IS[q0];
-    a.end = IS[q1];
-    pair_pass<M, Rec, Bond>(a);
-    energy_sum += a.energy;
-    changes += a.changes;
-    // Pass 2: forces (and virials) per particle.
-    particle_pass<Rec>(ParticlePass{IS, JS, JL, a.out, Fx, Fy, Fz, Vx, Vy, Vz, IM, VirZ, VirX, q0, q1, kick}, simd);
+  // Blocks of particles (forces/blocks.hpp), so that the pair results are
+  // still in cache when they are summed (one thread), or in parallel: pass 1
+  // of all blocks, then pass 2.  The block's energy and flag changes are kept
+  // per block and summed in block order.
+  using dem_blocks::kBlock;
+  const std::size_t nb = dem_blocks::count(n);
+  block_sums.assign(2 * nb, 0.0);
+  dem_blocks::run(
+      n,
+      [&](std::size_t b) {
+        PairPass pass = a;
+        pass.begin = IS[b * kBlock];
+        pass.end = IS[std::min(n, (b + 1) * kBlock)];
+        pair_pass<M, Rec, Bond>(pass);
+        block_sums[2 * b] = pass.energy;
+        block_sums[2 * b + 1] = pass.changes;
+      },
+      [&](std::size_t b) {
+        particle_pass<Rec>(ParticlePass{IS, JS, JL, a.out, Fx, Fy, Fz, Vx, Vy, Vz, IM, VirZ, VirX, b * kBlock,
+                                        std::min(n, (b + 1) * kBlock), kick},
+                           simd);
+      });
+  for (std::size_t b = 0; b < nb; ++b) {
+    energy_sum += block_sums[2 * b];
+    changes += block_sums[2 * b + 1];
   }
   if constexpr (Rec) record_sums();
-  if (!Bond && changes > 0.0) {
-    // some pair opened or closed: the flags and counters, pair by pair
-    for (std::size_t c = 0; c < m; ++c) {
-      const std::uint8_t now = now_d[c] > 0.5, before = touch[c];
-      opened += before & (now ^ 1);
-      closed += now & (before ^ 1);
-      ever[c] |= before ^ now;
-      touch[c] = now;
-    }
-    std::swap(now_d, told_d);
-  }
+  if (!Bond && changes > 0.0) update_flags();  // some pair opened or closed
   if constexpr (Rec) {
     energy = energy_sum;
     sliding = 0;
@@ -312,16 +317,19 @@ void Dem::Impl::record_sums() {
   const double* __restrict Mass = p.mass.data();
   const double* __restrict Inert = p.inertia.data();
   if (layers_sorted) {
-    for (int l = 0; l < n_layers; ++l) {
-      double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
+    // one layer per task, each summed by the same vectorised loop
+    parallel_chunks(n_layers, 16, [&](long l0, long l1) {
+      for (long l = l0; l < l1; ++l) {
+        double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
 #pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5)
-      for (std::size_t q = layer_begin[l]; q < layer_begin[l + 1]; ++q) {
-        a0 += VirZ[q]; a1 += VirX[q]; a2 += Uz[q]; a3 += Ux[q]; a4 += Vz[q]; a5 += Vx[q];
+        for (std::size_t q = layer_begin[l]; q < layer_begin[l + 1]; ++q) {
+          a0 += VirZ[q]; a1 += VirX[q]; a2 += Uz[q]; a3 += Ux[q]; a4 += Vz[q]; a5 += Vx[q];
+        }
+        szz[l] = a0 * inv_volume;
+        sxz[l] = a1 * inv_volume;
+        lsum.u_z[l] = a2; lsum.u_x[l] = a3; lsum.v_z[l] = a4; lsum.v_x[l] = a5;
       }
-      szz[l] = a0 * inv_volume;
-      sxz[l] = a1 * inv_volume;
-      lsum.u_z[l] = a2; lsum.u_x[l] = a3; lsum.v_z[l] = a4; lsum.v_x[l] = a5;
-    }
+    });
   } else {
     for (std::size_t q = 0; q < n; ++q) {
       const int l = p.layer[q];

@@ -1,242 +1,219 @@
-// The force loop with tangential springs (and the bonded variant of it):
-// one loop over the pairs with the inline ContactLaw kernels
-// (normal_response, tangential_response, rotate_spring), the force on
-// particle i summed over its pairs in registers.  docs/theory.md section 11.
+// The force loop with tangential springs (and the bonded variant of it),
+// docs/theory.md section 11, in two passes like the frictionless loop
+// (forces/blocks.hpp gives their order over blocks of particles).  Pass 1,
+// over the pairs (friction_pass.inc, generic / AVX2 / AVX-512): separation,
+// overlap, normal force, the spring rotated with the contact, advanced by the
+// relative velocity of the contact point and capped (Coulomb), stored in its
+// pair slot; the force on j, the torques on i and on j and the virial terms
+// into per pair arrays (FrictionPairs), no store to a particle.  Pass 2, over
+// the particles: the force, torque and virial of q are the sum over the pairs
+// with j = q (in increasing pair index) plus the sum over those with i = q,
+// which are the additions of the earlier one-pass loop (f_j += f, f_i -= f in
+// pair order) in the same order; with kick != 0 also the second half kick.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
 #include "../state.hpp"
+#include "blocks.hpp"
 
 namespace grainwave {
 
 namespace {
 
-// In place: r[c] <- sqrt(r[c]), inv[c] <- 1 / sqrt(r[c]) for c < n (IEEE
-// correctly rounded, so identical to std::sqrt and 1.0 / x in every version).
-void sqrt_and_inverse_generic(double* __restrict r, double* __restrict inv, std::size_t n) {
-  std::size_t c = 0;
-#if defined(__SSE2__)
-  const __m128d one2 = _mm_set1_pd(1.0);
-  for (; c + 2 <= n; c += 2) {
-    const __m128d x = _mm_sqrt_pd(_mm_loadu_pd(r + c));
-    _mm_storeu_pd(r + c, x);
-    _mm_storeu_pd(inv + c, _mm_div_pd(one2, x));
-  }
-#endif
-  for (; c < n; ++c) {
-    r[c] = std::sqrt(r[c]);
-    inv[c] = 1.0 / r[c];
-  }
-}
+struct FrictionPass {
+  const std::uint32_t* __restrict pi;
+  const std::uint32_t* __restrict pj;
+  const double* __restrict ux;
+  const double* __restrict uy;
+  const double* __restrict uz;
+  const double* __restrict vx;
+  const double* __restrict vy;
+  const double* __restrict vz;
+  const double* __restrict wx;
+  const double* __restrict wy;
+  const double* __restrict wz;
+  const double* __restrict d0x;
+  const double* __restrict d0y;
+  const double* __restrict d0z;
+  const double* __restrict rsum;
+  const double* __restrict ai;
+  const double* __restrict aj;
+  const double* __restrict bond;
+  const double* __restrict told;  // touching flags of the last evaluation, 0.0 / 1.0
+  double* __restrict xix;
+  double* __restrict xiy;
+  double* __restrict xiz;
+  double* __restrict gx;
+  double* __restrict gy;
+  double* __restrict gz;
+  double* __restrict tix;
+  double* __restrict tiy;
+  double* __restrict tiz;
+  double* __restrict tjx;
+  double* __restrict tjy;
+  double* __restrict tjz;
+  double* __restrict wzz;
+  double* __restrict wxz;
+  double* __restrict now;
+  std::size_t begin, end;  // the pairs [begin, end)
+  double k, ek;            // normal law: f_n = k delta (linear, bonded), k delta^(3/2) (Hertz); U with ek
+  double kt, mkt, hkt;     // k_t, -k_t, k_t / 2
+  double mu, tau;
+  double* sums;  // [5]: energy, flag changes, normal force sum, contacts, sliding contacts of the pairs
+};
+
+namespace generic {
+#include "friction_pass.inc"
+}  // namespace generic
 
 #if defined(__x86_64__)
 #pragma GCC push_options
 #pragma GCC target("avx2")
-void sqrt_and_inverse_avx2(double* __restrict r, double* __restrict inv, std::size_t n) {
-  std::size_t c = 0;
-  const __m256d one4 = _mm256_set1_pd(1.0);
-  for (; c + 4 <= n; c += 4) {
-    const __m256d x = _mm256_sqrt_pd(_mm256_loadu_pd(r + c));
-    _mm256_storeu_pd(r + c, x);
-    _mm256_storeu_pd(inv + c, _mm256_div_pd(one4, x));
-  }
-  sqrt_and_inverse_generic(r + c, inv + c, n - c);
-}
+namespace avx2 {
+#include "friction_pass.inc"
+}  // namespace avx2
 #pragma GCC pop_options
 
-// GCC 12 warns about the undefined upper half in its own AVX-512 intrinsics:
-// a false positive (as in frictionless.cpp).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC push_options
 #pragma GCC target("avx512f")
-void sqrt_and_inverse_avx512(double* __restrict r, double* __restrict inv, std::size_t n) {
-  std::size_t c = 0;
-  const __m512d one8 = _mm512_set1_pd(1.0);
-  for (; c + 8 <= n; c += 8) {
-    const __m512d x = _mm512_sqrt_pd(_mm512_loadu_pd(r + c));
-    _mm512_storeu_pd(r + c, x);
-    _mm512_storeu_pd(inv + c, _mm512_div_pd(one8, x));
-  }
-  sqrt_and_inverse_generic(r + c, inv + c, n - c);
-}
+namespace avx512 {
+#include "friction_pass.inc"
+}  // namespace avx512
 #pragma GCC pop_options
-#pragma GCC diagnostic pop
 #endif
 
-// The version of active_isa() (util/simd.hpp), once per evaluation.
-void sqrt_and_inverse(double* __restrict r, double* __restrict inv, std::size_t n) {
+template <NormalModel M, bool Rec, bool Bond>
+void friction_pass(FrictionPass& a, Isa simd) {
 #if defined(__x86_64__)
-  switch (active_isa()) {
-    case Isa::avx512: return sqrt_and_inverse_avx512(r, inv, n);
-    case Isa::avx2: return sqrt_and_inverse_avx2(r, inv, n);
+  switch (simd) {
+    case Isa::avx512: return avx512::friction_pass<M, Rec, Bond>(a);
+    case Isa::avx2: return avx2::friction_pass<M, Rec, Bond>(a);
     case Isa::generic: break;
   }
 #endif
-  sqrt_and_inverse_generic(r, inv, n);
+  (void)simd;
+  generic::friction_pass<M, Rec, Bond>(a);
 }
 
-}  // namespace
+// Pass 2 over the particles [q0, q1).
+struct FrictionGather {
+  const std::uint32_t* __restrict is;  // pairs [is[q], is[q+1]) have i = q
+  const std::uint32_t* __restrict js;  // pairs jl[js[q] .. js[q+1]) have j = q
+  const std::uint32_t* __restrict jl;
+  const FrictionPairs& o;
+  Dem::Impl& s;
+  double kick;
+};
 
-namespace {
-
-// The tangential spring of pair c (i, j) with unit normal n and normal force
-// f_n: rotated with the contact, advanced by the relative velocity of the
-// contact point over tau, capped (Coulomb); adds its force on j to fj, the
-// torque on i to ti and stores the torque on j.
 template <bool Rec>
-__attribute__((always_inline)) inline void tangential_pair(Dem::Impl& s, const ContactLaw& L, std::size_t c,
-                                                           std::uint32_t i, std::uint32_t j, const Vec3& nrm,
-                                                           double f_n, double tau, double& fjx, double& fjy,
-                                                           double& fjz, double& tix, double& tiy, double& tiz,
-                                                           double& e, std::int64_t& nslide) {
-  const double ai = s.ai[c], aj = s.aj[c];
-  Vec3 xi(s.xix[c], s.xiy[c], s.xiz[c]);
-  rotate_spring(xi, nrm);
-  const Vec3 wsum(ai * s.wx[i] + aj * s.wx[j], ai * s.wy[i] + aj * s.wy[j], ai * s.wz[i] + aj * s.wz[j]);
-  const Vec3 v = Vec3(s.vx[j] - s.vx[i], s.vy[j] - s.vy[i], s.vz[j] - s.vz[i]) - wsum.cross(nrm);
-  xi += (v - nrm * nrm.dot(v)) * tau;
-  const TangentialResponse tr = L.tangential_response(xi, f_n);
-  s.xix[c] = xi.x(); s.xiy[c] = xi.y(); s.xiz[c] = xi.z();
-  fjx += tr.force_on_j.x();
-  fjy += tr.force_on_j.y();
-  fjz += tr.force_on_j.z();
-  const Vec3 ti = (ai * nrm).cross(-tr.force_on_j);
-  const Vec3 tj = (-aj * nrm).cross(tr.force_on_j);
-  tix += ti.x(); tiy += ti.y(); tiz += ti.z();
-  s.tx[j] += tj.x(); s.ty[j] += tj.y(); s.tz[j] += tj.z();
-  if constexpr (Rec) {
-    e += tr.energy;
-    nslide += tr.sliding;
+void friction_gather(const FrictionGather& a, std::size_t q0, std::size_t q1) {
+  const std::uint32_t* __restrict IS = a.is;
+  const std::uint32_t* __restrict JS = a.js;
+  const std::uint32_t* __restrict JL = a.jl;
+  const double* __restrict Gx = a.o.gx.data();
+  const double* __restrict Gy = a.o.gy.data();
+  const double* __restrict Gz = a.o.gz.data();
+  const double* __restrict Tix = a.o.tix.data();
+  const double* __restrict Tiy = a.o.tiy.data();
+  const double* __restrict Tiz = a.o.tiz.data();
+  const double* __restrict Tjx = a.o.tjx.data();
+  const double* __restrict Tjy = a.o.tjy.data();
+  const double* __restrict Tjz = a.o.tjz.data();
+  const double* __restrict Wzz = a.o.wzz.data();
+  const double* __restrict Wxz = a.o.wxz.data();
+  Dem::Impl& s = a.s;
+  for (std::size_t q = q0; q < q1; ++q) {
+    // as j: f_j += f, t_j += t^(j) in pair order
+    double jx = 0.0, jy = 0.0, jz = 0.0, ax = 0.0, ay = 0.0, az = 0.0, vzz = 0.0, vxz = 0.0;
+    for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
+      const std::uint32_t c = JL[k];
+      jx += Gx[c]; jy += Gy[c]; jz += Gz[c];
+      ax += Tjx[c]; ay += Tjy[c]; az += Tjz[c];
+      if constexpr (Rec) {
+        vzz += Wzz[c];
+        vxz += Wxz[c];
+      }
+    }
+    // as i: the sums over the run of q, added once
+    double ix = 0.0, iy = 0.0, iz = 0.0, bx = 0.0, by = 0.0, bz = 0.0, uzz = 0.0, uxz = 0.0;
+    for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
+      ix -= Gx[c]; iy -= Gy[c]; iz -= Gz[c];
+      bx += Tix[c]; by += Tiy[c]; bz += Tiz[c];
+      if constexpr (Rec) {
+        uzz += Wzz[c];
+        uxz += Wxz[c];
+      }
+    }
+    const double fx = jx + ix, fy = jy + iy, fz = jz + iz, tx = ax + bx, ty = ay + by, tz = az + bz;
+    s.fx[q] = fx; s.fy[q] = fy; s.fz[q] = fz;
+    s.tx[q] = tx; s.ty[q] = ty; s.tz[q] = tz;
+    if constexpr (Rec) {
+      s.virial_zz[q] = vzz + uzz;
+      s.virial_xz[q] = vxz + uxz;
+    }
+    if (a.kick != 0.0) {  // the second half kick of the step
+      s.vx[q] += fx * s.inv_m[q] * a.kick;
+      s.vy[q] += fy * s.inv_m[q] * a.kick;
+      s.vz[q] += fz * s.inv_m[q] * a.kick;
+      s.wx[q] += tx * s.inv_I[q] * a.kick;
+      s.wy[q] += ty * s.inv_I[q] * a.kick;
+      s.wz[q] += tz * s.inv_I[q] * a.kick;
+    }
   }
 }
 
 }  // namespace
 
-template <NormalModel M, bool Tang, bool Rec, bool Bond>
-void Dem::Impl::kernel(double tau) {
-  // A local copy with the model fixed at compile time: the ContactLaw kernels
-  // are inlined and their branches on the model fold away.
-  ContactLaw L = law;
-  L.normal = M;
-  L.tangential = Tang;
-  std::fill(fx.begin(), fx.end(), 0.0);
-  std::fill(fy.begin(), fy.end(), 0.0);
-  std::fill(fz.begin(), fz.end(), 0.0);
-  if constexpr (Tang) {
-    std::fill(tx.begin(), tx.end(), 0.0);
-    std::fill(ty.begin(), ty.end(), 0.0);
-    std::fill(tz.begin(), tz.end(), 0.0);
+template <NormalModel M, bool Rec, bool Bond>
+void Dem::Impl::kernel_tangential(double tau, double kick) {
+  const std::size_t m = pi.size();
+  if (!told_valid) {
+    for (std::size_t c = 0; c < m; ++c) told_d[c] = touch[c];
+    told_valid = true;
   }
-  double e = 0.0, fsum = 0.0;
-  std::int64_t ncont = 0, nslide = 0, nopen = 0, nclose = 0;
+  if (gx.size() != m)
+    for (auto* v : {&gx, &gy, &gz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &wzz, &wxz}) v->assign(m, 0.0);
   if constexpr (Rec) {
-    virial_zz.assign(n, 0.0);
-    virial_xz.assign(n, 0.0);
+    virial_zz.resize(n);
+    virial_xz.resize(n);
   }
-  const double* __restrict Bd = bond.data();
-  double* __restrict Vzz = virial_zz.data();
-  double* __restrict Vxz = virial_xz.data();
-  // Pairs are sorted by (i, j): the pairs of one particle i form a run
-  // [runs[r], runs[r+1]).  The force and torque on i are summed in registers
-  // over its run and stored once, so consecutive pairs do not wait on each
-  // other's stores to f_i.
-  const std::uint32_t* __restrict J = pj.data();
-  double* __restrict Fx = fx.data();
-  double* __restrict Fy = fy.data();
-  double* __restrict Fz = fz.data();
-  const double* __restrict Ux = ux.data();
-  const double* __restrict Uy = uy.data();
-  const double* __restrict Uz = uz.data();
-  const double* __restrict D0x = d0x.data();
-  const double* __restrict D0y = d0y.data();
-  const double* __restrict D0z = d0z.data();
-  const double* __restrict Rs = rsum.data();
-  std::uint8_t* __restrict Touch = touch.data();
-  std::uint8_t* __restrict Ever = ever.data();
-  const std::size_t nruns = runs.empty() ? 0 : runs.size() - 1;
-  // Pass 1: squared distances.  Pass 2: r and 1/r, vectorised (sqrt and
-  // division are correctly rounded in both forms, so the values are those of
-  // the scalar expressions).  Pass 3 below: the contact law and the forces.
-  double* __restrict R = dist.data();
-  double* __restrict IR = inv_dist.data();
-  for (std::size_t r = 0; r < nruns; ++r) {
-    const std::uint32_t i = pi[runs[r]];
-    const double uix = Ux[i], uiy = Uy[i], uiz = Uz[i];
-    for (std::size_t c = runs[r]; c < runs[r + 1]; ++c) {
-      const std::uint32_t j = J[c];
-      const double dx = D0x[c] + (Ux[j] - uix);
-      const double dy = D0y[c] + (Uy[j] - uiy);
-      const double dz = D0z[c] + (Uz[j] - uiz);
-      R[c] = dx * dx + dy * dy + dz * dz;
-    }
+  const Isa simd = active_isa();  // once per evaluation
+  const std::size_t nb = dem_blocks::count(n);
+  block_sums.assign(5 * nb, 0.0);
+  const bool lin = M == NormalModel::linear || Bond;
+  const double k = lin ? law.k : law.k_hertz;
+  const double ek = ContactLaw::energy_coefficient(lin ? NormalModel::linear : NormalModel::hertz) * k;
+  const FrictionPass base{pi.data(), pj.data(), ux.data(), uy.data(), uz.data(), vx.data(), vy.data(), vz.data(),
+                          wx.data(), wy.data(), wz.data(), d0x.data(), d0y.data(), d0z.data(), rsum.data(),
+                          ai.data(), aj.data(), bond.data(), told_d.data(), xix.data(), xiy.data(), xiz.data(),
+                          gx.data(), gy.data(), gz.data(), tix.data(), tiy.data(), tiz.data(), tjx.data(),
+                          tjy.data(), tjz.data(), wzz.data(), wxz.data(), now_d.data(), 0, 0, k, ek, law.k_t,
+                          -law.k_t, 0.5 * law.k_t, law.mu, tau, nullptr};
+  const FrictionGather g{istart.data(), jstart.data(), jlist.data(), *this, *this, kick};
+  using dem_blocks::kBlock;
+  dem_blocks::run(
+      n,
+      [&](std::size_t b) {
+        FrictionPass a = base;
+        a.begin = istart[b * kBlock];
+        a.end = istart[std::min(n, (b + 1) * kBlock)];
+        a.sums = block_sums.data() + 5 * b;
+        friction_pass<M, Rec, Bond>(a, simd);
+      },
+      [&](std::size_t b) { friction_gather<Rec>(g, b * kBlock, std::min(n, (b + 1) * kBlock)); });
+  double e = 0.0, changes = 0.0, fsum = 0.0, nc = 0.0, ns = 0.0;
+  for (std::size_t b = 0; b < nb; ++b) {
+    const double* t = block_sums.data() + 5 * b;
+    e += t[0]; changes += t[1]; fsum += t[2]; nc += t[3]; ns += t[4];
   }
-  sqrt_and_inverse(R, IR, pi.size());
-  for (std::size_t r = 0; r < nruns; ++r) {
-    const std::size_t c0 = runs[r], c1 = runs[r + 1];
-    const std::uint32_t i = pi[c0];
-    const double uix = Ux[i], uiy = Uy[i], uiz = Uz[i];
-    double fix = 0.0, fiy = 0.0, fiz = 0.0, tix = 0.0, tiy = 0.0, tiz = 0.0, vizz = 0.0, vixz = 0.0;
-    for (std::size_t c = c0; c < c1; ++c) {
-      const std::uint32_t j = J[c];
-      const double dx = D0x[c] + (Ux[j] - uix);
-      const double dy = D0y[c] + (Uy[j] - uiy);
-      const double dz = D0z[c] + (Uz[j] - uiz);
-      const double delta = Rs[c] - R[c];
-      const std::uint8_t now = Bond ? std::uint8_t(Bd[c] != 0.0) : std::uint8_t(delta > 0.0);
-      const std::uint8_t before = Touch[c];
-      nopen += before & (now ^ 1);
-      nclose += now & (before ^ 1);
-      Ever[c] |= before ^ now;
-      Touch[c] = now;
-      if (!now) {
-        if constexpr (Tang) xix[c] = xiy[c] = xiz[c] = 0.0;
-        continue;
-      }
-      const double inv_r = IR[c];
-      const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-      const NormalResponse nr = Bond ? L.normal_response_bonded(delta) : L.normal_response(delta);
-      double fjx = nr.force * nx, fjy = nr.force * ny, fjz = nr.force * nz;
-      if constexpr (Rec) {
-        e += nr.energy;
-        fsum += nr.force;
-        ++ncont;
-      }
-      if constexpr (Tang)
-        tangential_pair<Rec>(*this, L, c, i, j, Vec3(nx, ny, nz), nr.force, tau, fjx, fjy, fjz, tix, tiy, tiz, e,
-                             nslide);
-      Fx[j] += fjx; Fy[j] += fjy; Fz[j] += fjz;
-      fix -= fjx; fiy -= fjy; fiz -= fjz;
-      if constexpr (Rec) {
-        // 1/2 f^(j) r of the contact, for both particles (summed per layer below)
-        const double wzz = 0.5 * fjz * dz, wxz = 0.5 * fjx * dz;
-        Vzz[j] += wzz; Vxz[j] += wxz;
-        vizz += wzz; vixz += wxz;
-      }
-    }
-    if constexpr (Rec) {
-      Vzz[i] += vizz;
-      Vxz[i] += vixz;
-    }
-    Fx[i] += fix; Fy[i] += fiy; Fz[i] += fiz;
-    if constexpr (Tang) {
-      tx[i] += tix; ty[i] += tiy; tz[i] += tiz;
-    }
-  }
-  opened += nopen;
-  closed += nclose;
+  if (changes > 0.0) update_flags();
   if constexpr (Rec) {
-    layer_stress_from_virials();
+    record_tangential();
     energy = e;
     normal_force_sum = fsum;
-    contacts = ncont;
-    sliding = nslide;
+    contacts = std::int64_t(nc);
+    sliding = std::int64_t(ns);
   }
 }
 
@@ -251,12 +228,41 @@ void Dem::Impl::layer_stress_from_virials() {
   }
 }
 
-void Dem::Impl::evaluate_tangential(double tau, bool record) {
+void Dem::Impl::record_tangential() {
+  if (layers_sorted) {
+    // Per layer, in particle order: the sums of layer_stress_from_virials and
+    // Dem::sum_layers, one layer per task.
+    for (auto* v : {&lsum.u_z, &lsum.u_x, &lsum.v_z, &lsum.v_x}) v->resize(std::size_t(n_layers));
+    parallel_chunks(n_layers, 16, [&](long l0, long l1) {
+      for (long l = l0; l < l1; ++l) {
+        double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
+        for (std::size_t q = layer_begin[l]; q < layer_begin[l + 1]; ++q) {
+          a0 += virial_zz[q] * inv_volume;
+          a1 += virial_xz[q] * inv_volume;
+          a2 += uz[q]; a3 += ux[q]; a4 += vz[q]; a5 += vx[q];
+        }
+        szz[l] = a0; sxz[l] = a1;
+        lsum.u_z[l] = a2; lsum.u_x[l] = a3; lsum.v_z[l] = a4; lsum.v_x[l] = a5;
+      }
+    });
+    lsums_valid = true;
+  } else {
+    layer_stress_from_virials();
+    lsums_valid = false;
+  }
+  kin_rec = kinetic();
+  rec_sums_valid = true;
+}
+
+void Dem::Impl::evaluate_tangential(double tau, bool record, double kick) {
   using NM = NormalModel;
   const bool lin = law.normal == NormalModel::linear;
-  if (bonded) record ? kernel<NM::linear, true, true, true>(tau) : kernel<NM::linear, true, false, true>(tau);
-  else if (lin) record ? kernel<NM::linear, true, true, false>(tau) : kernel<NM::linear, true, false, false>(tau);
-  else record ? kernel<NM::hertz, true, true, false>(tau) : kernel<NM::hertz, true, false, false>(tau);
+  if (bonded)
+    record ? kernel_tangential<NM::linear, true, true>(tau, kick) : kernel_tangential<NM::linear, false, true>(tau, kick);
+  else if (lin)
+    record ? kernel_tangential<NM::linear, true, false>(tau, kick) : kernel_tangential<NM::linear, false, false>(tau, kick);
+  else
+    record ? kernel_tangential<NM::hertz, true, false>(tau, kick) : kernel_tangential<NM::hertz, false, false>(tau, kick);
 }
 
 }  // namespace grainwave

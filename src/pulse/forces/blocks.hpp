@@ -1,0 +1,48 @@
+#pragma once
+// Private to src/pulse/forces: the order of the two passes of the force loops
+// over blocks of particles (docs/theory.md section 11, summation order).
+//
+// Pass 1 of block b handles the pairs (i, j) with i in the block and writes
+// per pair results only; pass 2 of block b sums, for every particle q of the
+// block, the results of the pairs with j = q (in increasing pair index) and
+// those with i = q.  Every pair has j > i, so pass 2 of block b needs pass 1
+// of the blocks up to b only.  One thread: pass 1 and pass 2 block by block
+// (the pair results are still in cache).  More threads: pass 1 of all blocks
+// (chunks of blocks in parallel), then pass 2 of all blocks.  Either way
+// every pair result and every particle sum is formed by the same operations
+// in the same order, and what is summed over blocks is kept per block and
+// summed in block order afterwards: the bits do not depend on the thread
+// count.
+#include <algorithm>
+#include <cstddef>
+
+#include "grainwave/util/threads.hpp"
+
+namespace grainwave::dem_blocks {
+
+constexpr std::size_t kBlock = 64;        // particles per block
+constexpr long kBlocksPerChunk = 4;       // blocks per parallel chunk
+
+inline std::size_t count(std::size_t n) { return (n + kBlock - 1) / kBlock; }
+
+/// pair(b) and particle(b) for every block b of [0, count(n)), in the order
+/// described above.
+template <class Pair, class Particle>
+void run(std::size_t n, Pair&& pair, Particle&& particle) {
+  const long nb = long(count(n));
+  if (threads() <= 1 || nb <= kBlocksPerChunk) {
+    for (long b = 0; b < nb; ++b) {
+      pair(std::size_t(b));
+      particle(std::size_t(b));
+    }
+    return;
+  }
+  parallel_chunks(nb, kBlocksPerChunk, [&](long b0, long b1) {
+    for (long b = b0; b < b1; ++b) pair(std::size_t(b));
+  });
+  parallel_chunks(nb, kBlocksPerChunk, [&](long b0, long b1) {
+    for (long b = b0; b < b1; ++b) particle(std::size_t(b));
+  });
+}
+
+}  // namespace grainwave::dem_blocks
