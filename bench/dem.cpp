@@ -17,7 +17,11 @@
 // util/simd.hpp: GRAINWAVE_SIMD limits it); the rows marked "AVX2
 // loops" and "generic loops" force a narrower one (same signals to the bit).
 //
-// Usage: bench_dem [repeats (default 3)] [--quick]
+// Usage: bench_dem [repeats (default 3)] [--quick] [--only TEXT]
+//        bench_dem --threads-8x8 [repeats (default 3)]
+//   --only TEXT: only the 4x4x200 linear / frictional rows (recording or
+//   not) whose name contains TEXT; --threads-8x8: the 1- against 2-thread
+//   runs of threads_8x8 below.
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -27,6 +31,7 @@
 #include <vector>
 
 #include "grainwave/pulse/run_pulse.hpp"
+#include "grainwave/statics/relax.hpp"
 #include "grainwave/util/simd.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
@@ -86,15 +91,74 @@ void print(const Row& r) {
   std::fflush(stdout);
 }
 
+// The relaxed Da = 2 delta_bar packing 8 x 8 x 200 (seed 1), P pulse with
+// the default options (T = 1.5e-3 s), frictionless and frictional (k_t =
+// 0.2 k, mu = 0.5), with 1 and 2 threads alternated (1, 2, 1, 2, ...):
+// wall time of the integration (best of the repeats) and whether the
+// recorded arrays are the same bits.
+int threads_8x8(int repeats) {
+  FccSpec spec;
+  spec.nx = spec.ny = 8;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 1);
+  {
+    const ContactLaw law;
+    ContactList cl(0.05e-3);
+    cl.build(p);
+    if (!relax(p, law, cl, {}).converged) {
+      std::fprintf(stderr, "relaxation did not converge\n");
+      return 1;
+    }
+  }
+  std::printf("| 8x8x200 Da = 2 delta_bar | particles | steps | wall s, 1 thread (best of %d) | wall s, 2 threads | ratio | same bits |\n", repeats);
+  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | --- |\n");
+  for (bool tangential : {false, true}) {
+    ContactLaw law;
+    law.tangential = tangential;
+    double best[2] = {1e300, 1e300};
+    PulseResult r[2];
+    for (int k = 0; k < repeats; ++k)
+      for (int t : {1, 2}) {
+        set_threads(t);
+        r[t - 1] = run_pulse(p, law, PulseOptions{});
+        best[t - 1] = std::min(best[t - 1], r[t - 1].seconds);
+      }
+    set_threads(1);
+    const bool same = digest(r[0]) == digest(r[1]) && r[0].sigma_zz == r[1].sigma_zz && r[0].kinetic == r[1].kinetic &&
+                      r[0].v_z == r[1].v_z && r[0].u_z == r[1].u_z && r[0].potential == r[1].potential;
+    std::printf("| %s | %zu | %ld | %.3f | %.3f | %.2f | %s |\n", tangential ? "frictional" : "frictionless",
+                r[0].particles, r[0].steps, best[0], best[1], best[0] / best[1], same ? "yes" : "NO");
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   set_library_threads(1);
   int repeats = 3;
   bool quick = false;
+  const char* only = nullptr;  // --only TEXT: the 4x4x200 rows whose name contains TEXT
   for (int a = 1; a < argc; ++a) {
     if (std::strcmp(argv[a], "--quick") == 0) quick = true;
+    else if (std::strcmp(argv[a], "--only") == 0 && a + 1 < argc) only = argv[++a];
+    else if (std::strcmp(argv[a], "--threads-8x8") == 0) return threads_8x8(a + 1 < argc ? std::atoi(argv[a + 1]) : 3);
     else repeats = std::max(1, std::atoi(argv[a]));
+  }
+  if (only) {
+    const double T = 1.5e-3;
+    ContactLaw linear, friction;
+    friction.tangential = true;
+    std::printf("| run | particles | steps | force evaluations | wall s | particle-steps/s (wall) | CPU s | particle-steps/s (CPU) |\n");
+    std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    for (bool rec : {true, false}) {
+      const std::string sfx = rec ? ", recording" : ", no recording";
+      if (std::strstr(("4x4x200 linear" + sfx).c_str(), only)) print(measure("4x4x200 linear" + sfx, 4, T, linear, rec, repeats));
+      if (std::strstr(("4x4x200 frictional" + sfx).c_str(), only))
+        print(measure("4x4x200 frictional" + sfx, 4, T, friction, rec, repeats));
+    }
+    return 0;
   }
   const double T = 1.5e-3;
   ContactLaw linear, hertz, friction;

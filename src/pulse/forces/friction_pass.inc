@@ -100,7 +100,7 @@ void friction_pass(FrictionPass& a) {
       e += on ? en + et : 0.0;
       fs += on ? fn : 0.0;
       nc += t;
-      ns += on && slide ? 1.0 : 0.0;
+      ns += (on & slide) ? 1.0 : 0.0;
     }
   }
   a.sums[0] = e;

@@ -63,6 +63,12 @@ struct FrictionPass {
   double* sums;  // [5]: energy, flag changes, normal force sum, contacts, sliding contacts of the pairs
 };
 
+// The selects of pass 1 compute both sides (a division or square root of
+// the side not taken may be of 0 or negative and is discarded): without
+// trapping math the compiler may do so, and if-converts and vectorises the
+// loop.  The results of every operation are the IEEE ones either way.
+#pragma GCC push_options
+#pragma GCC optimize("no-trapping-math")
 namespace generic {
 #include "friction_pass.inc"
 }  // namespace generic
@@ -82,6 +88,7 @@ namespace avx512 {
 }  // namespace avx512
 #pragma GCC pop_options
 #endif
+#pragma GCC pop_options
 
 template <NormalModel M, bool Rec, bool Bond>
 void friction_pass(FrictionPass& a, Isa simd) {
