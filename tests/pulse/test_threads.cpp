@@ -1,0 +1,208 @@
+// Tests of the threaded force loops and of the two-pass frictional loop
+// (src/pulse/forces, docs/theory.md section 11): the recorded signals are the
+// same bits for any thread count and instruction set, the frictional loop
+// follows compute_forces (the reference loop), and its Coulomb cap holds in a
+// sliding contact.
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
+
+#include "grainwave/contact/list.hpp"
+#include "grainwave/pulse/integrator.hpp"
+#include "grainwave/pulse/run_pulse.hpp"
+#include "grainwave/util/simd.hpp"
+#include "grainwave/util/threads.hpp"
+#include "support/fixtures.hpp"
+
+using namespace grainwave;
+using namespace grainwave::test;
+
+namespace {
+
+// A packing out of equilibrium (contacts open and close every few steps),
+// 4 x 4 x 40 (672 particles: 11 blocks of 64, 3 parallel chunks of pairs;
+// 42 layers, 3 chunks of the layer sums), recorded for 1e-4 s.
+PulseResult short_run(const ContactLaw& law, bool unilateral = true) {
+  const Packing p = disordered(29, 40);
+  PulseOptions o;
+  o.duration = 1e-4;
+  o.record_interval = 1e-6;
+  o.unilateral = unilateral;
+  o.check_stability = false;  // not relaxed: its w_max bound is not the point here
+  o.energy_tolerance = 1e9;   // nor its energy balance
+  return run_pulse(p, law, o);
+}
+
+void require_same_bits(const PulseResult& a, const PulseResult& b) {
+  REQUIRE(a.n_samples == b.n_samples);
+  CHECK(a.sigma_zz == b.sigma_zz);
+  CHECK(a.sigma_xz == b.sigma_xz);
+  CHECK(a.u_z == b.u_z);
+  CHECK(a.u_x == b.u_x);
+  CHECK(a.v_z == b.v_z);
+  CHECK(a.v_x == b.v_x);
+  CHECK(a.kinetic == b.kinetic);
+  CHECK(a.potential == b.potential);
+  CHECK(a.source_work == b.source_work);
+  CHECK(a.opened == b.opened);
+  CHECK(a.closed == b.closed);
+}
+
+ContactLaw sliding_friction() {
+  ContactLaw law = frictional();
+  law.mu = 0.1;  // small, so that contacts slide
+  return law;
+}
+
+}  // namespace
+
+TEST_CASE("pulse signals are the same bits with 1, 2 and 3 threads, frictionless and frictional", "[unit][pulse]") {
+  const int before = threads();
+  for (const ContactLaw& law : {ContactLaw{}, sliding_friction()}) {
+    PulseResult r[3];
+    for (int t = 1; t <= 3; ++t) {
+      set_threads(t);
+      r[t - 1] = short_run(law);
+    }
+    set_threads(before);
+    for (int t = 2; t <= 3; ++t) {
+      INFO("tangential " << law.tangential << ": 1 thread against " << t << "; " << r[0].clapping_contacts
+                         << " clapping contacts");
+      CHECK(r[0].clapping_contacts > 0);  // the flag updates ran too
+      require_same_bits(r[0], r[t - 1]);
+    }
+  }
+}
+
+TEST_CASE("the frictional loop's AVX-512, AVX2 and generic versions record the same signals to the bit", "[unit][pulse]") {
+  // linear, Hertz and bonded contacts with sliding springs: every recorded
+  // array but the potential energy (summed per block in lanes of each width)
+  const Isa best = active_isa();
+  if (best != Isa::avx512)
+    WARN("this CPU lacks AVX-512" << (best == Isa::generic ? " and AVX2" : "") << ": those loops are not compared");
+  for (int run = 0; run < 3; ++run) {
+    ContactLaw law = sliding_friction();
+    if (run == 1) law.normal = NormalModel::hertz;
+    PulseResult r[3];
+    for (Isa simd : {Isa::generic, Isa::avx2, Isa::avx512}) {
+      const Isa limit = set_isa_limit(simd);
+      r[int(simd)] = short_run(law, run != 2);
+      set_isa_limit(limit);
+    }
+    for (int v : {1, 2}) {
+      INFO("run " << run << " (linear, Hertz, bonded), generic against " << (v == 1 ? "AVX2" : "AVX-512"));
+      REQUIRE(r[0].n_samples == r[v].n_samples);
+      CHECK(r[0].sigma_zz == r[v].sigma_zz);
+      CHECK(r[0].sigma_xz == r[v].sigma_xz);
+      CHECK(r[0].u_z == r[v].u_z);
+      CHECK(r[0].u_x == r[v].u_x);
+      CHECK(r[0].v_z == r[v].v_z);
+      CHECK(r[0].v_x == r[v].v_x);
+      CHECK(r[0].kinetic == r[v].kinetic);
+      CHECK(r[0].opened == r[v].opened);
+      CHECK(r[0].closed == r[v].closed);
+      for (std::size_t s = 0; s < r[0].n_samples; ++s)
+        CHECK(r[0].potential[s] == Approx(r[v].potential[s]).epsilon(1e-13));
+    }
+  }
+}
+
+TEST_CASE("the two-pass frictional loop follows the reference loop: forces, torques, springs", "[unit][pulse]") {
+  // Polydisperse, out of equilibrium, sliding springs (mu = 0.1), initial
+  // velocities and spins: Dem with its own loop and Dem on compute_forces,
+  // compared after 1, 10 and 100 steps.  Both evaluate the same inline
+  // ContactLaw kernels on the same separations, so the first evaluation
+  // agrees to the last bits of the per particle sums (<= 1e-13 of the
+  // largest value); afterwards the trajectories separate by round-off
+  // amplified by the contacts that open, close and slide (observed ~1e-12
+  // after 100 steps): 1e-9 of the largest value leaves room for that growth
+  // and is still far below any physical difference (a wrong sign, lever arm
+  // or cap changes these by O(1)).
+  const Packing p = disordered(31, 8);
+  const ContactLaw law = sliding_friction();
+  const double dt = 2e-7;
+  Dem fast(p, law, dt, 0.05e-3, false), ref(p, law, dt, 0.05e-3, true);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.fixed[i]) {
+      const Vec3 v(0.01 * std::sin(0.7 * double(i)), 0.01 * std::cos(1.3 * double(i)), 0.02 * std::sin(2.1 * double(i)));
+      fast.set_velocity(i, v);
+      ref.set_velocity(i, v);
+    }
+  int steps = 0;
+  for (int target : {1, 10, 100}) {
+    for (; steps < target; ++steps) {
+      fast.advance(dt, true);
+      ref.advance(dt, true);
+    }
+    double df = 0, fmax = 0, dt_ = 0, tmax = 0, dxi = 0, ximax = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      df = std::max(df, (fast.force(i) - ref.force(i)).norm());
+      fmax = std::max(fmax, ref.force(i).norm());
+      dt_ = std::max(dt_, (fast.torque(i) - ref.torque(i)).norm());
+      tmax = std::max(tmax, ref.torque(i).norm());
+    }
+    ContactList a(0.05e-3), b(0.05e-3);
+    fast.packing(&a);
+    ref.packing(&b);
+    REQUIRE(a.size() == b.size());
+    for (std::size_t c = 0; c < a.size(); ++c) {
+      dxi = std::max(dxi, (a.xi[c] - b.xi[c]).norm());
+      ximax = std::max(ximax, b.xi[c].norm());
+    }
+    const double tol = steps == 1 ? 1e-13 : 1e-9;
+    INFO("after " << steps << " steps: |dF| " << df << " of " << fmax << " N, |dT| " << dt_ << " of " << tmax
+                  << " N m, |dxi| " << dxi << " of " << ximax << " m");
+    REQUIRE(tmax > 0.0);
+    REQUIRE(ximax > 0.0);
+    CHECK(df <= tol * fmax);
+    CHECK(dt_ <= tol * tmax);
+    CHECK(dxi <= tol * ximax);
+    CHECK(fast.opened() == ref.opened());
+    CHECK(fast.closed() == ref.closed());
+    CHECK(fast.potential_energy() == Approx(ref.potential_energy()).epsilon(tol));
+    for (int l = 0; l < p.nz + 2; ++l)
+      CHECK(fast.sigma_zz()[l] == Approx(ref.sigma_zz()[l]).epsilon(tol).margin(1e-6));
+  }
+  CHECK(fast.opened() + fast.closed() > 0);
+}
+
+TEST_CASE("a sliding contact in the DEM loop: k_t xi grows as k_t v t, then stays at mu f_n", "[unit][pulse]") {
+  // Particle 0 fixed and driven along -x at v; particle 1 mobile but so heavy
+  // (mass and inertia x 1e11) that it stays put and does not spin: the
+  // contact point slides at v along x.  The spring sticks, f_t = k_t v t
+  // (against the motion), until k_t |xi| reaches mu f_n at t = mu f_n /
+  // (k_t v); from then on |f_t| = mu f_n exactly (the cap), f_n = k delta.
+  const double a = 1e-3, delta = 1e-6, v = 0.01;
+  Packing p = pair_packing(Vec3(0, 0, 2 * a - delta));
+  p.fixed = {1, 0};
+  p.mass[1] *= 1e11;
+  p.inertia[1] *= 1e11;
+  ContactLaw law = frictional();
+  law.mu = 0.5;
+  const double dt = 1e-7, t_slide = law.mu * law.k * delta / (law.k_t * v);
+  Dem dem(p, law, dt, 1e-5);
+  dem.drive({0}, [v](double t) { return Vec3(-v * t, 0, 0); });
+  int sticking = 0, capped = 0;
+  while (dem.time() < 2.0 * t_slide) {
+    dem.advance(dt, true);
+    const Vec3 r = (p.ref[1] + dem.displacement(1)) - (p.ref[0] + dem.displacement(0));
+    const Vec3 n = r.normalized();
+    const double f_n = law.k * (2 * a - r.norm());
+    const Vec3 f = dem.force(1);
+    const Vec3 f_t = f - n * n.dot(f);
+    INFO("t = " << dem.time() << " s: f_n " << f_n << " N, |f_t| " << f_t.norm() << " N");
+    REQUIRE(f_n > 0.0);
+    CHECK(f.dot(n) == Approx(f_n).epsilon(1e-9));
+    CHECK(f_t.x() < 0.0);  // against the sliding of 1 relative to 0 (+x)
+    if (dem.time() < 0.99 * t_slide) {
+      CHECK(f_t.norm() == Approx(law.k_t * v * dem.time()).epsilon(1e-3));
+      ++sticking;
+    } else if (dem.time() > 1.01 * t_slide) {
+      CHECK(f_t.norm() == Approx(law.mu * f_n).epsilon(1e-9));
+      ++capped;
+    }
+  }
+  CHECK(sticking > 100);
+  CHECK(capped > 100);
+}
