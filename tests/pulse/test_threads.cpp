@@ -57,7 +57,7 @@ ContactLaw sliding_friction() {
 
 }  // namespace
 
-TEST_CASE("pulse signals are the same bits with 1, 2 and 3 threads, frictionless and frictional", "[unit][pulse]") {
+TEST_CASE("pulse signals are the same bits with 1 2 and 3 threads (frictionless and frictional)", "[unit][pulse]") {
   const int before = threads();
   for (const ContactLaw& law : {ContactLaw{}, sliding_friction()}) {
     PulseResult r[3];
@@ -75,7 +75,7 @@ TEST_CASE("pulse signals are the same bits with 1, 2 and 3 threads, frictionless
   }
 }
 
-TEST_CASE("the frictional loop's AVX-512, AVX2 and generic versions record the same signals to the bit", "[unit][pulse]") {
+TEST_CASE("the frictional loop in AVX-512 AVX2 and generic versions records the same signals to the bit", "[unit][pulse]") {
   // linear, Hertz and bonded contacts with sliding springs: every recorded
   // array but the potential energy (summed per block in lanes of each width)
   const Isa best = active_isa();
@@ -108,17 +108,18 @@ TEST_CASE("the frictional loop's AVX-512, AVX2 and generic versions record the s
   }
 }
 
-TEST_CASE("the two-pass frictional loop follows the reference loop: forces, torques, springs", "[unit][pulse]") {
+TEST_CASE("the two-pass frictional loop follows the reference loop (forces torques springs)", "[unit][pulse]") {
   // Polydisperse, out of equilibrium, sliding springs (mu = 0.1), initial
   // velocities and spins: Dem with its own loop and Dem on compute_forces,
   // compared after 1, 10 and 100 steps.  Both evaluate the same inline
   // ContactLaw kernels on the same separations, so the first evaluation
-  // agrees to the last bits of the per particle sums (<= 1e-13 of the
-  // largest value); afterwards the trajectories separate by round-off
-  // amplified by the contacts that open, close and slide (observed ~1e-12
-  // after 100 steps): 1e-9 of the largest value leaves room for that growth
-  // and is still far below any physical difference (a wrong sign, lever arm
-  // or cap changes these by O(1)).
+  // agrees to the last bits of the per particle sums (observed 3e-16 of the
+  // largest value; required 1e-13); afterwards the trajectories separate by
+  // round-off amplified by the contacts that open, close and slide (observed
+  // 8e-16 after 10 steps, 1.1e-13 after 100): 1e-9 of the largest value, as
+  // in test_forces.cpp, leaves room for that growth and is still far below
+  // any physical difference (a wrong sign, lever arm or cap changes these by
+  // O(1)).
   const Packing p = disordered(31, 8);
   const ContactLaw law = sliding_friction();
   const double dt = 2e-7;
@@ -167,7 +168,7 @@ TEST_CASE("the two-pass frictional loop follows the reference loop: forces, torq
   CHECK(fast.opened() + fast.closed() > 0);
 }
 
-TEST_CASE("a sliding contact in the DEM loop: k_t xi grows as k_t v t, then stays at mu f_n", "[unit][pulse]") {
+TEST_CASE("a sliding contact in the DEM loop: k_t xi grows as k_t v t then stays at mu f_n", "[unit][pulse]") {
   // Particle 0 fixed and driven along -x at v; particle 1 mobile but so heavy
   // (mass and inertia x 1e11) that it stays put and does not spin: the
   // contact point slides at v along x.  The spring sticks, f_t = k_t v t
