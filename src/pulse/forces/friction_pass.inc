@@ -9,19 +9,36 @@
 // src/pulse is compiled without FMA contraction), so every version gives the
 // pair results of the scalar kernels to the bit.  Only the sums over pairs
 // (energy, normal force sum) are formed in another order.
+//
+// Before the loop, pair_rows (defined per namespace before this fragment)
+// writes the particle data the pairs need in pair order into the scratch
+// rows of the block: the separation d0 + (u_j - u_i), v_j - v_i and
+// a_i w_i + a_j w_j, each x, y, z (the wide versions read one 32-byte row
+// (x, y, z, 0) per particle and transpose in registers, rather than
+// gathering nine arrays twice per pair), so the loop reads contiguous arrays
+// only.
 
 // The pairs [a.begin, a.end): per pair results, springs, touching flags; the
 // sums of the block in a.sums.
 template <NormalModel M, bool Rec, bool Bond>
 void friction_pass(FrictionPass& a) {
+  pair_rows(a);
   const FrictionPass s = a;  // a local copy: its pointers are known not to change in the loop
+  const std::size_t len = s.end - s.begin;
+  const double* __restrict Dx = s.rows;
+  const double* __restrict Dy = Dx + len;
+  const double* __restrict Dz = Dy + len;
+  const double* __restrict Vx = Dz + len;
+  const double* __restrict Vy = Vx + len;
+  const double* __restrict Vz = Vy + len;
+  const double* __restrict Sx = Vz + len;
+  const double* __restrict Sy = Sx + len;
+  const double* __restrict Sz = Sy + len;
   double e = 0.0, fs = 0.0, nc = 0.0, ns = 0.0, ch = 0.0;
 #pragma omp simd reduction(+ : e, fs, nc, ns, ch)
   for (std::size_t c = s.begin; c < s.end; ++c) {
-    const std::uint32_t i = s.pi[c], j = s.pj[c];
-    const double dx = s.d0x[c] + (s.ux[j] - s.ux[i]);
-    const double dy = s.d0y[c] + (s.uy[j] - s.uy[i]);
-    const double dz = s.d0z[c] + (s.uz[j] - s.uz[i]);
+    const std::size_t k = c - s.begin;
+    const double dx = Dx[k], dy = Dy[k], dz = Dz[k];
     const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double inv_r = 1.0 / r;
     const double delta = s.rsum[c] - r;
@@ -51,12 +68,10 @@ void friction_pass(FrictionPass& a) {
     xy = len2 == 0.0 ? xy : ry;
     xz = len2 == 0.0 ? xz : rz;
     // relative velocity of the contact point, its tangential part over tau
-    const double sx = s.ai[c] * s.wx[i] + s.aj[c] * s.wx[j];
-    const double sy = s.ai[c] * s.wy[i] + s.aj[c] * s.wy[j];
-    const double sz = s.ai[c] * s.wz[i] + s.aj[c] * s.wz[j];
-    const double vx = (s.vx[j] - s.vx[i]) - (sy * nz - sz * ny);
-    const double vy = (s.vy[j] - s.vy[i]) - (sz * nx - sx * nz);
-    const double vz = (s.vz[j] - s.vz[i]) - (sx * ny - sy * nx);
+    const double sx = Sx[k], sy = Sy[k], sz = Sz[k];
+    const double vx = Vx[k] - (sy * nz - sz * ny);
+    const double vy = Vy[k] - (sz * nx - sx * nz);
+    const double vz = Vz[k] - (sx * ny - sy * nx);
     const double vn = nx * vx + ny * vy + nz * vz;
     xx = xx + (vx - nx * vn) * s.tau;
     xy = xy + (vy - ny * vn) * s.tau;

@@ -14,6 +14,10 @@
 #include <cmath>
 #include <cstdint>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "../state.hpp"
 #include "blocks.hpp"
 
@@ -61,7 +65,30 @@ struct FrictionPass {
   double kt, mkt, hkt;     // k_t, -k_t, k_t / 2
   double mu, tau;
   double* sums;  // [5]: energy, flag changes, normal force sum, contacts, sliding contacts of the pairs
+  const double* __restrict u4;  // rows (x, y, z, 0) per particle of u, v, w, 32-byte aligned (wide versions)
+  const double* __restrict v4;
+  const double* __restrict w4;
+  double* __restrict rows;  // scratch [9][end - begin]: d_x, d_y, d_z, dv_x, dv_y, dv_z, s_x, s_y, s_z
 };
+
+// The scratch rows of the pairs [b, e) of the block, one pair at a time.
+inline void pair_rows_scalar(const FrictionPass& a, std::size_t b, std::size_t e) {
+  const std::size_t len = a.end - a.begin;
+  double* __restrict r = a.rows;
+  for (std::size_t c = b; c < e; ++c) {
+    const std::uint32_t i = a.pi[c], j = a.pj[c];
+    const std::size_t k = c - a.begin;
+    r[k] = a.d0x[c] + (a.ux[j] - a.ux[i]);
+    r[len + k] = a.d0y[c] + (a.uy[j] - a.uy[i]);
+    r[2 * len + k] = a.d0z[c] + (a.uz[j] - a.uz[i]);
+    r[3 * len + k] = a.vx[j] - a.vx[i];
+    r[4 * len + k] = a.vy[j] - a.vy[i];
+    r[5 * len + k] = a.vz[j] - a.vz[i];
+    r[6 * len + k] = a.ai[c] * a.wx[i] + a.aj[c] * a.wx[j];
+    r[7 * len + k] = a.ai[c] * a.wy[i] + a.aj[c] * a.wy[j];
+    r[8 * len + k] = a.ai[c] * a.wz[i] + a.aj[c] * a.wz[j];
+  }
+}
 
 // The selects of pass 1 compute both sides (a division or square root of
 // the side not taken may be of 0 or negative and is discarded): without
@@ -70,6 +97,7 @@ struct FrictionPass {
 #pragma GCC push_options
 #pragma GCC optimize("no-trapping-math")
 namespace generic {
+inline void pair_rows(const FrictionPass& a) { pair_rows_scalar(a, a.begin, a.end); }
 #include "friction_pass.inc"
 }  // namespace generic
 
@@ -77,6 +105,49 @@ namespace generic {
 #pragma GCC push_options
 #pragma GCC target("avx2")
 namespace avx2 {
+// Four rows (x, y, z, 0) transposed into x, y, z of four lanes.
+__attribute__((always_inline)) inline void transpose(__m256d u0, __m256d u1, __m256d u2, __m256d u3, __m256d& x,
+                                                     __m256d& y, __m256d& z) {
+  const __m256d t0 = _mm256_unpacklo_pd(u0, u1), t1 = _mm256_unpackhi_pd(u0, u1);  // (x0 x1 z0 z1), (y0 y1 0 0)
+  const __m256d t2 = _mm256_unpacklo_pd(u2, u3), t3 = _mm256_unpackhi_pd(u2, u3);
+  x = _mm256_permute2f128_pd(t0, t2, 0x20);
+  y = _mm256_permute2f128_pd(t1, t3, 0x20);
+  z = _mm256_permute2f128_pd(t0, t2, 0x31);
+}
+__attribute__((always_inline)) inline __m256d row(const double* rows, std::uint32_t p) {
+  return _mm256_load_pd(rows + 4 * std::size_t(p));
+}
+// The scratch rows, four pairs at a time; the same operations as
+// pair_rows_scalar (a difference of rows is the difference of their entries).
+inline void pair_rows(const FrictionPass& a) {
+  const std::size_t len = a.end - a.begin;
+  double* __restrict r = a.rows;
+  std::size_t c = a.begin;
+  for (; c + 4 <= a.end; c += 4) {
+    const std::uint32_t* I = a.pi + c;
+    const std::uint32_t* J = a.pj + c;
+    const std::size_t k = c - a.begin;
+    __m256d x, y, z;
+    transpose(_mm256_sub_pd(row(a.u4, J[0]), row(a.u4, I[0])), _mm256_sub_pd(row(a.u4, J[1]), row(a.u4, I[1])),
+              _mm256_sub_pd(row(a.u4, J[2]), row(a.u4, I[2])), _mm256_sub_pd(row(a.u4, J[3]), row(a.u4, I[3])), x, y, z);
+    _mm256_storeu_pd(r + k, _mm256_add_pd(_mm256_loadu_pd(a.d0x + c), x));
+    _mm256_storeu_pd(r + len + k, _mm256_add_pd(_mm256_loadu_pd(a.d0y + c), y));
+    _mm256_storeu_pd(r + 2 * len + k, _mm256_add_pd(_mm256_loadu_pd(a.d0z + c), z));
+    transpose(_mm256_sub_pd(row(a.v4, J[0]), row(a.v4, I[0])), _mm256_sub_pd(row(a.v4, J[1]), row(a.v4, I[1])),
+              _mm256_sub_pd(row(a.v4, J[2]), row(a.v4, I[2])), _mm256_sub_pd(row(a.v4, J[3]), row(a.v4, I[3])), x, y, z);
+    _mm256_storeu_pd(r + 3 * len + k, x);
+    _mm256_storeu_pd(r + 4 * len + k, y);
+    _mm256_storeu_pd(r + 5 * len + k, z);
+    __m256d xi, yi, zi, xj, yj, zj;
+    transpose(row(a.w4, I[0]), row(a.w4, I[1]), row(a.w4, I[2]), row(a.w4, I[3]), xi, yi, zi);
+    transpose(row(a.w4, J[0]), row(a.w4, J[1]), row(a.w4, J[2]), row(a.w4, J[3]), xj, yj, zj);
+    const __m256d ai = _mm256_loadu_pd(a.ai + c), aj = _mm256_loadu_pd(a.aj + c);
+    _mm256_storeu_pd(r + 6 * len + k, _mm256_add_pd(_mm256_mul_pd(ai, xi), _mm256_mul_pd(aj, xj)));
+    _mm256_storeu_pd(r + 7 * len + k, _mm256_add_pd(_mm256_mul_pd(ai, yi), _mm256_mul_pd(aj, yj)));
+    _mm256_storeu_pd(r + 8 * len + k, _mm256_add_pd(_mm256_mul_pd(ai, zi), _mm256_mul_pd(aj, zj)));
+  }
+  pair_rows_scalar(a, c, a.end);
+}
 #include "friction_pass.inc"
 }  // namespace avx2
 #pragma GCC pop_options
@@ -84,6 +155,7 @@ namespace avx2 {
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 namespace avx512 {
+inline void pair_rows(const FrictionPass& a) { avx2::pair_rows(a); }  // the AVX2 transposes
 #include "friction_pass.inc"
 }  // namespace avx512
 #pragma GCC pop_options
@@ -196,16 +268,27 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
                           ai.data(), aj.data(), bond.data(), told_d.data(), xix.data(), xiy.data(), xiz.data(),
                           gx.data(), gy.data(), gz.data(), tix.data(), tiy.data(), tiz.data(), tjx.data(),
                           tjy.data(), tjz.data(), wzz.data(), wxz.data(), now_d.data(), 0, 0, k, ek, law.k_t,
-                          -law.k_t, 0.5 * law.k_t, law.mu, tau, nullptr};
+                          -law.k_t, 0.5 * law.k_t, law.mu, tau, nullptr,
+                          nullptr, nullptr, nullptr, nullptr};
+  FrictionPass with_rows = base;
+  if (simd != Isa::generic) {
+    pack_rows();
+    with_rows.u4 = row_u4;
+    with_rows.v4 = row_v4;
+    with_rows.w4 = row_w4;
+  }
   const FrictionGather g{istart.data(), jstart.data(), jlist.data(), *this, *this, kick};
   using dem_blocks::kBlock;
   dem_blocks::run(
       n,
       [&](std::size_t b) {
-        FrictionPass a = base;
+        FrictionPass a = with_rows;
         a.begin = istart[b * kBlock];
         a.end = istart[std::min(n, (b + 1) * kBlock)];
         a.sums = block_sums.data() + 5 * b;
+        thread_local std::vector<double> scratch;
+        scratch.resize(9 * (a.end - a.begin) + 8);
+        a.rows = scratch.data();
         friction_pass<M, Rec, Bond>(a, simd);
       },
       [&](std::size_t b) { friction_gather<Rec>(g, b * kBlock, std::min(n, (b + 1) * kBlock)); });
@@ -222,6 +305,25 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
     contacts = std::int64_t(nc);
     sliding = std::int64_t(ns);
   }
+}
+
+void Dem::Impl::pack_rows() {
+  rows_store.resize(12 * n + 4);
+  double* r = rows_store.data();
+  r += (4 - (reinterpret_cast<std::uintptr_t>(r) / sizeof(double)) % 4) % 4;
+  row_u4 = r;
+  row_v4 = r + 4 * n;
+  row_w4 = r + 8 * n;
+  parallel_chunks(long(n), 4096, [&](long q0, long q1) {
+    for (long q = q0; q < q1; ++q) {
+      double* u = r + 4 * q;
+      double* v = u + 4 * n;
+      double* w = v + 4 * n;
+      u[0] = ux[q]; u[1] = uy[q]; u[2] = uz[q]; u[3] = 0.0;
+      v[0] = vx[q]; v[1] = vy[q]; v[2] = vz[q]; v[3] = 0.0;
+      w[0] = wx[q]; w[1] = wy[q]; w[2] = wz[q]; w[3] = 0.0;
+    }
+  });
 }
 
 void Dem::Impl::layer_stress_from_virials() {
