@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "grainwave/util/threads.hpp"
+#include "forces/blocks.hpp"
 #include "state.hpp"
 
 namespace grainwave {
@@ -158,7 +159,7 @@ bool Dem::Impl::evaluate(double tau, bool record, double kick) {
 
 void Dem::Impl::update_flags() {
   const std::size_t m = pi.size();
-  constexpr long grain = 8192;
+  constexpr long grain = dem_blocks::kPairGrain;
   std::vector<std::int64_t> counts(2 * std::size_t((long(m) + grain - 1) / grain), 0);
   parallel_chunks(long(m), grain, [&](long c0, long c1) {
     std::int64_t o = 0, cl = 0;
@@ -249,7 +250,7 @@ double Dem::Impl::first_half(double tau) {
   // displacement since the last list build.  Element by element (chunks of
   // particles in parallel); the maximum per chunk, then over the chunks.
   const double h = 0.5 * tau;
-  constexpr long grain = 4096;
+  constexpr long grain = dem_blocks::kParticleGrain;
   std::vector<double> dmax(std::size_t((long(n) + grain - 1) / grain), 0.0);
   parallel_chunks(long(n), grain, [&](long b, long e) {
     double* __restrict Vx = vx.data();
@@ -323,7 +324,7 @@ void Dem::advance(double tau, bool record) {
     s.work -= 0.5 * Vec3(s.fx[i], s.fy[i], s.fz[i]).dot(du[k]);
   }
   if (!kicked)
-    parallel_chunks(long(n), 4096, [&](long b, long e) {
+    parallel_chunks(long(n), dem_blocks::kParticleGrain, [&](long b, long e) {
       for (long i = b; i < e; ++i) {
         s.vx[i] += s.fx[i] * s.inv_m[i] * h;
         s.vy[i] += s.fy[i] * s.inv_m[i] * h;

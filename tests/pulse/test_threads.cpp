@@ -21,8 +21,8 @@ using namespace grainwave::test;
 namespace {
 
 // A packing out of equilibrium (contacts open and close every few steps),
-// 4 x 4 x 40 (672 particles: 11 blocks of 64, 3 parallel chunks of pairs;
-// 42 layers, 3 chunks of the layer sums), recorded for 1e-4 s.
+// 4 x 4 x 40 (672 particles: 11 blocks of 64, so 3 parallel chunks of
+// blocks in each pass), recorded for 1e-4 s.
 PulseResult short_run(const ContactLaw& law, bool unilateral = true) {
   const Packing p = disordered(29, 40);
   PulseOptions o;

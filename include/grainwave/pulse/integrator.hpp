@@ -39,11 +39,23 @@
 //   (set_isa_limit, GRAINWAVE_SIMD) selects a narrower set.
 //   Touching flags are kept as 0.0/1.0 per pair; only an evaluation in which
 //   some pair opened or closed updates the counters pair by pair.
-// - Tangential springs: one loop over the pairs with the inline ContactLaw
-//   kernels (normal_response, tangential_response, rotate_spring), the force
-//   on particle i summed over its pairs in registers.
+// - Tangential springs: the same two passes.  Pass 1 (generic / AVX2 /
+//   AVX-512 versions of one text, forces/friction_pass.inc, vectorised by the
+//   compiler) evaluates the inline ContactLaw kernels (normal_response,
+//   rotate_spring, tangential_response) with their branches as selects, the
+//   spring xi stored in the pair's slot of the list (the list is built once
+//   and kept while no particle moved more than skin/2; a rebuild carries the
+//   springs over), and writes the force on j, the torques on i and j and the
+//   virial terms per pair; pass 2 sums them per particle and applies the
+//   second half kick (v and w).  The same operations in the same order as the
+//   earlier one-pass loop, so the same bits.
+// - Threads (util/threads.hpp parallel_chunks): pass 1 over chunks of blocks,
+//   then pass 2 (forces/blocks.hpp); the drift and kicks per chunk of
+//   particles, the layer sums per layer.  Sums over blocks are kept per block
+//   and summed in block order: the recorded signals do not depend on the
+//   thread count (docs/theory.md section 11).
 // The loops live in src/pulse/forces/ (frictionless.cpp, tangential.cpp,
-// reference.cpp).  `dem_forces` exposes the loops so a test can compare them with
+// reference.cpp, blocks.hpp).  `dem_forces` exposes the loops so a test can compare them with
 // compute_forces; Dem(..., reference_forces = true) runs the integrator on
 // compute_forces itself.
 //
@@ -118,7 +130,7 @@ class Dem {
   ///       Verlet list rebuilt if a particle moved more than skin/2 since the
   ///       last build (never for bonded contacts).  With record:
   ///       potential_energy(), sigma_zz(), sigma_xz() and, from the
-  ///       frictionless loop, the layer sums (take_layer_sums) of t + tau.
+  ///       force loop, the layer sums (take_layer_sums) of t + tau.
   ///       Without record those keep the values of the last recorded step.
   void advance(double tau, bool record = false);
   /// Advance to time t_end with regular steps of dt (the last one shortened).
@@ -137,7 +149,7 @@ class Dem {
   const std::vector<double>& sigma_zz() const;
   const std::vector<double>& sigma_xz() const;
   /// The layer sums of the last advance(..., true) if the force loop formed
-  /// them (frictionless loop) and nothing changed the state since: swapped
+  /// them (layers stored in order) and nothing changed the state since: swapped
   /// into `sums`, returns true, once.  Otherwise false (sum them from
   /// displacement() and velocity()).
   bool take_layer_sums(LayerSums& sums);

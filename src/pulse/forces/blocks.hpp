@@ -22,6 +22,18 @@ namespace grainwave::dem_blocks {
 
 constexpr std::size_t kBlock = 64;        // particles per block
 constexpr long kBlocksPerChunk = 4;       // blocks per parallel chunk
+/// Particles per chunk of the element-by-element loops (drift, kicks, rows)
+/// and, summed over its layers, of a chunk of the layer sums: below this the
+/// work (~10 us) does not pay for a parallel region and its barrier.
+constexpr long kParticleGrain = 16384;
+/// Pairs per chunk of the touching flag update.
+constexpr long kPairGrain = 65536;
+
+/// Layers per chunk of the layer sums of n particles in n_layers layers.
+inline long layer_grain(std::size_t n, int n_layers) {
+  const long per_layer = std::max<long>(1, long(n) / std::max(1, n_layers));
+  return std::max<long>(1, kParticleGrain / per_layer);
+}
 
 inline std::size_t count(std::size_t n) { return (n + kBlock - 1) / kBlock; }
 

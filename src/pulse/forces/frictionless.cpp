@@ -208,7 +208,7 @@ const double* Dem::Impl::pack_u4() {
   u4_store.resize(4 * n + 4);
   double* u4 = u4_store.data();
   u4 += (4 - (reinterpret_cast<std::uintptr_t>(u4) / sizeof(double)) % 4) % 4;
-  parallel_chunks(long(n), 4096, [&](long q0, long q1) {
+  parallel_chunks(long(n), dem_blocks::kParticleGrain, [&](long q0, long q1) {
     for (long q = q0; q < q1; ++q) {
       u4[4 * q] = ux[q]; u4[4 * q + 1] = uy[q]; u4[4 * q + 2] = uz[q]; u4[4 * q + 3] = 0.0;
     }
@@ -318,7 +318,7 @@ void Dem::Impl::record_sums() {
   const double* __restrict Inert = p.inertia.data();
   if (layers_sorted) {
     // one layer per task, each summed by the same vectorised loop
-    parallel_chunks(n_layers, 16, [&](long l0, long l1) {
+    parallel_chunks(n_layers, dem_blocks::layer_grain(n, n_layers), [&](long l0, long l1) {
       for (long l = l0; l < l1; ++l) {
         double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
 #pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5)

@@ -314,7 +314,7 @@ void Dem::Impl::pack_rows() {
   row_u4 = r;
   row_v4 = r + 4 * n;
   row_w4 = r + 8 * n;
-  parallel_chunks(long(n), 4096, [&](long q0, long q1) {
+  parallel_chunks(long(n), dem_blocks::kParticleGrain, [&](long q0, long q1) {
     for (long q = q0; q < q1; ++q) {
       double* u = r + 4 * q;
       double* v = u + 4 * n;
@@ -342,7 +342,7 @@ void Dem::Impl::record_tangential() {
     // Per layer, in particle order: the sums of layer_stress_from_virials and
     // Dem::sum_layers, one layer per task.
     for (auto* v : {&lsum.u_z, &lsum.u_x, &lsum.v_z, &lsum.v_x}) v->resize(std::size_t(n_layers));
-    parallel_chunks(n_layers, 16, [&](long l0, long l1) {
+    parallel_chunks(n_layers, dem_blocks::layer_grain(n, n_layers), [&](long l0, long l1) {
       for (long l = l0; l < l1; ++l) {
         double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
         for (std::size_t q = layer_begin[l]; q < layer_begin[l + 1]; ++q) {
