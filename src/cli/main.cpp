@@ -1,7 +1,7 @@
 // grainwave command-line tool: the verbs' arguments (CLI11), their calls into
 // run/ (stages, realisation, ensemble, validation) and what they print.
 // Exit codes: 0 success, 1 numerical or I/O failure, 2 bad input or usage.
-// Global options (--threads, -q, --version) are taken before or after the verb.
+// Global options (--threads, --library-threads, -q, --version) are taken before or after the verb.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -256,13 +256,20 @@ const char* const exit_codes =
 
 /// The options every verb takes, on the application and on each verb, so
 /// that they may stand before or after the verb and show in its --help.
-void add_global_options(CLI::App& a, int& threads, bool& quiet) {
+void add_global_options(CLI::App& a, int& threads, int& library_threads, bool& quiet) {
   const std::string v = "grainwave " + std::string(version);
   if (!a.get_option_no_throw("--version")) a.set_version_flag("--version", v, "print \"" + v + "\" and exit");
   if (!a.get_option_no_throw("--threads"))
     a.add_option("--threads", threads,
-                 "threads of grainwave's loops and of the numerical libraries (BLAS, CHOLMOD); results do not depend "
-                 "on it (default: the cores available, " + std::to_string(available_cores()) + ")")
+                 "threads of grainwave's own loops (realisations of an ensemble, DEM forces, KPM, assembly of K); "
+                 "results do not depend on it (default: the cores available, " + std::to_string(available_cores()) +
+                     ")")
+        ->check(CLI::Range(1, 4096));
+  if (!a.get_option_no_throw("--library-threads"))
+    a.add_option("--library-threads", library_threads,
+                 "threads of the numerical libraries (OpenBLAS, LAPACK, CHOLMOD); they change only the window of "
+                 "modes in its last bits (docs/performance.md); on a shared machine more than 1 is often slower "
+                 "(default: 1)")
         ->check(CLI::Range(1, 4096));
   if (!a.get_option_no_throw("--quiet")) a.add_flag("-q,--quiet", quiet, "print nothing but errors");
 }
@@ -300,9 +307,9 @@ int main(int argc, char** argv) {
   // to the application, and the help of every verb ends with the exit codes.
   app.fallthrough();
   app.footer(exit_codes);
-  int threads = available_cores();
+  int threads = available_cores(), library_threads = 1;
   bool quiet = false;
-  add_global_options(app, threads, quiet);
+  add_global_options(app, threads, library_threads, quiet);
 
   std::string case_path;
   fs::path out;
@@ -346,7 +353,7 @@ int main(int argc, char** argv) {
   analyse->add_option("DIR", dir, "output directory of a pulse run")->required();
   analyse->add_option("--case", case_override, "take the [analysis] settings from this case instead of the stored one");
 
-  for (CLI::App* v : app.get_subcommands([](CLI::App*) { return true; })) add_global_options(*v, threads, quiet);
+  for (CLI::App* v : app.get_subcommands([](CLI::App*) { return true; })) add_global_options(*v, threads, library_threads, quiet);
 
   try {
     app.parse(argc, argv);
@@ -356,7 +363,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   set_threads(threads);
-  set_library_threads(threads);
+  set_library_threads(library_threads);
   try {
     if (quiet) discard_standard_output();
     if (*check) return cmd_check(case_path);

@@ -1,6 +1,7 @@
 #include "grainwave/contact/stiffness.hpp"
 
 #include "grainwave/contact/geometry.hpp"
+#include "grainwave/util/threads.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -100,43 +101,81 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
             for (int s = 0; s < q; ++s)
               index_[c * w * w + (a * q + r) * w + (b * q + s)] = position(first[a] + r, first[b] + s);
   }
-  (void)p;
+  // The pairs touching each chunk of particles, in the contact list's order
+  // (a pair's entries lie in the columns of its two particles).
+  const std::size_t chunks = (p.size() + kParticlesPerChunk - 1) / kParticlesPerChunk;
+  chunk_start_.assign(chunks + 1, 0);
+  auto chunk_of = [](std::uint32_t i) { return std::size_t(i) / kParticlesPerChunk; };
+  for (const Pair& pr : cl.pairs) {
+    ++chunk_start_[chunk_of(pr.i) + 1];
+    if (chunk_of(pr.j) != chunk_of(pr.i)) ++chunk_start_[chunk_of(pr.j) + 1];
+  }
+  for (std::size_t k = 0; k < chunks; ++k) chunk_start_[k + 1] += chunk_start_[k];
+  chunk_pairs_.resize(chunk_start_.back());
+  std::vector<std::size_t> fill(chunk_start_.begin(), chunk_start_.end() - 1);
+  for (std::size_t c = 0; c < cl.size(); ++c) {
+    const Pair& pr = cl.pairs[c];
+    chunk_pairs_[fill[chunk_of(pr.i)]++] = std::uint32_t(c);
+    if (chunk_of(pr.j) != chunk_of(pr.i)) chunk_pairs_[fill[chunk_of(pr.j)]++] = std::uint32_t(c);
+  }
+  blocks_.resize(cl.size());
+  touching_.resize(cl.size());
 }
 
+// Two passes, each in fixed chunks (util/threads.hpp): the blocks of every
+// pair (independent), then the values of K filled column chunk by column
+// chunk, each chunk adding its pairs in the contact list's order.  Every
+// entry of K is therefore the sum of the same terms in the same order as one
+// loop over the pairs would make it, for any thread count.
 const SparseMatrix& StiffnessAssembler::assemble_scaled(const Packing& p, const ContactLaw& law,
                                                         const ContactList& cl, double prestress) {
   if (cl.size() != pairs_) throw std::logic_error("StiffnessAssembler: contact list changed since construction");
-  const int q = dofs_->dofs_per_particle;
-  const int w = 2 * q;
+  parallel_chunks(long(pairs_), 1024, [&](long begin, long end) {
+    for (long c = begin; c < end; ++c)
+      touching_[std::size_t(c)] = contact_blocks(p, law, cl.pairs[std::size_t(c)], prestress, blocks_[std::size_t(c)]);
+  });
   double* val = K_.valuePtr();
   std::fill(val, val + K_.nonZeros(), 0.0);
-  const double sign[2] = {-1.0, 1.0};
-  ContactBlocks blk;
-  for (std::size_t c = 0; c < cl.size(); ++c) {
-    if (!contact_blocks(p, law, cl.pairs[c], prestress, blk)) continue;
-    const double a[2] = {p.radius[cl.pairs[c].i], p.radius[cl.pairs[c].j]};
-    const int* idx = index_.data() + c * w * w;
-    for (int x = 0; x < 2; ++x)
-      for (int y = 0; y < 2; ++y) {
-        const int* base = idx + (x * q) * w + y * q;  // row block x, column block y
-        if (base[0] < 0) continue;
-        const double s = sign[x] * sign[y];
-        for (int r = 0; r < 3; ++r)
-          for (int k = 0; k < 3; ++k) val[base[r * w + k]] += s * blk.uu(r, k);
-        if (q == 6 && blk.kt != 0.0) {
-          const double ut = sign[x] * a[y] * blk.kt;  // (u_x, th_y) = s_x a_y k_t N
-          const double tu = sign[y] * a[x] * blk.kt;  // (th_x, u_y) = (u_y, th_x)^T = s_y a_x k_t N^T
-          const double tt = a[x] * a[y] * blk.kt;
-          for (int r = 0; r < 3; ++r)
-            for (int k = 0; k < 3; ++k) {
-              val[base[r * w + 3 + k]] += ut * blk.N(r, k);
-              val[base[(3 + r) * w + k]] += tu * blk.N(k, r);
-              val[base[(3 + r) * w + 3 + k]] += tt * blk.P(r, k);
-            }
-        }
-      }
-  }
+  const long chunks = long(chunk_start_.size()) - 1;
+  parallel_chunks(chunks, 1, [&](long begin, long end) {
+    for (long k = begin; k < end; ++k)
+      for (std::size_t e = chunk_start_[std::size_t(k)]; e < chunk_start_[std::size_t(k) + 1]; ++e)
+        add_pair_columns(p, cl.pairs[chunk_pairs_[e]], chunk_pairs_[e], std::size_t(k), val);
+  });
   return K_;
+}
+
+void StiffnessAssembler::add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, std::size_t chunk,
+                                          double* val) const {
+  if (!touching_[c]) return;
+  const int q = dofs_->dofs_per_particle;
+  const int w = 2 * q;
+  const double sign[2] = {-1.0, 1.0};
+  const ContactBlocks& blk = blocks_[c];
+  const double a[2] = {p.radius[pr.i], p.radius[pr.j]};
+  const std::uint32_t particle[2] = {pr.i, pr.j};
+  const int* idx = index_.data() + c * w * w;
+  for (int y = 0; y < 2; ++y) {
+    if (particle[y] / kParticlesPerChunk != chunk) continue;  // column block y belongs to another chunk
+    for (int x = 0; x < 2; ++x) {
+      const int* base = idx + (x * q) * w + y * q;  // row block x, column block y
+      if (base[0] < 0) continue;
+      const double s = sign[x] * sign[y];
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) val[base[r * w + k]] += s * blk.uu(r, k);
+      if (q == 6 && blk.kt != 0.0) {
+        const double ut = sign[x] * a[y] * blk.kt;  // (u_x, th_y) = s_x a_y k_t N
+        const double tu = sign[y] * a[x] * blk.kt;  // (th_x, u_y) = (u_y, th_x)^T = s_y a_x k_t N^T
+        const double tt = a[x] * a[y] * blk.kt;
+        for (int r = 0; r < 3; ++r)
+          for (int k = 0; k < 3; ++k) {
+            val[base[r * w + 3 + k]] += ut * blk.N(r, k);
+            val[base[(3 + r) * w + k]] += tu * blk.N(k, r);
+            val[base[(3 + r) * w + 3 + k]] += tt * blk.P(r, k);
+          }
+      }
+    }
+  }
 }
 
 SparseMatrix assemble_stiffness(const Packing& p, const ContactLaw& law, const ContactList& cl, const DofMap& dofs,

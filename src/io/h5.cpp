@@ -186,14 +186,20 @@ namespace {
 /// Once, before any other HDF5 call: errors are reported by exceptions, not
 /// printed; and no atexit clean-up, which in HDF5 1.10 crashes (SIGSEGV) on
 /// a file whose close failed (a full disk).  Every file is closed by
-/// H5File, so the clean-up has nothing to flush.
+/// H5File, so the clean-up has nothing to flush.  The thread-safe HDF5
+/// keeps the error printing per thread: switched off in every thread that
+/// opens a file (the realisations of an ensemble run on several).
 void initialise_hdf5() {
   static const bool once = [] {
     H5dont_atexit();
+    return true;
+  }();
+  thread_local const bool this_thread = [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
   (void)once;
+  (void)this_thread;
 }
 }  // namespace
 

@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <exception>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
 
@@ -14,6 +17,7 @@
 #include "grainwave/run/modes_stage.hpp"
 #include "grainwave/run/report.hpp"
 #include "grainwave/run/stages.hpp"
+#include "grainwave/util/threads.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;
@@ -145,30 +149,110 @@ ModesSummary average_modes(const Case& c, const std::vector<fs::path>& files, co
   return s;
 }
 
+namespace {
+
+// FFTW's planner (plan creation and destruction) is not thread-safe; the
+// analyses of realisations running side by side plan their transforms under
+// one lock, through the planner hooks FFTW exports since 3.3.9
+// (api/apiplan.c; the fftw3.h of Debian's 3.3.10 does not declare them).
+// Weak: without them the realisations run one after the other.  Executing a
+// plan needs no lock; the plans (FFTW_ESTIMATE) are the same either way.
+extern "C" void fftw_set_planner_hooks(void (*before)(), void (*after)()) __attribute__((weak));
+
+std::mutex fftw_planner;
+extern "C" void lock_fftw_planner() { fftw_planner.lock(); }
+extern "C" void unlock_fftw_planner() { fftw_planner.unlock(); }
+
+/// Installs the planner lock once; false when this FFTW has no hooks.
+bool make_fftw_planner_thread_safe() {
+  if (!fftw_set_planner_hooks) return false;
+  static std::once_flag once;
+  std::call_once(once, [] { fftw_set_planner_hooks(lock_fftw_planner, unlock_fftw_planner); });
+  return true;
+}
+
+/// Whether the realisations may run side by side: more than one thread and
+/// one realisation, no ARPACK (its reverse-communication routines keep
+/// their state in Fortran SAVE variables: one solve at a time per process),
+/// and a thread-safe FFTW planner.
+bool realisations_in_parallel(const Case& c) {
+  return threads() > 1 && c.packing.seeds.size() > 1 && c.modes.solver != "arpack" &&
+         make_fftw_planner_thread_safe();
+}
+
+/// Every realisation into out/seed-N, up to threads() at a time
+/// (parallel_tasks); each writes only its own directory and its own slot of
+/// the result.  Run side by side, a realisation's own loops run on its
+/// thread alone (parallel_chunks inside a parallel region), the libraries
+/// single-threaded (the threaded OpenBLAS must not be called with several
+/// threads from inside an OpenMP region), and each finished stage is one
+/// line "seed N: STAGE done, T s".  A failure is rethrown after all have
+/// finished: the one of the earliest realisation in the case's order.
+std::vector<RunSummary> run_realisations(const Case& c, const fs::path& out, const RunOptions& o) {
+  const std::size_t n = c.packing.seeds.size();
+  const bool parallel = realisations_in_parallel(c);
+  std::vector<RunSummary> runs(n);
+  std::vector<std::exception_ptr> errors(n);
+  std::optional<ScopedLibraryThreads> one;
+  if (parallel) {
+    one.emplace(1);
+    if (!o.quiet)
+      std::fprintf(stderr, "== %zu realisations, up to %d side by side -> %s/seed-N\n", n,
+                   int(std::min<std::size_t>(std::size_t(threads()), n)), out.string().c_str());
+  }
+  auto one_realisation = [&](int i) {
+    Case ci = c;
+    ci.packing.seeds = {c.packing.seeds[std::size_t(i)]};
+    const std::string seed = std::to_string(ci.packing.seeds.front());
+    const fs::path dir = out / ("seed-" + seed);
+    if (!o.quiet && !parallel)
+      std::fprintf(stderr, "== realisation %d of %zu (seed %s) -> %s\n", i + 1, n, seed.c_str(),
+                   dir.string().c_str());
+    RunOptions oi = o;
+    oi.describe = false;
+    if (parallel) oi.label = "seed " + seed;
+    try {
+      runs[std::size_t(i)] = run_realisation(ci, dir, oi);
+      runs[std::size_t(i)].directory = dir.filename().string();
+    } catch (const std::exception& e) {
+      if (parallel && !o.quiet) print_line(oi.label + ": failed: " + e.what());
+      errors[std::size_t(i)] = std::current_exception();
+    } catch (...) {
+      errors[std::size_t(i)] = std::current_exception();
+    }
+  };
+  if (parallel) {
+    parallel_tasks(int(n), one_realisation);
+  } else {
+    // One after the other, the first failure stops the ensemble.
+    for (std::size_t i = 0; i < n; ++i) {
+      one_realisation(int(i));
+      if (errors[i]) break;
+    }
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  return runs;
+}
+
+}  // namespace
+
 EnsembleSummary run_ensemble(const Case& c, const fs::path& out, const RunOptions& o) {
   const Stopwatch clock;
   if (!o.quiet) print_case(c);
   prepare_output(out);
   const std::size_t n = c.packing.seeds.size();
   EnsembleSummary s;
+  s.realisations = run_realisations(c, out, o);
+  // The averages, in the case's order of the realisations whatever order
+  // they finished in: the same sums, the same bits, for any thread count.
   std::vector<PulseResult> pulses;
   std::vector<fs::path> modes_files;
   double mean_c = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    Case ci = c;
-    ci.packing.seeds = {c.packing.seeds[i]};
-    const fs::path dir = out / ("seed-" + std::to_string(ci.packing.seeds.front()));
-    if (!o.quiet)
-      std::fprintf(stderr, "== realisation %zu of %zu (seed %llu) -> %s\n", i + 1, n,
-                   (unsigned long long)ci.packing.seeds.front(), dir.string().c_str());
-    RunOptions oi = o;
-    oi.describe = false;
-    RunSummary r = run_realisation(ci, dir, oi);
-    r.directory = dir.filename().string();
+  for (const RunSummary& r : s.realisations) {
     mean_c += r.packing->coordination / double(n);
-    pulses.push_back(read_pulse_h5((dir / "pulse.h5").string()));
-    modes_files.push_back(dir / "modes.h5");
-    s.realisations.push_back(std::move(r));
+    pulses.push_back(read_pulse_h5((out / r.directory / "pulse.h5").string()));
+    modes_files.push_back(out / r.directory / "modes.h5");
   }
   if (!o.quiet) std::fprintf(stderr, "== ensemble of %zu: averages, figures, report\n", n);
   s.header = run_header(c, o.command);

@@ -4,6 +4,7 @@
 #include "grainwave/io/atomic_file.hpp"
 
 #include <cstdio>
+#include <mutex>
 #include <system_error>
 
 #include "grainwave/run/dispersion_stage.hpp"
@@ -76,6 +77,13 @@ void print_stage_settings(const Case& c) {
   std::printf("\n");
 }
 
+void print_line(const std::string& line) {
+  static std::mutex m;
+  const std::lock_guard<std::mutex> lock(m);
+  std::fputs((line + "\n").c_str(), stderr);
+  std::fflush(stderr);
+}
+
 RunHeader run_header(const Case& c, const std::string& command) {
   return {version, command, fs::absolute(c.path).string(), c.name};
 }
@@ -100,7 +108,7 @@ StartedRun start_run(const Case& c, const fs::path& out, const RunOptions& o) {
   prepare_output(out);
   StartedRun r;
   r.summary.header = run_header(c, o.command);
-  r.prep = prepare_packing(c, c.packing.seeds.front(), out, !o.quiet);
+  r.prep = prepare_packing(c, c.packing.seeds.front(), out, stage_progress(o));
   r.summary.packing = r.prep.summary;
   return r;
 }
@@ -112,7 +120,7 @@ void finish_run(StartedRun& r, const fs::path& out) {
 
 PulseSummary run_pulse_stage_or_record_failure(StartedRun& run, const Case& c, const fs::path& out, const RunOptions& o) {
   try {
-    return run_pulse_stage(c, run.prep, out, !o.quiet);
+    return run_pulse_stage(c, run.prep, out, stage_progress(o));
   } catch (PulseFailed& e) {
     // The run fails, but DIR/summary.json says how far it got and why.
     run.summary.pulse = e.summary;
@@ -121,10 +129,43 @@ PulseSummary run_pulse_stage_or_record_failure(StartedRun& run, const Case& c, c
   }
 }
 
+namespace {
+
+/// The stage lines of a realisation: "== STAGE" as a stage starts, or, for
+/// a labelled realisation (one of several side by side), "LABEL: STAGE
+/// done, T s" as it ends.
+class StageLines {
+ public:
+  explicit StageLines(const RunOptions& o) : o_(o) {}
+  StageLines(const StageLines&) = delete;
+  StageLines& operator=(const StageLines&) = delete;
+
+  void operator()(const char* what) {
+    finish();
+    current_ = what;
+    clock_.restart();
+    if (stage_progress(o_)) std::fprintf(stderr, "== %s\n", what);
+  }
+  void finish() {
+    if (current_ && !o_.quiet && !o_.label.empty()) {
+      char t[32];
+      std::snprintf(t, sizeof t, "%.1f", clock_.seconds());
+      print_line(o_.label + ": " + current_ + " done, " + t + " s");
+    }
+    current_ = nullptr;
+  }
+
+ private:
+  const RunOptions& o_;
+  const char* current_ = nullptr;
+  Stopwatch clock_;
+};
+
+}  // namespace
+
 RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions& o) {
-  auto stage = [&](const char* what) {
-    if (!o.quiet) std::fprintf(stderr, "== %s\n", what);
-  };
+  StageLines stage(o);
+  const bool progress = stage_progress(o);
 
   // The packing comes first: every other stage works on the same relaxed
   // state.  It is made once per parameter set and seed; a second run of an
@@ -138,7 +179,7 @@ RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions&
   // that the pulse is checked against.  It runs before the pulse so that a
   // failing eigensolver stops the run before the long integration.
   stage("modes");
-  s.modes = run_modes_stage(c, run.prep, out, !o.quiet);
+  s.modes = run_modes_stage(c, run.prep, out, progress);
 
   // The pulse: the time-domain route.  The integrator drives the bottom
   // wall and records every layer; the analysis turns the records into the
@@ -150,7 +191,7 @@ RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions&
   // pulse beside their prediction from the modes (and, with --modal, the
   // recorded signals against the modal superposition).
   stage("cross-check");
-  s.crosscheck = run_crosscheck_stage(c, run.prep, *s.pulse, *s.modes, out, o.modal, !o.quiet);
+  s.crosscheck = run_crosscheck_stage(c, run.prep, *s.pulse, *s.modes, out, o.modal, progress);
 
   // The dispersion of the ideal crystal of the case's particles and law:
   // the theory the measured branches are drawn against (cheap, no packing).
@@ -168,6 +209,7 @@ RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions&
   stage("report");
   s.report = write_report(c, s, out, figures);
   finish_run(run, out);
+  stage.finish();
   return s;
 }
 

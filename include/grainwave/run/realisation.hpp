@@ -17,7 +17,21 @@ struct RunOptions {
   bool quiet = false;   ///< no progress lines and no case description
   bool modal = false;   ///< also the modal superposition in the cross-check
   bool describe = true; ///< print the case (print_case) first, unless quiet
+  /// Non-empty when the realisation runs beside others (the parallel
+  /// realisations of an ensemble): its stages print no progress lines of
+  /// their own, and every finished stage is one line on stderr, "LABEL:
+  /// STAGE done, T s" (unless quiet), so that the lines of realisations
+  /// running side by side stay readable.
+  std::string label;
 };
+
+/// Whether the stages of a run print their progress lines: not quiet and
+/// not one of several realisations running side by side.
+inline bool stage_progress(const RunOptions& o) { return !o.quiet && o.label.empty(); }
+
+/// One line on stderr, written whole (a lock around one write), so that
+/// lines of realisations running side by side never interleave.
+void print_line(const std::string& line);
 
 /// The case as the command line shows it, on stdout.
 void print_case(const Case& c);

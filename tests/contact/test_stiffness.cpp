@@ -1,0 +1,85 @@
+// The stiffness assembler fills K in parallel over fixed chunks: every entry
+// must be the sum of the same terms in the same order as one loop over the
+// pairs, whatever the thread count.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <vector>
+
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/core/packing.hpp"
+#include "grainwave/util/threads.hpp"
+#include "support/fixtures.hpp"
+
+using namespace grainwave;
+
+namespace {
+
+/// K as one loop over the pairs in the list's order makes it: the 12 x 12
+/// local matrix of every touching pair (ContactBlocks::local) added into a
+/// dense matrix, the rows and columns of DOF-less particles dropped.
+Eigen::MatrixXd reference_k(const Packing& p, const ContactLaw& law, const ContactList& cl, const DofMap& dofs) {
+  const int q = dofs.dofs_per_particle;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(Eigen::Index(dofs.size()), Eigen::Index(dofs.size()));
+  ContactBlocks b;
+  for (const Pair& pr : cl.pairs) {
+    if (!contact_blocks(p, law, pr, 1.0, b)) continue;
+    const Eigen::Matrix<double, 12, 12> L = b.local(p.radius[pr.i], p.radius[pr.j]);
+    const int first[2] = {dofs.first_dof[pr.i], dofs.first_dof[pr.j]};
+    for (int x = 0; x < 2; ++x)
+      for (int y = 0; y < 2; ++y) {
+        if (first[x] < 0 || first[y] < 0) continue;
+        for (int r = 0; r < q; ++r)
+          for (int s = 0; s < q; ++s) {
+            // The assembler skips the rotation blocks of a frictionless
+            // pair; adding their zeros would not change a bit either.
+            if ((r >= 3 || s >= 3) && b.kt == 0.0) continue;
+            K(first[x] + r, first[y] + s) += L(6 * x + r, 6 * y + s);
+          }
+      }
+  }
+  return K;
+}
+
+bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), std::size_t(a.size()) * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("parallel assembly of K: the same bits as one loop over the pairs, for 1, 2 and 3 threads",
+          "[unit][contact][threads]") {
+  FccSpec spec;
+  spec.nz = 12;  // 4 x 4 x 14 = 224 particles: four column chunks of 64
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 5);
+  for (std::size_t i = 0; i < p.size(); ++i)  // out of equilibrium: no symmetry makes sums exact
+    p.u[i] = Vec3(1e-8 * std::sin(double(i)), 2e-8 * std::cos(3.0 * double(i)), 1.5e-8 * std::sin(7.0 * double(i)));
+  ContactList cl(1e-4);
+  cl.build(p);
+  REQUIRE(p.size() > 3 * StiffnessAssembler::kParticlesPerChunk);
+  // Some particles without DOFs (as rattlers are), so pairs with removed blocks occur.
+  std::vector<std::uint8_t> exclude(p.size(), 0);
+  for (std::size_t i = 5; i < p.size(); i += 37) exclude[i] = 1;
+  for (const bool rotations : {false, true}) {
+    const ContactLaw law = rotations ? test::frictional() : ContactLaw{};
+    const DofMap dofs = make_dof_map(p, rotations, exclude);
+    const Eigen::MatrixXd ref = reference_k(p, law, cl, dofs);
+    const int before = threads();
+    for (const int t : {1, 2, 3}) {
+      INFO("rotations " << rotations << ", threads " << t);
+      set_threads(t);
+      StiffnessAssembler a(p, cl, dofs);
+      const Eigen::MatrixXd K(a.assemble(p, law, cl));
+      CHECK(same_bits(K, ref));
+      // A second fill on the same pattern (the relaxation's use) after the
+      // packing moved: the new values, again in the same order.
+      Packing moved = p;
+      for (auto& u : moved.u) u *= 0.5;
+      const Eigen::MatrixXd K2(a.assemble(moved, law, cl));
+      CHECK(same_bits(K2, reference_k(moved, law, cl, dofs)));
+    }
+    set_threads(before);
+  }
+}
