@@ -65,8 +65,9 @@ Eigen::Matrix<double, 12, 12> ContactBlocks::local(double a_i, double a_j) const
   return K;
 }
 
-StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, const DofMap& dofs)
-    : dofs_(&dofs), pairs_(cl.size()) {
+StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, const DofMap& dofs,
+                                       std::size_t particles_per_chunk)
+    : dofs_(&dofs), pairs_(cl.size()), chunk_particles_(std::max<std::size_t>(1, particles_per_chunk)) {
   const int q = dofs.dofs_per_particle;
   const int w = 2 * q;  // local DOFs of one pair
   std::vector<Eigen::Triplet<double, int>> t;
@@ -103,9 +104,9 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
   }
   // The pairs touching each chunk of particles, in the contact list's order
   // (a pair's entries lie in the columns of its two particles).
-  const std::size_t chunks = (p.size() + kParticlesPerChunk - 1) / kParticlesPerChunk;
+  const std::size_t chunks = (p.size() + chunk_particles_ - 1) / chunk_particles_;
   chunk_start_.assign(chunks + 1, 0);
-  auto chunk_of = [](std::uint32_t i) { return std::size_t(i) / kParticlesPerChunk; };
+  auto chunk_of = [this](std::uint32_t i) { return std::size_t(i) / chunk_particles_; };
   for (const Pair& pr : cl.pairs) {
     ++chunk_start_[chunk_of(pr.i) + 1];
     if (chunk_of(pr.j) != chunk_of(pr.i)) ++chunk_start_[chunk_of(pr.j) + 1];
@@ -118,45 +119,40 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
     chunk_pairs_[fill[chunk_of(pr.i)]++] = std::uint32_t(c);
     if (chunk_of(pr.j) != chunk_of(pr.i)) chunk_pairs_[fill[chunk_of(pr.j)]++] = std::uint32_t(c);
   }
-  blocks_.resize(cl.size());
-  touching_.resize(cl.size());
 }
 
-// Two passes, each in fixed chunks (util/threads.hpp): the blocks of every
-// pair (independent), then the values of K filled column chunk by column
-// chunk, each chunk adding its pairs in the contact list's order.  Every
-// entry of K is therefore the sum of the same terms in the same order as one
-// loop over the pairs would make it, for any thread count.
+// In fixed chunks of particles (util/threads.hpp): each chunk fills the
+// columns of K of its particles, adding its pairs in the contact list's
+// order (a pair between two chunks is computed in both).  Every entry of K is
+// therefore the sum of the same terms in the same order as one loop over
+// the pairs would make it, for any thread count.
 const SparseMatrix& StiffnessAssembler::assemble_scaled(const Packing& p, const ContactLaw& law,
                                                         const ContactList& cl, double prestress) {
   if (cl.size() != pairs_) throw std::logic_error("StiffnessAssembler: contact list changed since construction");
-  parallel_chunks(long(pairs_), 1024, [&](long begin, long end) {
-    for (long c = begin; c < end; ++c)
-      touching_[std::size_t(c)] = contact_blocks(p, law, cl.pairs[std::size_t(c)], prestress, blocks_[std::size_t(c)]);
-  });
   double* val = K_.valuePtr();
   std::fill(val, val + K_.nonZeros(), 0.0);
   const long chunks = long(chunk_start_.size()) - 1;
   parallel_chunks(chunks, 1, [&](long begin, long end) {
+    ContactBlocks blk;
     for (long k = begin; k < end; ++k)
-      for (std::size_t e = chunk_start_[std::size_t(k)]; e < chunk_start_[std::size_t(k) + 1]; ++e)
-        add_pair_columns(p, cl.pairs[chunk_pairs_[e]], chunk_pairs_[e], std::size_t(k), val);
+      for (std::size_t e = chunk_start_[std::size_t(k)]; e < chunk_start_[std::size_t(k) + 1]; ++e) {
+        const std::size_t c = chunk_pairs_[e];
+        if (contact_blocks(p, law, cl.pairs[c], prestress, blk)) add_pair_columns(p, cl.pairs[c], c, blk, std::size_t(k), val);
+      }
   });
   return K_;
 }
 
-void StiffnessAssembler::add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, std::size_t chunk,
-                                          double* val) const {
-  if (!touching_[c]) return;
+void StiffnessAssembler::add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, const ContactBlocks& blk,
+                                          std::size_t chunk, double* val) const {
   const int q = dofs_->dofs_per_particle;
   const int w = 2 * q;
   const double sign[2] = {-1.0, 1.0};
-  const ContactBlocks& blk = blocks_[c];
   const double a[2] = {p.radius[pr.i], p.radius[pr.j]};
   const std::uint32_t particle[2] = {pr.i, pr.j};
   const int* idx = index_.data() + c * w * w;
   for (int y = 0; y < 2; ++y) {
-    if (particle[y] / kParticlesPerChunk != chunk) continue;  // column block y belongs to another chunk
+    if (particle[y] / chunk_particles_ != chunk) continue;  // column block y belongs to another chunk
     for (int x = 0; x < 2; ++x) {
       const int* base = idx + (x * q) * w + y * q;  // row block x, column block y
       if (base[0] < 0) continue;

@@ -48,17 +48,16 @@ bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 
 }  // namespace
 
-TEST_CASE("parallel assembly of K: the same bits as one loop over the pairs, for 1, 2 and 3 threads",
+TEST_CASE("parallel assembly of K: the same bits as one loop over the pairs, for 1, 2 and 3 threads and any chunk",
           "[unit][contact][threads]") {
   FccSpec spec;
-  spec.nz = 12;  // 4 x 4 x 14 = 224 particles: four column chunks of 64
+  spec.nz = 12;  // 4 x 4 x 14 = 224 particles
   Packing p = make_fcc(spec);
   randomise_radii(p, 2e-6, 5);
   for (std::size_t i = 0; i < p.size(); ++i)  // out of equilibrium: no symmetry makes sums exact
     p.u[i] = Vec3(1e-8 * std::sin(double(i)), 2e-8 * std::cos(3.0 * double(i)), 1.5e-8 * std::sin(7.0 * double(i)));
   ContactList cl(1e-4);
   cl.build(p);
-  REQUIRE(p.size() > 3 * StiffnessAssembler::kParticlesPerChunk);
   // Some particles without DOFs (as rattlers are), so pairs with removed blocks occur.
   std::vector<std::uint8_t> exclude(p.size(), 0);
   for (std::size_t i = 5; i < p.size(); i += 37) exclude[i] = 1;
@@ -67,18 +66,22 @@ TEST_CASE("parallel assembly of K: the same bits as one loop over the pairs, for
     const DofMap dofs = make_dof_map(p, rotations, exclude);
     const Eigen::MatrixXd ref = reference_k(p, law, cl, dofs);
     const int before = threads();
-    for (const int t : {1, 2, 3}) {
-      INFO("rotations " << rotations << ", threads " << t);
-      set_threads(t);
-      StiffnessAssembler a(p, cl, dofs);
-      const Eigen::MatrixXd K(a.assemble(p, law, cl));
-      CHECK(same_bits(K, ref));
-      // A second fill on the same pattern (the relaxation's use) after the
-      // packing moved: the new values, again in the same order.
-      Packing moved = p;
-      for (auto& u : moved.u) u *= 0.5;
-      const Eigen::MatrixXd K2(a.assemble(moved, law, cl));
-      CHECK(same_bits(K2, reference_k(moved, law, cl, dofs)));
+    // Chunks of 64 and 50 particles (several, pairs between them) and the
+    // default size (one chunk here).
+    for (const std::size_t chunk : {std::size_t(64), std::size_t(50), StiffnessAssembler::kParticlesPerChunk}) {
+      for (const int t : {1, 2, 3}) {
+        INFO("rotations " << rotations << ", threads " << t << ", chunks of " << chunk << " particles");
+        set_threads(t);
+        StiffnessAssembler a(p, cl, dofs, chunk);
+        const Eigen::MatrixXd K(a.assemble(p, law, cl));
+        CHECK(same_bits(K, ref));
+        // A second fill on the same pattern (the relaxation's use) after the
+        // packing moved: the new values, again in the same order.
+        Packing moved = p;
+        for (auto& u : moved.u) u *= 0.5;
+        const Eigen::MatrixXd K2(a.assemble(moved, law, cl));
+        CHECK(same_bits(K2, reference_k(moved, law, cl, dofs)));
+      }
     }
     set_threads(before);
   }

@@ -62,13 +62,17 @@ SparseMatrix assemble_stiffness(const Packing& p, const ContactLaw& law, const C
 /// of the contact list gets its blocks in the pattern (zero while it does not
 /// touch), so a sparse factorisation can reuse its symbolic analysis until the
 /// contact list is rebuilt.  assemble() only refills the values, in
-/// parallel over fixed chunks (the pairs' blocks, then the columns of K by
-/// chunks of kParticlesPerChunk particles); every entry is summed over the
-/// pairs in the contact list's order, so K has the same bits for any
-/// thread count.
+/// parallel over fixed chunks of `particles_per_chunk` particles (each fills
+/// the columns of K of its particles); every entry is summed over the pairs
+/// in the contact list's order, so K has the same bits for any thread count
+/// and any chunk size.
 class StiffnessAssembler {
  public:
-  StiffnessAssembler(const Packing& p, const ContactList& contacts, const DofMap& dofs);
+  /// Particles per chunk by default: large, so that few pairs lie between
+  /// two chunks (their blocks are computed in both).
+  static constexpr std::size_t kParticlesPerChunk = 1024;
+  StiffnessAssembler(const Packing& p, const ContactList& contacts, const DofMap& dofs,
+                     std::size_t particles_per_chunk = kParticlesPerChunk);
   /// K at the packing's current positions; the contact list must be the one
   /// (same pairs) the assembler was built with.
   const SparseMatrix& assemble(const Packing& p, const ContactLaw& law, const ContactList& contacts,
@@ -82,22 +86,19 @@ class StiffnessAssembler {
                                       double prestress_scale);
   const SparseMatrix& matrix() const { return K_; }
   std::size_t pairs() const { return pairs_; }
-  /// Particles per column chunk of the parallel fill (fixed: the chunks
-  /// never depend on the thread count).
-  static constexpr std::size_t kParticlesPerChunk = 64;
 
  private:
   /// Adds pair c's blocks to the columns of K that belong to particle chunk `chunk`.
-  void add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, std::size_t chunk, double* val) const;
+  void add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, const ContactBlocks& blk, std::size_t chunk,
+                        double* val) const;
 
   const DofMap* dofs_;
   SparseMatrix K_;
   std::size_t pairs_ = 0;
   std::vector<int> index_;  ///< per pair: (2q)^2 positions in K_'s value array, -1 for removed DOFs
+  std::size_t chunk_particles_;             ///< particles per chunk (fixed at construction)
   std::vector<std::size_t> chunk_start_;    ///< pairs of particle chunk k: chunk_pairs_[chunk_start_[k] .. chunk_start_[k+1])
   std::vector<std::uint32_t> chunk_pairs_;  ///< pair indices, ascending within each chunk
-  std::vector<ContactBlocks> blocks_;       ///< per pair, at the last assembly
-  std::vector<std::uint8_t> touching_;      ///< per pair: 1 if it touched at the last assembly
 };
 
 /// Diagonal mass matrix (m, m, m, I, I, I per particle) [kg, kg m^2], shape (ndof).
