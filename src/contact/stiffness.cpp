@@ -121,6 +121,10 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
   }
 }
 
+namespace {
+constexpr std::size_t kEveryColumn = std::size_t(-1);  ///< add_pair_columns: no chunk, all columns
+}  // namespace
+
 // In fixed chunks of particles (util/threads.hpp): each chunk fills the
 // columns of K of its particles, adding its pairs in the contact list's
 // order (a pair between two chunks is computed in both).  Every entry of K is
@@ -132,6 +136,14 @@ const SparseMatrix& StiffnessAssembler::assemble_scaled(const Packing& p, const 
   double* val = K_.valuePtr();
   std::fill(val, val + K_.nonZeros(), 0.0);
   const long chunks = long(chunk_start_.size()) - 1;
+  if (chunks <= 1 || threads() <= 1 || omp_in_parallel()) {
+    // On one thread the one loop over the pairs: the same sums in the same
+    // order, without the chunks' bookkeeping.
+    ContactBlocks blk;
+    for (std::size_t c = 0; c < pairs_; ++c)
+      if (contact_blocks(p, law, cl.pairs[c], prestress, blk)) add_pair_columns(p, cl.pairs[c], c, blk, kEveryColumn, val);
+    return K_;
+  }
   parallel_chunks(chunks, 1, [&](long begin, long end) {
     ContactBlocks blk;
     for (long k = begin; k < end; ++k)
@@ -143,6 +155,7 @@ const SparseMatrix& StiffnessAssembler::assemble_scaled(const Packing& p, const 
   return K_;
 }
 
+// chunk == kEveryColumn: every column (the one-thread loop).
 void StiffnessAssembler::add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, const ContactBlocks& blk,
                                           std::size_t chunk, double* val) const {
   const int q = dofs_->dofs_per_particle;
@@ -152,7 +165,7 @@ void StiffnessAssembler::add_pair_columns(const Packing& p, const Pair& pr, std:
   const std::uint32_t particle[2] = {pr.i, pr.j};
   const int* idx = index_.data() + c * w * w;
   for (int y = 0; y < 2; ++y) {
-    if (particle[y] / chunk_particles_ != chunk) continue;  // column block y belongs to another chunk
+    if (chunk != kEveryColumn && particle[y] / chunk_particles_ != chunk) continue;  // another chunk's columns
     for (int x = 0; x < 2; ++x) {
       const int* base = idx + (x * q) * w + y * q;  // row block x, column block y
       if (base[0] < 0) continue;
