@@ -102,7 +102,7 @@ TEST_CASE("parallel_chunks and parallel_tasks rethrow a body's exception after e
   }
 }
 
-TEST_CASE("parallel_tasks: every task once; inside it, parallel_chunks runs its chunks in order on that thread",
+TEST_CASE("parallel_tasks: every task once, and inside it parallel_chunks runs its chunks in order on that thread",
           "[unit][threads]") {
   const KeepThreads keep;
   set_threads(2);
