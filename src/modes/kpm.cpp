@@ -8,15 +8,18 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
+#include "grainwave/modes/bsr.hpp"
 #include "grainwave/util/progress.hpp"
+#include "grainwave/util/threads.hpp"
 
 namespace grainwave {
 
 namespace {
 
 constexpr double pi = std::numbers::pi;
-using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 double x_of(double f, double a, double b) {
   const double w = 2.0 * pi * f;
@@ -29,55 +32,242 @@ double jackson(int m, int M) {
 }
 }  // namespace
 
-KpmResult kpm_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m,
-                      const KpmOptions& o) {
+namespace {
+
+/// One start vector of the block recursion.
+struct StartColumn {
+  enum Kind { plane_P, plane_S, random, unit } kind;
+  long index;  ///< plane wave n - 1, random vector r, or DOF row
+};
+
+/// What the start vectors are made of: the plane waves' amplitudes (the
+/// expressions of modes/spectrum.cpp plane_waves, so the same bits) and the
+/// Rademacher signs, draw i * R + r of mt19937_64(seed) for row i, vector r.
+class StartVectors {
+ public:
+  StartVectors(const Packing& p, const DofMap& dofs, const Eigen::VectorXd& m, int random, std::uint64_t seed)
+      : nz_(p.nz), random_(random), layer_(dofs.size()) {
+    for (std::size_t r = 0; r < dofs.size(); ++r) layer_[r] = p.layer[dofs.particle[r]];
+    for (const Polarisation pol : {Polarisation::P, Polarisation::S}) {
+      const int comp = component(pol);
+      std::vector<double> layer_mass(std::size_t(p.nz) + 2, 0.0);
+      for (std::size_t r = 0; r < dofs.size(); ++r)
+        if (dofs.component[r] == comp) layer_mass[std::size_t(layer_[r])] += m[long(r)];
+      const double norm = std::sqrt(2.0 / (p.nz + 1));
+      std::vector<double>& amp = pol == Polarisation::P ? amp_P_ : amp_S_;
+      std::vector<std::uint8_t>& on = pol == Polarisation::P ? on_P_ : on_S_;
+      amp.assign(dofs.size(), 0.0);
+      on.assign(dofs.size(), 0);
+      for (std::size_t r = 0; r < dofs.size(); ++r)
+        if (dofs.component[r] == comp) {
+          amp[r] = std::sqrt(m[long(r)] / layer_mass[std::size_t(layer_[r])]) * norm;
+          on[r] = 1;
+        }
+    }
+    const std::size_t draws = dofs.size() * std::size_t(random);
+    bits_.assign((draws + 63) / 64, 0);
+    std::mt19937_64 gen(seed);
+    for (std::size_t d = 0; d < draws; ++d)
+      if (gen() & 1) bits_[d / 64] |= std::uint64_t(1) << (d % 64);
+  }
+  /// Column cc of the row-major panel X (width W) from `col`.
+  void fill(const StartColumn& col, double* X, int W, int cc) const {
+    const long n = long(layer_.size());
+    switch (col.kind) {
+      case StartColumn::plane_P:
+      case StartColumn::plane_S: {
+        const std::vector<double>& amp = col.kind == StartColumn::plane_P ? amp_P_ : amp_S_;
+        const std::vector<std::uint8_t>& on = col.kind == StartColumn::plane_P ? on_P_ : on_S_;
+        const int k = int(col.index) + 1;
+        for (long r = 0; r < n; ++r)
+          X[r * W + cc] = on[std::size_t(r)] ? amp[std::size_t(r)] * std::sin(k * pi * layer_[std::size_t(r)] / (nz_ + 1)) : 0.0;
+        break;
+      }
+      case StartColumn::random:
+        for (long r = 0; r < n; ++r) {
+          const std::size_t d = std::size_t(r) * std::size_t(random_) + std::size_t(col.index);
+          X[r * W + cc] = (bits_[d / 64] >> (d % 64)) & 1 ? 1.0 : -1.0;
+        }
+        break;
+      case StartColumn::unit:
+        for (long r = 0; r < n; ++r) X[r * W + cc] = r == col.index ? 1.0 : 0.0;
+        break;
+    }
+  }
+
+ private:
+  int nz_, random_;
+  std::vector<int> layer_;
+  std::vector<double> amp_P_, amp_S_;
+  std::vector<std::uint8_t> on_P_, on_S_;
+  std::vector<std::uint64_t> bits_;
+};
+
+/// The Chebyshev recursion of one panel of W start vectors (columns
+/// [c0, c0 + W) of `cols`, zero beyond its end): moments mu(c, 0..M-1) of
+/// each of its columns.  X = T_j, Z = T_(j-1) -> T_(j+1) in place;
+/// mu_2j = 2 <T_j, T_j> - mu_0, mu_(2j+1) = 2 <T_(j+1), T_j> - mu_1.
+/// `step_done` is called on this thread after every product.
+template <class Tick>
+void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vector<StartColumn>& cols, long c0,
+                     int W, int M, Eigen::MatrixXd& mu, Tick&& step_done) {
+  const long n = A.rows();
+  std::vector<double> Xb(std::size_t(n) * std::size_t(W)), Zb(std::size_t(n) * std::size_t(W), 0.0);
+  const int used = int(std::min<long>(W, long(cols.size()) - c0));
+  for (int cc = 0; cc < W; ++cc) {
+    if (cc < used) sv.fill(cols[std::size_t(c0 + cc)], Xb.data(), W, cc);
+    else
+      for (long r = 0; r < n; ++r) Xb[std::size_t(r * W + cc)] = 0.0;
+  }
+  const long grain = kpm_chunk_particles;
+  const long chunks = (A.block_rows + grain - 1) / grain;
+  std::vector<double> part(std::size_t(chunks) * 3 * std::size_t(W));
+  double* X = Xb.data();
+  double* Z = Zb.data();
+  // sums[k][c] = sum over the chunks, in chunk order, of part (k = zx, zz, xx)
+  std::vector<double> sums(3 * std::size_t(W));
+  auto step = [&](bool first) {
+    parallel_chunks(A.block_rows, grain, [&](long I0, long I1) {
+      double* q = part.data() + std::size_t(I0 / grain) * 3 * std::size_t(W);
+      chebyshev_step(A, I0, I1, X, Z, W, first, q, q + W, first ? q + 2 * W : nullptr);
+    });
+    std::fill(sums.begin(), sums.end(), 0.0);
+    for (long ch = 0; ch < chunks; ++ch)
+      for (int k = 0; k < (first ? 3 : 2); ++k)
+        for (int c = 0; c < W; ++c) sums[std::size_t(k * W + c)] += part[std::size_t((ch * 3 + k) * W + c)];
+    std::swap(X, Z);  // X = T_(j+1), Z = T_j
+    step_done();
+  };
+  step(true);
+  Eigen::VectorXd mu0(used), mu1(used);
+  for (int c = 0; c < used; ++c) {
+    mu0[c] = sums[std::size_t(2 * W + c)];
+    mu1[c] = sums[std::size_t(c)];
+    mu(c0 + c, 0) = mu0[c];
+    if (M > 1) mu(c0 + c, 1) = mu1[c];
+    if (M > 2) mu(c0 + c, 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
+  }
+  for (int j = 1; 2 * j + 1 < M; ++j) {
+    step(false);
+    for (int c = 0; c < used; ++c) {
+      mu(c0 + c, 2 * j + 1) = 2.0 * sums[std::size_t(c)] - mu1[c];
+      if (2 * j + 2 < M) mu(c0 + c, 2 * j + 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
+    }
+  }
+}
+
+}  // namespace
+
+KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& K,
+                                       const Eigen::VectorXd& m, const KpmSpectrumOptions& o) {
   if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
-  if (o.dos && o.random_vectors < 1) throw std::invalid_argument("kpm_moments: random_vectors must be >= 1");
+  if (o.random_vectors < 0) throw std::invalid_argument("kpm_moments: random_vectors must be >= 0");
   if (K.rows() != m.size() || long(dofs.size()) != m.size())
     throw std::invalid_argument("kpm_moments: K, m and dofs must have the same size");
+  const int W = o.panel ? o.panel : kpm_default_panel;
+  if (!bsr_panel_supported(W)) throw std::invalid_argument("kpm_moments: panel must be 8, 16 or 32");
   const auto t0 = std::chrono::steady_clock::now();
-  const long n = K.rows();
-  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  Eigen::SparseMatrix<double, Eigen::RowMajor> A = (s.asDiagonal() * K * s.asDiagonal());
-  KpmResult r;
+  KpmSpectrumResult r;
   r.a = r.b = 0.5 * (1.0 + 1e-3) * gershgorin_bound(K, m);
-  Eigen::SparseMatrix<double, Eigen::RowMajor> I(n, n);
-  I.setIdentity();
-  A = (A - r.b * I) / r.a;
-  A.makeCompressed();
+  const int B = dofs.dofs_per_particle;
+  const BsrMatrix A = scaled_bsr(K, m, B, r.a, r.b);
 
-  const int nk = o.spectral ? p.nz : 0, nr = o.dos ? o.random_vectors : 0, q = nk + nr;
-  RowMatrix X0(n, q);
-  if (nk) X0.leftCols(nk) = plane_waves(p, dofs, m, o.polarisation);
-  std::mt19937_64 gen(o.seed);
-  for (long i = 0; i < n; ++i)
-    for (int c = nk; c < q; ++c) X0(i, c) = (gen() & 1) ? 1.0 : -1.0;
-  const int M = o.moments;
-  Eigen::MatrixXd mu(q, M);
-  RowMatrix X1 = A * X0;
-  const Eigen::VectorXd mu0 = X0.cwiseProduct(X0).colwise().sum().transpose();
-  const Eigen::VectorXd mu1 = X1.cwiseProduct(X0).colwise().sum().transpose();
-  mu.col(0) = mu0;
-  if (M > 1) mu.col(1) = mu1;
-  RowMatrix X2(n, q);
-  const int steps = (M - 1) / 2;  // products A X1 in the loop below
-  ProgressThrottle tick(o.progress);
-  // X0 = T_{j-1}, X1 = T_j: mu_{2j} = 2 <T_j, T_j> - mu_0, mu_{2j+1} = 2 <T_{j+1}, T_j> - mu_1.
-  for (int j = 1; 2 * j < M; ++j) {
-    mu.col(2 * j) = 2.0 * X1.cwiseProduct(X1).colwise().sum().transpose() - mu0;
-    if (2 * j + 1 >= M) break;
-    X2.noalias() = A * X1;
-    X2 = 2.0 * X2 - X0;
-    mu.col(2 * j + 1) = 2.0 * X2.cwiseProduct(X1).colwise().sum().transpose() - mu1;
-    if (j < steps) tick(double(j) / steps);
-    X0.swap(X1);
-    X1.swap(X2);
+  std::vector<StartColumn> cols;
+  const int nk = p.nz;
+  if (o.spectral_P)
+    for (int n = 0; n < nk; ++n) cols.push_back({StartColumn::plane_P, n});
+  if (o.spectral_S)
+    for (int n = 0; n < nk; ++n) cols.push_back({StartColumn::plane_S, n});
+  for (int v = 0; v < o.random_vectors; ++v) cols.push_back({StartColumn::random, v});
+  for (const std::uint32_t i : o.ldos_particles) {
+    if (i >= dofs.first_dof.size() || dofs.first_dof[i] < 0)
+      throw std::invalid_argument("kpm_moments: ldos particle " + std::to_string(i) + " has no DOFs");
+    for (int c = 0; c < B; ++c) cols.push_back({StartColumn::unit, long(dofs.first_dof[i]) + c});
   }
+  const StartVectors sv(p, dofs, m, o.random_vectors, o.seed);
+  const int M = o.moments;
+  Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(long(cols.size()), M);
+  const long panels = (long(cols.size()) + W - 1) / W;
+  const long products = panels * ((M - 2) / 2 + 1);
+  long done = 0;
+  ProgressThrottle tick(o.progress);
+  for (long c0 = 0; c0 < long(cols.size()); c0 += W)
+    panel_recursion(A, sv, cols, c0, W, M, mu, [&] { tick(double(++done) / double(products)); });
   tick.done();
-  if (nk) r.spectral_moments = mu.topRows(nk);
-  if (nr) r.dos_moments = mu.bottomRows(nr).colwise().mean().transpose();
+
+  long row = 0;
+  if (o.spectral_P) r.spectral_P = mu.middleRows(std::exchange(row, row + nk), nk);
+  if (o.spectral_S) r.spectral_S = mu.middleRows(std::exchange(row, row + nk), nk);
+  if (o.random_vectors > 0) {
+    r.dos_moments = Eigen::VectorXd::Zero(M);
+    for (int v = 0; v < o.random_vectors; ++v) r.dos_moments += mu.row(row + v).transpose();
+    r.dos_moments /= double(o.random_vectors);
+    row += o.random_vectors;
+  }
+  r.ldos_particles = o.ldos_particles;
+  r.ldos_moments = Eigen::MatrixXd::Zero(long(o.ldos_particles.size()), M);
+  for (std::size_t i = 0; i < o.ldos_particles.size(); ++i) {
+    for (int c = 0; c < B; ++c) r.ldos_moments.row(long(i)) += mu.row(row++);
+    r.ldos_moments.row(long(i)) /= double(B);
+  }
+  r.panel = W;
+  r.vectors = long(cols.size());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
+}
+
+KpmResult KpmSpectrumResult::polarisation(Polarisation pol) const {
+  KpmResult k;
+  k.a = a;
+  k.b = b;
+  k.dos_moments = dos_moments;
+  k.spectral_moments = pol == Polarisation::P ? spectral_P : spectral_S;
+  k.seconds = seconds;
+  return k;
+}
+
+KpmResult kpm_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m,
+                      const KpmOptions& o) {
+  if (o.dos && o.random_vectors < 1) throw std::invalid_argument("kpm_moments: random_vectors must be >= 1");
+  KpmSpectrumOptions so;
+  so.moments = o.moments;
+  so.random_vectors = o.dos ? o.random_vectors : 0;
+  so.seed = o.seed;
+  so.spectral_P = o.spectral && o.polarisation == Polarisation::P;
+  so.spectral_S = o.spectral && o.polarisation == Polarisation::S;
+  so.progress = o.progress;
+  return kpm_spectrum_moments(p, dofs, K, m, so).polarisation(o.polarisation);
+}
+
+std::vector<std::uint32_t> typical_dos_particles(const DofMap& dofs, int count) {
+  const int B = dofs.dofs_per_particle;
+  const long nb = long(dofs.size()) / B;
+  const long c = std::min<long>(std::max(count, 0), nb);
+  std::vector<std::uint32_t> out;
+  for (long k = 0; k < c; ++k) {
+    const long blk = long((double(k) + 0.5) * double(nb) / double(c));
+    out.push_back(dofs.particle[std::size_t(blk * B)]);
+  }
+  return out;
+}
+
+TypicalDos kpm_typical_dos(const KpmSpectrumResult& r, const FrequencyBins& bins) {
+  const long S = r.ldos_moments.rows();
+  if (S == 0) throw std::invalid_argument("kpm_typical_dos: the moments were computed without ldos particles");
+  Eigen::MatrixXd rho(S, bins.nbins);
+  for (long i = 0; i < S; ++i) rho.row(i) = kpm_binned(r.ldos_moments.row(i).transpose(), r.a, r.b, bins).transpose();
+  TypicalDos t;
+  t.mean = Eigen::VectorXd::Zero(bins.nbins);
+  for (long i = 0; i < S; ++i) t.mean += rho.row(i).transpose();
+  t.mean /= double(S);
+  t.floor = 1e-10 * std::max(t.mean.maxCoeff(), 0.0);
+  t.typical = Eigen::VectorXd::Zero(bins.nbins);
+  for (int b = 0; b < bins.nbins; ++b) {
+    double l = 0.0;
+    for (long i = 0; i < S; ++i) l += std::log(std::max(rho(i, b), t.floor));
+    t.typical[b] = t.mean[b] > t.floor ? std::exp(l / double(S)) : 0.0;  // 0: no states in the bin
+  }
+  return t;
 }
 
 Eigen::VectorXd kpm_moments_from_eigenvalues(const Eigen::VectorXd& w2, double a, double b, int M) {

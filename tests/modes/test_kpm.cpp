@@ -1,0 +1,228 @@
+// Tests of the block kernel polynomial method (modes/kpm.hpp, modes/bsr.hpp):
+// the BSR operator against Eigen's sparse product, the moments of every kind
+// of start vector against a full diagonalisation, their independence of the
+// thread count, the panel width and the other vectors of a panel, and the
+// typical DOS (closed forms: the trace identity and equivalent sites).
+#include <catch2/catch.hpp>
+
+#include <Eigen/SparseCore>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/modes/bsr.hpp"
+#include "grainwave/modes/eigensolver.hpp"
+#include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/spectrum.hpp"
+#include "grainwave/statics/relax.hpp"
+#include "grainwave/statics/structure.hpp"
+#include "grainwave/util/simd.hpp"
+#include "grainwave/util/threads.hpp"
+#include "support/fixtures.hpp"
+
+using namespace grainwave;
+
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct Sys {
+  Packing p;
+  DofMap dofs;
+  SparseMatrix K;
+  Eigen::VectorXd m;
+};
+
+/// nxy x nxy x nz FCC, radii spread da (0: monodisperse crystal), relaxed when spread.
+Sys make(int nxy, int nz, double da, bool rotations) {
+  Sys s;
+  FccSpec spec;
+  spec.nx = spec.ny = nxy;
+  spec.nz = nz;
+  s.p = make_fcc(spec);
+  const ContactLaw law = rotations ? test::frictional() : ContactLaw{};
+  if (da > 0) randomise_radii(s.p, da, 1);
+  ContactList cl(0.05e-3);
+  cl.build(s.p);
+  if (da > 0) {
+    REQUIRE(relax(s.p, law, cl, RelaxOptions{}).converged);
+    cl.build(s.p);
+  }
+  const Structure st = analyse_structure(s.p, law, cl);
+  s.dofs = make_dof_map(s.p, rotations, st.rattler);
+  s.K = assemble_stiffness(s.p, law, cl, s.dofs);
+  s.m = mass_diagonal(s.p, s.dofs);
+  return s;
+}
+
+/// The operator of commit e413632's recursion, formed with Eigen.
+Eigen::SparseMatrix<double, Eigen::RowMajor> eigen_scaled(const Sys& s, double a, double b) {
+  const long n = s.K.rows();
+  const Eigen::VectorXd v = s.m.cwiseSqrt().cwiseInverse();
+  Eigen::SparseMatrix<double, Eigen::RowMajor> A = (v.asDiagonal() * s.K * v.asDiagonal());
+  Eigen::SparseMatrix<double, Eigen::RowMajor> I(n, n);
+  I.setIdentity();
+  A = (A - b * I) / a;
+  return A;
+}
+
+/// Local moments per DOF of each particle from the eigenpairs: weights m_r phi_rj^2.
+Eigen::MatrixXd exact_ldos(const Sys& s, const Modes& md, const std::vector<std::uint32_t>& parts, double a, double b,
+                           int M) {
+  const int B = s.dofs.dofs_per_particle;
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(long(parts.size()), md.vectors.cols());
+  for (std::size_t i = 0; i < parts.size(); ++i)
+    for (int c = 0; c < B; ++c) {
+      const long r = s.dofs.first_dof[parts[i]] + c;
+      w.row(long(i)) += s.m[r] * md.vectors.row(r).cwiseAbs2() / double(B);
+    }
+  return kpm_moments_from_weights(md.omega2, w, a, b, M);
+}
+
+bool same(const KpmSpectrumResult& x, const KpmSpectrumResult& y) {
+  return x.dos_moments == y.dos_moments && x.spectral_P == y.spectral_P && x.spectral_S == y.spectral_S &&
+         x.ldos_moments == y.ldos_moments;
+}
+
+}  // namespace
+
+TEST_CASE("BSR multiply equals Eigen's sparse product to the bit", "[kpm][unit]") {
+  for (const bool rot : {false, true}) {
+    const Sys s = make(3, 6, 2e-6, rot);
+    const double a = 0.5 * (1.0 + 1e-3) * gershgorin_bound(s.K, s.m);
+    const BsrMatrix A = scaled_bsr(s.K, s.m, s.dofs.dofs_per_particle, a, a);
+    const auto E = eigen_scaled(s, a, a);
+    REQUIRE(A.rows() == E.rows());
+    std::mt19937_64 gen(3);
+    std::normal_distribution<double> nd;
+    for (const int W : {8, 16, 32}) {
+      RowMatrix X(A.rows(), W);
+      for (long i = 0; i < X.size(); ++i) X.data()[i] = nd(gen);
+      const RowMatrix ref = E * X;
+      for (const Isa isa : {Isa::generic, Isa::avx2, Isa::avx512}) {
+        const Isa old = set_isa_limit(isa);
+        RowMatrix Y(A.rows(), W);
+        bsr_multiply(A, X.data(), Y.data(), W);
+        set_isa_limit(old);
+        CHECK(Y == ref);
+      }
+    }
+  }
+}
+
+TEST_CASE("block KPM moments equal the eigenpair moments to round-off", "[kpm][physics]") {
+  for (const bool rot : {false, true}) {
+    const Sys s = make(3, 10, 2e-6, rot);
+    ModeRequest rq;
+    rq.solver = ModeSolver::dense;
+    const Modes md = solve_modes(s.K, s.m, rq);
+    REQUIRE(md.ok());
+    KpmSpectrumOptions o;
+    o.moments = 256;
+    o.random_vectors = 4;
+    o.ldos_particles = typical_dos_particles(s.dofs, 1 << 30);  // every particle with DOFs
+    const KpmSpectrumResult r = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+    REQUIRE(long(r.ldos_particles.size()) * s.dofs.dofs_per_particle == long(s.dofs.size()));
+    for (const Polarisation pol : {Polarisation::P, Polarisation::S}) {
+      const Eigen::MatrixXd w = plane_wave_weights(s.p, s.dofs, s.m, md.vectors, pol);
+      const Eigen::MatrixXd mu = kpm_moments_from_weights(md.omega2, w, r.a, r.b, o.moments);
+      CHECK((mu - (pol == Polarisation::P ? r.spectral_P : r.spectral_S)).cwiseAbs().maxCoeff() < 1e-11);
+    }
+    const Eigen::MatrixXd ld = exact_ldos(s, md, r.ldos_particles, r.a, r.b, o.moments);
+    CHECK((ld - r.ldos_moments).cwiseAbs().maxCoeff() < 1e-11);
+    // the trace: B x the sum of the local moments per DOF over all particles
+    const Eigen::VectorXd tr = kpm_moments_from_eigenvalues(md.omega2, r.a, r.b, o.moments);
+    const Eigen::VectorXd sum = double(s.dofs.dofs_per_particle) * r.ldos_moments.colwise().sum().transpose();
+    CHECK((tr - sum).cwiseAbs().maxCoeff() < 1e-9 * double(s.dofs.size()));
+    CHECK(r.dos_moments[0] == double(s.dofs.size()));  // Rademacher: r.r = ndof exactly
+  }
+}
+
+TEST_CASE("block KPM moments do not depend on threads, panels or the other vectors", "[kpm][unit]") {
+  const Sys s = make(4, 30, 2e-6, false);  // 480 particles: 8 chunks of 64
+  KpmSpectrumOptions o;
+  o.moments = 64;
+  o.random_vectors = 5;
+  o.ldos_particles = typical_dos_particles(s.dofs, 3);
+  const int before = threads();
+  set_threads(1);
+  const KpmSpectrumResult one = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+  for (const int t : {2, 3}) {
+    set_threads(t);
+    CHECK(same(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o), one));
+  }
+  set_threads(2);
+  for (const int w : {8, 32}) {
+    KpmSpectrumOptions ow = o;
+    ow.panel = w;
+    CHECK(same(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, ow), one));
+  }
+  for (const Isa isa : {Isa::generic, Isa::avx2}) {
+    const Isa old = set_isa_limit(isa);
+    const KpmSpectrumResult ri = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+    set_isa_limit(old);
+    CHECK(same(ri, one));
+  }
+  set_threads(before);
+  // one polarisation alone (kpm_moments): the same bits as in the joint recursion
+  KpmOptions ko;
+  ko.moments = o.moments;
+  ko.random_vectors = o.random_vectors;
+  ko.polarisation = Polarisation::S;
+  const KpmResult rs = kpm_moments(s.p, s.dofs, s.K, s.m, ko);
+  CHECK(rs.spectral_moments == one.spectral_S);
+  CHECK(rs.dos_moments == one.dos_moments);
+}
+
+TEST_CASE("a panel holding all vectors gives the bits of four panels of eight", "[kpm][unit]") {
+  const Sys s = make(3, 10, 2e-6, false);  // P 10 + S 10 + 8 random + 3 unit vectors = 31 <= 32
+  KpmSpectrumOptions o;
+  o.moments = 100;
+  o.random_vectors = 8;
+  o.ldos_particles = typical_dos_particles(s.dofs, 1);
+  o.panel = 32;
+  const KpmSpectrumResult whole = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+  REQUIRE(whole.vectors == 31);  // one panel
+  o.panel = 8;
+  CHECK(same(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o), whole));
+  // and the start vectors are those of the plane waves and the seed
+  KpmSpectrumOptions other = o;
+  other.seed = 8;
+  CHECK(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, other).dos_moments != whole.dos_moments);
+}
+
+TEST_CASE("typical DOS: equal to the mean on equivalent sites, below it on a disordered packing", "[kpm][physics]") {
+  // Monodisperse crystal, periodic in x and y: the particles of one layer
+  // are equivalent, so their local DOS agree and typical = mean.
+  const Sys c = make(4, 12, 0.0, false);
+  KpmSpectrumOptions o;
+  o.moments = 256;
+  o.random_vectors = 0;
+  o.spectral_P = o.spectral_S = false;
+  for (std::uint32_t i = 0; i < c.p.size(); ++i)
+    if (c.p.layer[i] == 6 && c.dofs.first_dof[i] >= 0) o.ldos_particles.push_back(i);
+  REQUIRE(o.ldos_particles.size() == 16);
+  const KpmSpectrumResult r = kpm_spectrum_moments(c.p, c.dofs, c.K, c.m, o);
+  const FrequencyBins bins = make_bins(1.02 * frequency_bound_hz(c.K, c.m), 60);
+  const TypicalDos t = kpm_typical_dos(r, bins);
+  for (int b = 0; b < bins.nbins; ++b)
+    if (t.mean[b] > 1e-3 * t.mean.maxCoeff()) CHECK(t.typical[b] == Approx(t.mean[b]).epsilon(1e-9));
+  // each local DOS per DOF integrates to 1, so does the mean
+  CHECK(t.mean.sum() * bins.width() == Approx(1.0).epsilon(1e-6));
+  // Disordered packing, all sites: the mean is DOS / ndof (trace), and the
+  // geometric mean lies below the arithmetic one where the sites differ.
+  const Sys d = make(3, 10, 2e-6, false);
+  o.ldos_particles = typical_dos_particles(d.dofs, 1 << 30);
+  const KpmSpectrumResult rd = kpm_spectrum_moments(d.p, d.dofs, d.K, d.m, o);
+  ModeRequest rq;
+  rq.solver = ModeSolver::dense;
+  rq.vectors = false;
+  const Modes md = solve_modes(d.K, d.m, rq);
+  const FrequencyBins bd = make_bins(1.02 * frequency_bound_hz(d.K, d.m), 60);
+  const TypicalDos td = kpm_typical_dos(rd, bd);
+  const Eigen::VectorXd dos = kpm_binned(kpm_moments_from_eigenvalues(md.omega2, rd.a, rd.b, o.moments), rd.a, rd.b, bd);
+  CHECK((td.mean * double(d.dofs.size()) - dos).cwiseAbs().maxCoeff() < 1e-9 * dos.maxCoeff());
+  CHECK((td.typical.array() <= td.mean.array() * (1.0 + 1e-12)).all());
+  CHECK(td.typical.sum() < 0.95 * td.mean.sum());
+}
