@@ -76,6 +76,15 @@ void ModesFileWriter::dominance(Polarisation p, const Eigen::VectorXd& dominance
   file_.set_attribute("threshold", threshold, n);
 }
 
+void ModesFileWriter::typical_dos(const Eigen::VectorXd& typical, const Eigen::VectorXd& mean,
+                                  const std::vector<std::uint32_t>& particles, double floor) {
+  file_.write("typical_dos/typical", to_std(typical), {std::size_t(typical.size())}, "1/Hz");
+  file_.write("typical_dos/mean", to_std(mean), {std::size_t(mean.size())}, "1/Hz");
+  const std::vector<std::int64_t> idx(particles.begin(), particles.end());
+  file_.write("typical_dos/particles", idx, {idx.size()});
+  file_.set_attribute("floor", floor, "typical_dos/typical");
+}
+
 void ModesFileWriter::full(const Eigen::VectorXd& frequency, const Eigen::VectorXd& participation,
                            const Eigen::VectorXd& residual) {
   file_.write("full/frequency", to_std(frequency), {std::size_t(frequency.size())}, "Hz");

@@ -334,6 +334,9 @@ void read_modes(const toml::table& root, Case& c) {
   m.bins = int(md.integer("bins", m.bins, 4, 100000));
   m.kpm_moments = int(md.integer("kpm_moments", m.kpm_moments, 16, 65536));
   m.kpm_vectors = int(md.integer("kpm_vectors", m.kpm_vectors, 1, 4096));
+  m.typical_dos_sites = int(md.integer("typical_dos_sites", m.typical_dos_sites, 0, 100000));
+  if (m.typical_dos_sites > 0 && m.spectrum != "kpm")
+    md.fail("typical_dos_sites", "the typical DOS is computed by the kernel polynomial method: needs spectrum = \"kpm\"");
   m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
   m.vtk_modes = read_vtk_modes(md, m.nev);
   m.write_matrices = md.boolean("write_matrices", m.write_matrices);

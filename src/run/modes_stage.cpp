@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <ostream>
 
 #include "grainwave/fit/gaps.hpp"
@@ -71,6 +72,8 @@ struct ModesSystem {
 struct Densities {
   Eigen::VectorXd dos;
   SpectralFunction sp, ss;
+  std::optional<TypicalDos> typical;  ///< KPM with [modes] typical_dos_sites > 0
+  std::vector<std::uint32_t> typical_particles;
 };
 
 /// All modes with vectors (dense or banded): the DOS as a histogram, S(k, f)
@@ -108,27 +111,31 @@ Densities full_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesFile
   return d;
 }
 
-/// The kernel polynomial method: DOS and S(k, f) from Chebyshev moments, no eigenvectors.
+/// The kernel polynomial method: DOS and S(k, f) from Chebyshev moments, no
+/// eigenvectors; the DOS's random vectors, the P and S plane waves and the
+/// typical DOS's unit vectors in one block recursion.
 Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSummary& s, bool progress) {
-  KpmOptions ko;
+  KpmSpectrumOptions ko;
   ko.moments = mc.kpm_moments;
   ko.random_vectors = mc.kpm_vectors;
+  ko.ldos_particles = typical_dos_particles(sys.dofs, mc.typical_dos_sites);
   if (progress)
     std::fprintf(stderr, "modes: kernel polynomial method, %d moments on %zu DOFs\n", ko.moments, sys.dofs.size());
-  ko.polarisation = Polarisation::P;
-  Progress line_p("modes: KPM, DOS and P spectral function", progress);
-  ko.progress = line_p.callback();
-  const KpmResult rp = kpm_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
-  ko.dos = false;
-  ko.polarisation = Polarisation::S;
-  Progress line_s("modes: KPM, S spectral function", progress);
-  ko.progress = line_s.callback();
-  const KpmResult rs = kpm_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
+  Progress line("modes: KPM, DOS and P, S spectral functions", progress);
+  ko.progress = line.callback();
+  const KpmSpectrumResult r = kpm_spectrum_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
   Densities d;
+  const KpmResult rp = r.polarisation(Polarisation::P), rs = r.polarisation(Polarisation::S);
   d.dos = kpm_dos(rp, sys.bins);
   d.sp = kpm_spectral_function(rp, sys.k, sys.bins);
   d.ss = kpm_spectral_function(rs, sys.k, sys.bins);
-  s.kpm = KpmSummary{ko.moments, ko.random_vectors, rp.seconds + rs.seconds};
+  s.kpm = KpmSummary{ko.moments, ko.random_vectors, r.seconds};
+  if (!ko.ldos_particles.empty()) {
+    d.typical = kpm_typical_dos(r, sys.bins);
+    d.typical_particles = ko.ldos_particles;
+    s.kpm->typical_dos_sites = int(ko.ldos_particles.size());
+    s.kpm->typical_to_mean = d.typical->typical.sum() / d.typical->mean.sum();
+  }
   return d;
 }
 
@@ -203,6 +210,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
 
   const Densities d = mc.spectrum == "full" ? full_spectrum(mc, sys, out, s, progress) : kpm_spectrum(mc, sys, s, progress);
   out.spectra(d.dos, d.sp.S, d.ss.S);
+  if (d.typical) out.typical_dos(d.typical->typical, d.typical->mean, d.typical_particles, d.typical->floor);
   analyse_spectral_functions(c, d.sp, d.ss, bins, out, s);
   write_dos_csv(dir / "dos.csv", mc, sys, d.dos);
   if (mc.nev > 0) window_modes(mc, sys, dir, out, s, progress);

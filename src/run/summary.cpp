@@ -155,8 +155,11 @@ json to_json(const ModesSummary& s) {
                  {"p_band_edge_khz", f.p_band_edge_khz},
                  {"dos_gaps", grainwave::to_json(f.dos_gaps)}};
   }
-  if (s.kpm)
+  if (s.kpm) {
     j["kpm"] = {{"moments", s.kpm->moments}, {"random_vectors", s.kpm->random_vectors}, {"seconds", s.kpm->seconds}};
+    if (s.kpm->typical_dos_sites > 0)
+      j["kpm"]["typical_dos"] = {{"sites", s.kpm->typical_dos_sites}, {"typical_to_mean", s.kpm->typical_to_mean}};
+  }
   if (s.window) {
     const WindowSummary& w = *s.window;
     j["window"] = {{"solver", w.solver},   {"modes", w.modes},         {"target_hz", w.target_hz},

@@ -4,6 +4,7 @@
 // (run/ensemble.cpp average_modes, run/figures.cpp).  Row-major matrices;
 // every dataset carries its unit.
 #include <Eigen/Core>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -72,6 +73,11 @@ class ModesFileWriter {
   /// k_min, k_max, converged), velocity/P|S (frequency, k, phase, group,
   /// group_error; crystal_f0, crystal_speed when finite).
   void ridge(Polarisation p, const RidgeAnalysis& r, double crystal_f0_hz, double crystal_speed_m_s);
+  /// typical_dos/typical, typical_dos/mean [1/Hz] on the bins (local DOS per
+  /// DOF: typical = geometric, mean = arithmetic mean over the sampled
+  /// particles), typical_dos/particles (packing indices), attribute floor [1/Hz].
+  void typical_dos(const Eigen::VectorXd& typical, const Eigen::VectorXd& mean,
+                   const std::vector<std::uint32_t>& particles, double floor);
   /// The root attribute "ensemble" of an average.
   void ensemble_note(const std::string& text);
   void commit() { file_.commit(); }

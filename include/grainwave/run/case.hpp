@@ -115,6 +115,7 @@ struct ModesConfig {
   int bins = 300;                 ///< frequency bins of the DOS and S(k, f)
   int kpm_moments = 1024;         ///< Chebyshev moments (resolution ~ f_max / moments)
   int kpm_vectors = 16;           ///< random vectors for the KPM DOS
+  int typical_dos_sites = 0;      ///< KPM: particles sampled for the typical (geometric-mean) local DOS; 0 = none
   double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
   bool write_matrices = false;    ///< K and M in modes.h5 (CSR) and as K.mtx, M.mtx

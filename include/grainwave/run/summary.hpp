@@ -128,6 +128,8 @@ struct FullSpectrumSummary {
 struct KpmSummary {
   int moments = 0, random_vectors = 0;
   double seconds = 0.0;
+  int typical_dos_sites = 0;     ///< particles of the typical DOS (0: none)
+  double typical_to_mean = 0.0;  ///< sum_b typical(b) / sum_b mean(b) (1: all sites alike)
 };
 
 struct WindowSummary {
