@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -189,10 +190,20 @@ KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, con
   Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(long(cols.size()), M);
   const long panels = (long(cols.size()) + W - 1) / W;
   const long products = panels * ((M - 2) / 2 + 1);
-  long done = 0;
+  // With as many panels as threads, the panels run side by side (each on
+  // one thread, its row chunks in order: one synchronisation per panel, not
+  // per product); else one panel after another, its row chunks on all
+  // threads.  The same bits either way.
+  std::atomic<long> done{0};
   ProgressThrottle tick(o.progress);
-  for (long c0 = 0; c0 < long(cols.size()); c0 += W)
-    panel_recursion(A, sv, cols, c0, W, M, mu, [&] { tick(double(++done) / double(products)); });
+  auto step_done = [&] {
+    const long d = ++done;
+    if (omp_get_thread_num() == 0) tick(double(d) / double(products));  // the calling thread
+  };
+  if (threads() > 1 && panels >= threads())
+    parallel_tasks(int(panels), [&](int k) { panel_recursion(A, sv, cols, long(k) * W, W, M, mu, step_done); });
+  else
+    for (long c0 = 0; c0 < long(cols.size()); c0 += W) panel_recursion(A, sv, cols, c0, W, M, mu, step_done);
   tick.done();
 
   long row = 0;

@@ -148,10 +148,23 @@ TEST_CASE("block KPM moments do not depend on threads, panels or the other vecto
   const int before = threads();
   set_threads(1);
   const KpmSpectrumResult one = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+  // 5 panels of 16 (run side by side on the threads) ...
   for (const int t : {2, 3}) {
     set_threads(t);
     CHECK(same(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o), one));
   }
+  // ... and one panel (its row chunks on the threads)
+  KpmSpectrumOptions o1 = o;
+  o1.spectral_P = o1.spectral_S = false;
+  set_threads(1);
+  const KpmSpectrumResult one1 = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o1);
+  REQUIRE(one1.vectors <= 16);
+  for (const int t : {2, 3}) {
+    set_threads(t);
+    CHECK(same(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o1), one1));
+  }
+  CHECK(one1.dos_moments == one.dos_moments);
+  CHECK(one1.ldos_moments == one.ldos_moments);
   set_threads(2);
   for (const int w : {8, 32}) {
     KpmSpectrumOptions ow = o;
