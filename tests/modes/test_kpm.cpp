@@ -9,12 +9,14 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
 
 #include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/bsr.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
+#include "grainwave/run/case.hpp"
 #include "grainwave/statics/relax.hpp"
 #include "grainwave/statics/structure.hpp"
 #include "grainwave/util/simd.hpp"
@@ -238,4 +240,21 @@ TEST_CASE("typical DOS: equal to the mean on equivalent sites, below it on a dis
   CHECK((td.mean * double(d.dofs.size()) - dos).cwiseAbs().maxCoeff() < 1e-9 * dos.maxCoeff());
   CHECK((td.typical.array() <= td.mean.array() * (1.0 + 1e-12)).all());
   CHECK(td.typical.sum() < 0.95 * td.mean.sum());
+}
+
+TEST_CASE("[modes] typical_dos_sites: default off, range and route checked", "[kpm][unit]") {
+  CHECK(parse_case("", "x.toml").modes.typical_dos_sites == 0);
+  CHECK(parse_case("[modes]\ntypical_dos_sites = 40\n", "x.toml").modes.typical_dos_sites == 40);
+  auto error_of = [](const std::string& text) -> std::string {
+    try {
+      parse_case(text, "bad.toml");
+    } catch (const CaseError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(error_of("[modes]\ntypical_dos_sites = -1\n").find("typical_dos_sites") != std::string::npos);
+  CHECK(error_of("[modes]\ntypical_dos_sites = 200000\n").find("typical_dos_sites") != std::string::npos);
+  CHECK(error_of("[modes]\nspectrum = \"full\"\ntypical_dos_sites = 4\n").find("spectrum = \"kpm\"") !=
+        std::string::npos);
 }
