@@ -9,6 +9,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <tuple>
 #include <utility>
@@ -83,6 +84,8 @@ struct ModesSystem {
 struct Densities {
   Eigen::VectorXd dos;
   SpectralFunction sp, ss;
+  std::optional<TypicalDos> typical;  ///< KPM with [modes] typical_dos_sites > 0
+  std::vector<std::uint32_t> typical_particles;
 };
 
 /// The full spectrum's solver: the rule of solver = "auto" (plan_full_spectrum,
@@ -156,31 +159,54 @@ Densities full_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesFile
   return d;
 }
 
-/// The kernel polynomial method: DOS and S(k, f) from Chebyshev moments, no eigenvectors.
+/// The kernel polynomial method: DOS and S(k, f) from Chebyshev moments, no
+/// eigenvectors; the DOS's random vectors, the P and S plane waves and the
+/// typical DOS's unit vectors in one block recursion.
 Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSummary& s, bool progress) {
-  KpmOptions ko;
+  KpmSpectrumOptions ko;
   ko.moments = mc.kpm_moments;
   ko.random_vectors = mc.kpm_vectors;
+  ko.ldos_particles = typical_dos_particles(sys.dofs, mc.typical_dos_sites);
   if (progress)
     std::fprintf(stderr, "modes: kernel polynomial method, %d moments on %zu DOFs\n", ko.moments, sys.dofs.size());
-  ko.polarisation = Polarisation::P;
-  Progress line_p("modes: KPM, DOS and P spectral function", progress);
-  ko.progress = line_p.callback();
-  // solver = "slepc": the same moments on the distributed K (src/mpi), a = b as kpm_moments sets them.
-  const bool mpi = mc.solver == "slepc";
-  const double ab = mpi ? 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m) : 0.0;
-  auto moments = [&] { return mpi ? distributed().kpm(ko, ab) : kpm_moments(sys.p, sys.dofs, sys.K, sys.m, ko); };
-  const KpmResult rp = moments();
-  ko.dos = false;
-  ko.polarisation = Polarisation::S;
-  Progress line_s("modes: KPM, S spectral function", progress);
-  ko.progress = line_s.callback();
-  const KpmResult rs = moments();
+  Progress line("modes: KPM, DOS and P, S spectral functions", progress);
+  ko.progress = line.callback();
+  KpmSpectrumResult r;
+  if (mc.solver == "slepc") {
+    // The same moments on the distributed K (src/mpi), a = b as kpm_moments
+    // sets them: the DOS with P, then S (case.cpp refuses typical_dos_sites here).
+    KpmOptions o;
+    o.moments = ko.moments;
+    o.random_vectors = ko.random_vectors;
+    o.seed = ko.seed;
+    o.progress = ko.progress;
+    const double ab = 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m);
+    o.polarisation = Polarisation::P;
+    const KpmResult p = distributed().kpm(o, ab);
+    o.dos = false;
+    o.polarisation = Polarisation::S;
+    const KpmResult q = distributed().kpm(o, ab);
+    r.a = p.a;
+    r.b = p.b;
+    r.dos_moments = p.dos_moments;
+    r.spectral_P = p.spectral_moments;
+    r.spectral_S = q.spectral_moments;
+    r.seconds = p.seconds + q.seconds;
+  } else {
+    r = kpm_spectrum_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
+  }
   Densities d;
+  const KpmResult rp = r.polarisation(Polarisation::P), rs = r.polarisation(Polarisation::S);
   d.dos = kpm_dos(rp, sys.bins);
   d.sp = kpm_spectral_function(rp, sys.k, sys.bins);
   d.ss = kpm_spectral_function(rs, sys.k, sys.bins);
-  s.kpm = KpmSummary{ko.moments, ko.random_vectors, rp.seconds + rs.seconds};
+  s.kpm = KpmSummary{ko.moments, ko.random_vectors, r.seconds};
+  if (!ko.ldos_particles.empty()) {
+    d.typical = kpm_typical_dos(r, sys.bins);
+    d.typical_particles = ko.ldos_particles;
+    s.kpm->typical_dos_sites = int(ko.ldos_particles.size());
+    s.kpm->typical_to_mean = d.typical->typical.sum() / d.typical->mean.sum();
+  }
   return d;
 }
 
@@ -312,6 +338,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
 
   const Densities d = mc.spectrum == "full" ? full_spectrum(mc, sys, out, s, progress) : kpm_spectrum(mc, sys, s, progress);
   out.spectra(d.dos, d.sp.S, d.ss.S);
+  if (d.typical) out.typical_dos(d.typical->typical, d.typical->mean, d.typical_particles, d.typical->floor);
   analyse_spectral_functions(c, d.sp, d.ss, bins, out, s);
   write_dos_csv(dir / "dos.csv", mc, sys, d.dos);
   if (mc.nev > 0) window_modes(mc, sys, dir, out, s, progress);

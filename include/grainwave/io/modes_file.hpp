@@ -4,6 +4,7 @@
 // (run/ensemble.cpp average_modes, run/figures.cpp).  Row-major matrices;
 // every dataset carries its unit.
 #include <Eigen/Core>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -77,6 +78,11 @@ class ModesFileWriter {
   /// count, found, mean_pr, std_pr, stderr_pr, histogram [bins][H]; the
   /// modes found: frequency [Hz], pr), attributes estimator, band_modes.
   void participation(const ParticipationBins& p);
+  /// typical_dos/typical, typical_dos/mean [1/Hz] on the bins (local DOS per
+  /// DOF: typical = geometric, mean = arithmetic mean over the sampled
+  /// particles), typical_dos/particles (packing indices), attribute floor [1/Hz].
+  void typical_dos(const Eigen::VectorXd& typical, const Eigen::VectorXd& mean,
+                   const std::vector<std::uint32_t>& particles, double floor);
   /// The root attribute "ensemble" of an average.
   void ensemble_note(const std::string& text);
   void commit() { file_.commit(); }
