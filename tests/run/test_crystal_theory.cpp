@@ -2,6 +2,7 @@
 // (fit::ridge, fit::fit_ridge_sine, fit::ridge_velocity on both maps) and the
 // crystal's closed forms of the report's theory column (run/crystal_theory.hpp).
 #include <catch2/catch.hpp>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -28,7 +29,8 @@ using Catch::Matchers::WithinRel;
 namespace {
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("grainwave-test-crystal-theory-" + name);
+  const fs::path dir =
+      fs::temp_directory_path() / ("grainwave-test-crystal-theory-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
