@@ -1,6 +1,8 @@
 #include "grainwave/run/limits.hpp"
 
 #include "grainwave/contact/list.hpp"
+#include "grainwave/modes/kpm.hpp"
+#include "grainwave/util/threads.hpp"
 #include "grainwave/io/lammps.hpp"
 #include "grainwave/io/snapshot_file.hpp"
 #include "grainwave/modes/eigensolver.hpp"
@@ -56,7 +58,7 @@ double half_bandwidth(const Case& c, int per_particle) {
 // machine (2-core AMD EPYC, 2 threads), and bench/full_spectrum.cpp (one core).
 constexpr double kRelaxSeconds = 0.63;         // Newton relaxation, 3232 particles (4 x 4 per layer)
 constexpr double kPulseStepsPerSecond = 3.0e7; // particle-steps/s of the pulse
-constexpr double kKpmSecondsPerFlop = 1.5e-10; // 25 s for 2 x 1024 x nnz(K) x 216 vectors
+constexpr double kKpmSecondsPerFlop = 5e-11;  // 20 GFLOP/s: bench_kpm 16 200 1 (docs/performance.md)
 constexpr double kWindowSecondsPerUnit = 2.4e-9;  // 0.21 s for 100 modes: ndof x bandwidth^2 = 8.9e7
 constexpr double kFiguresSeconds = 3.0;        // gnuplot, the default case's nine figures
 
@@ -80,6 +82,10 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
   const double per_layer = double(c.packing.fcc.nx) * double(c.packing.fcc.ny);
   e.seconds = kRelaxSeconds * (n / 3232.0) * (per_layer / 16.0);
   e.basis = "Newton relaxation of cases/default.toml, 0.63 s for 3232 particles, x particles x particles per layer";
+  if (cg) {
+    e.seconds = 136.0 * n / 206848.0;
+    e.basis = "Newton with crystal-preconditioned CG, 136 s CPU for 32 x 32 x 200 (206,848 particles), x particles";
+  }
   return e;
 }
 
@@ -138,13 +144,18 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
                                          "(nev, target_hz) or participation ratios per bin from windows (slices); or "
                                          "[packing] nx, ny, nz"));
   } else {
-    // Chebyshev recursion on q = nz plane waves + the random vectors, three blocks of q vectors.
-    const double q = layers + double(mc.kpm_vectors);
-    StageEstimate e{"modes: kpm", k * 2.0 + 3.0 * q * dofs * kDouble + grid,
+    // One block recursion (modes/kpm.hpp kpm_spectrum_moments) on q = 2 nz
+    // plane waves (P and S) + the random vectors + the local-DOS unit
+    // vectors, in panels of kpm_default_panel columns one after another: the
+    // BSR operator (values + block indices), two panels per thread and the
+    // q x moments moments.
+    const double q = 2.0 * layers + double(mc.kpm_vectors) + double(per_particle) * double(mc.typical_dos_sites);
+    const double panels = 2.0 * double(kpm_default_panel) * dofs * kDouble * double(std::max(1, threads()));
+    StageEstimate e{"modes: kpm", k * 2.0 + panels + q * double(mc.kpm_moments) * kDouble + grid,
                     2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
-                    "[modes] kpm_moments, kpm_vectors, bins"};
+                    "[modes] kpm_moments, kpm_vectors, typical_dos_sites, bins"};
     e.seconds = e.work * kKpmSecondsPerFlop;
-    e.basis = "6.6 GFLOP/s-equivalent, the KPM of cases/default.toml (25 s)";
+    e.basis = "20 GFLOP/s, block KPM on one core (bench_kpm: 40 GFLOP/s while K fits the cache, 20 beyond)";
     out.push_back(e);
   }
   if (mc.nev > 0) {
