@@ -48,12 +48,10 @@ RunOptions options(bool quiet, bool modal = false) {
   return o;
 }
 
-/// The case, refused (CaseError) when a stage the verb runs (`stages`, name
-/// prefixes; empty: all) would not fit the machine.
-Case load_checked(const std::string& case_path, bool dense_crosscheck = false,
-                  const std::vector<std::string>& stages = {}) {
+/// The case, refused (CaseError) when a stage would not fit the machine.
+Case load_checked(const std::string& case_path, bool dense_crosscheck = false) {
   Case c = load_case(case_path);
-  check_resources(c, dense_crosscheck, stages);
+  check_resources(c, dense_crosscheck);
   return c;
 }
 
@@ -93,7 +91,7 @@ void print_packing(std::uint64_t seed, const PreparedPacking& r) {
 
 int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
   const Stopwatch clock;
-  Case c = load_checked(case_path, false, {"relax"});
+  Case c = load_checked(case_path);
   if (!quiet) print_case(c);
   prepare_output(out);
   json top = to_json(run_header(c, command_line));
@@ -125,10 +123,7 @@ int cmd_pack(const std::string& case_path, const fs::path& out, bool quiet) {
 
 /// A case for the verbs that analyse one realisation.
 Case load_single_case(const std::string& case_path, const std::string& verb, bool dense_crosscheck = false) {
-  std::vector<std::string> stages;  // the crosscheck runs them all
-  if (verb == "pulse" || verb == "export-lammps") stages = {"relax", "pulse"};
-  if (verb == "modes") stages = {"relax", "modes"};
-  Case c = load_checked(case_path, dense_crosscheck, stages);
+  Case c = load_checked(case_path, dense_crosscheck);
   if (c.packing.seeds.size() != 1)
     throw CaseError(c.path + ": [packing] seeds: the " + verb + " verb works on one realisation; give a single seed");
   return c;

@@ -371,20 +371,14 @@ void check_snapshots(const Case& c) {
   }
 }
 
-void check_resources(const Case& c, bool dense_crosscheck, const std::vector<std::string>& stages) {
-  auto runs = [&](const std::string& stage) {
-    if (stages.empty()) return true;
-    for (const std::string& prefix : stages)
-      if (stage.rfind(prefix, 0) == 0) return true;
-    return false;
-  };
+void check_resources(const Case& c, bool dense_crosscheck) {
   if (c.packing.seeds.size() > kMaxSeeds)
     throw CaseError(c.path + ": [packing] seeds: " + std::to_string(c.packing.seeds.size()) +
                     " realisations; allowed: at most " + std::to_string(kMaxSeeds));
   const ResourceEstimate e = estimate_resources(c, dense_crosscheck);
   const double limit = memory_limit_bytes();
   for (const StageEstimate& s : e.stages) {
-    if (s.checked && runs(s.stage) && !(s.bytes <= limit))
+    if (s.checked && !(s.bytes <= limit))
       throw CaseError(c.path + ": stage '" + s.stage + "' needs about " + format_bytes(s.bytes) + " of memory, more than the " +
                       format_bytes(limit) + " this machine allows; lower " + s.lower +
                       " (or set GRAINWAVE_MEMORY_BYTES to raise the limit)");

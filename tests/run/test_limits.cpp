@@ -131,14 +131,3 @@ TEST_CASE("a full spectrum beyond the memory is refused by the estimate, with wh
   CHECK_NOTHROW(check_resources(small));
   CHECK_THROWS_WITH(check_resources(small, true), Catch::Contains("crosscheck"));
 }
-
-TEST_CASE("a verb is refused only for the stages it runs", "[unit][limits][safety]") {
-  Case c = small_case();
-  c.modes.spectrum = "full";
-  c.packing.fcc.nx = c.packing.fcc.ny = 16;
-  c.packing.fcc.nz = 100;  // the full spectrum needs ~94 GB; the relaxation ~0.5 GB
-  CHECK_THROWS_WITH(check_resources(c), Catch::Contains("modes: full spectrum"));
-  CHECK_THROWS_WITH(check_resources(c, false, {"relax", "modes"}), Catch::Contains("modes: full spectrum"));
-  CHECK_NOTHROW(check_resources(c, false, {"relax"}));           // grainwave pack
-  CHECK_NOTHROW(check_resources(c, false, {"relax", "pulse"}));  // grainwave pulse
-}

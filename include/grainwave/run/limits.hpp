@@ -64,9 +64,7 @@ double snapshot_disk_bytes(const Case& c);
 /// when a stage would need more than memory_limit_bytes(), or when a count is
 /// beyond what the tool supports (seeds; snapshots: at most 100000, their
 /// files within disk_limit_bytes()).
-/// `stages`: the stage-name prefixes a verb runs ("relax", "pulse",
-/// "modes", ...); empty: every stage of the case (run, crosscheck).
-void check_resources(const Case& c, bool dense_crosscheck = false, const std::vector<std::string>& stages = {});
+void check_resources(const Case& c, bool dense_crosscheck = false);
 
 /// "1.5 GB" etc.
 std::string format_bytes(double bytes);
