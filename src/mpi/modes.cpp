@@ -39,7 +39,7 @@ KpmResult kpm_command(KpmOptions o, double ab) {
   o.dos = k.dos;
   o.spectral = k.spectral;
   o.polarisation = Polarisation(k.polarisation);
-  return detail::run_kpm(detail::system(), o, k.ab);
+  return detail::run_kpm(detail::shared_system(), o, k.ab);
 }
 
 Modes window_command(ModeRequest r, double sigma) {
@@ -49,7 +49,7 @@ Modes window_command(ModeRequest r, double sigma) {
   r.ncv = w.ncv;
   r.max_iterations = w.max_iterations;
   r.tolerance = w.tolerance;
-  return detail::run_window(detail::system(), r, w.sigma);
+  return detail::run_window(detail::shared_system(), r, w.sigma);
 }
 
 }  // namespace
@@ -58,7 +58,7 @@ void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pai
                   const std::vector<std::uint8_t>& exclude, bool rotations, bool prestress) {
   start();  // one process without mpirun: MPI as a singleton
   detail::send(Command::share);
-  detail::System& s = detail::system();
+  detail::System& s = detail::shared_system();
   s.p = p;
   s.law = law;
   s.pairs = pairs;
@@ -80,11 +80,11 @@ Modes window(const ModeRequest& request, double sigma) {
 
 void stop() {
   if (size() > 1) detail::send(Command::stop);
-  detail::system().release();
+  detail::shared_system().release();
 }
 
 int serve(const ContactLaw& law) {
-  detail::System& s = detail::system();
+  detail::System& s = detail::shared_system();
   s.law = law;
   for (;;) {
     int c = 0;

@@ -153,7 +153,7 @@ System::~System() {
   if (!PetscFinalizeCalled) release();
 }
 
-System& system() {
+System& shared_system() {
   static System s;
   return s;
 }

@@ -37,7 +37,7 @@ struct System {
 };
 
 /// The one system of this process (made by share_system / serve).
-System& system();
+System& shared_system();
 
 /// Receives (ranks > 0) or sends (rank 0) the system and assembles K and M.
 void share(System& s);
