@@ -16,10 +16,14 @@ PYBIND11_MODULE(_grainwave, m) {
   m.attr("__version__") = grainwave::version;
   py::register_exception<grainwave::InputError>(m, "InputError", PyExc_ValueError);
   m.def("set_library_threads", &grainwave::set_library_threads, py::arg("n"),
-        "Threads the numerical libraries (OpenBLAS, CHOLMOD's OpenMP) may use (the command line's --threads; "
-        "default 1). Results do not depend on it.");
+        "Threads the numerical libraries (OpenBLAS, CHOLMOD's OpenMP) may use (the command line's "
+        "--library-threads; default 1). Results do not depend on it, except the window of modes in its last bits.");
   m.def("library_threads", &grainwave::library_threads, "The thread count last set (1 before any call).");
-  grainwave::set_library_threads(1);  // as the command line: --threads 1 unless asked
+  m.def("set_threads", &grainwave::set_threads, py::arg("n"),
+        "Threads of grainwave's own loops: DEM forces, KPM, assembly (the command line's --threads; default 1 "
+        "here). Results are the same bits for any count.");
+  m.def("threads", &grainwave::threads, "The thread count of grainwave's own loops (1 before any call).");
+  grainwave::set_library_threads(1);  // as the command line: --library-threads 1 unless asked
   grainwave::python::bind_core(m);
   grainwave::python::bind_statics(m);
   grainwave::python::bind_modes(m);
