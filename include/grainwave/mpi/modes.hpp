@@ -26,7 +26,7 @@ namespace grainwave::mpi {
 void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pair>& pairs, const std::vector<std::uint8_t>& exclude,
                   bool rotations, bool prestress);
 
-/// Rank 0: KPM moments of the shared system (as modes/kpm.hpp kpm_moments,
+/// Rank 0: KPM moments of the distributed K and M (as modes/kpm.hpp kpm_moments,
 /// with the scaling a = b = ab given, 0.5 (1 + 1e-3) lambda_G); the local
 /// sums of each rank are added in rank order.  The progress callback runs on
 /// rank 0.
