@@ -104,14 +104,51 @@ class StartVectors {
   std::vector<std::uint64_t> bits_;
 };
 
+/// The order in which the steps of a sweep (SweepSchedule) may visit the row
+/// chunks: need[I] is the last chunk whose previous step must be done before
+/// chunk I of the next step runs.  Chunk I of step t + 1 reads T_(j+t) on
+/// the block columns of its rows and overwrites T_(j+t-1) on its own rows,
+/// which step t still reads for every chunk J whose rows have a block column
+/// in I; so need[I] = max(the chunk of the largest block column of I's rows,
+/// the largest such J), made non-decreasing.
+std::vector<long> sweep_need(const BsrMatrix& A, long grain) {
+  const long chunks = (A.block_rows + grain - 1) / grain;
+  std::vector<long> need(std::size_t(chunks), 0);
+  for (long I = 0; I < A.block_rows; ++I) {
+    const long ci = I / grain;
+    for (std::int64_t k = A.ptr[std::size_t(I)]; k < A.ptr[std::size_t(I) + 1]; ++k) {
+      const long cj = long(A.column[std::size_t(k)]) / grain;
+      need[std::size_t(ci)] = std::max(need[std::size_t(ci)], cj);  // I reads cj
+      need[std::size_t(cj)] = std::max(need[std::size_t(cj)], ci);  // ci reads cj's rows
+    }
+  }
+  for (long c = 0; c < chunks; ++c) {
+    need[std::size_t(c)] = std::max(need[std::size_t(c)], c);
+    if (c > 0) need[std::size_t(c)] = std::max(need[std::size_t(c)], need[std::size_t(c) - 1]);
+  }
+  return need;
+}
+
+/// Chebyshev steps fused per sweep over the rows (with one thread on the
+/// panel): up to kpm_sweep_steps steps j -> j + 1 -> ... are advanced chunk
+/// by chunk, each step trailing the one before by the chunks of sweep_need,
+/// so that a chunk's rows of A and of the two vectors are still in cache
+/// when the next step reaches them, instead of one pass over all of A per
+/// step.  Every chunk of every step is the chebyshev_step of the unfused
+/// recursion on the same inputs, and its dot products are kept per chunk
+/// and step and summed in chunk order: the same bits.
+inline constexpr int kpm_sweep_steps = 4;
+
 /// The Chebyshev recursion of one panel of W start vectors (columns
 /// [c0, c0 + W) of `cols`, zero beyond its end): moments mu(c, 0..M-1) of
 /// each of its columns.  X = T_j, Z = T_(j-1) -> T_(j+1) in place;
 /// mu_2j = 2 <T_j, T_j> - mu_0, mu_(2j+1) = 2 <T_(j+1), T_j> - mu_1.
-/// `step_done` is called on this thread after every product.
+/// `step_done` is called on this thread after every product.  With
+/// `sweep`, the steps run in fused sweeps on this thread; without, each
+/// step's row chunks run on util/threads.hpp parallel_chunks.
 template <class Tick>
 void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vector<StartColumn>& cols, long c0,
-                     int W, int M, Eigen::MatrixXd& mu, Tick&& step_done) {
+                     int W, int M, Eigen::MatrixXd& mu, const std::vector<long>* sweep, Tick&& step_done) {
   const long n = A.rows();
   std::vector<double> Xb(std::size_t(n) * std::size_t(W)), Zb(std::size_t(n) * std::size_t(W), 0.0);
   const int used = int(std::min<long>(W, long(cols.size()) - c0));
@@ -122,24 +159,52 @@ void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vect
   }
   const long grain = kpm_chunk_particles;
   const long chunks = (A.block_rows + grain - 1) / grain;
-  std::vector<double> part(std::size_t(chunks) * 3 * std::size_t(W));
+  const std::size_t per_step = std::size_t(chunks) * 3 * std::size_t(W);
+  const int depth = sweep ? kpm_sweep_steps : 1;
+  std::vector<double> part(per_step * std::size_t(depth));
   double* X = Xb.data();
   double* Z = Zb.data();
-  // sums[k][c] = sum over the chunks, in chunk order, of part (k = zx, zz, xx)
+  // chunk c of step t of a batch (t = 0: X, Z as on entry to the batch)
+  auto chunk_step = [&](int t, long c, bool first) {
+    const long I0 = c * grain, I1 = std::min(A.block_rows, (c + 1) * grain);
+    double* q = part.data() + std::size_t(t) * per_step + std::size_t(c) * 3 * std::size_t(W);
+    const bool even = t % 2 == 0;
+    chebyshev_step(A, I0, I1, even ? X : Z, even ? Z : X, W, first, q, q + W, first ? q + 2 * W : nullptr);
+  };
+  // sums[k][c] over the chunks, in chunk order, of part of step t (k = zx, zz, xx)
   std::vector<double> sums(3 * std::size_t(W));
-  auto step = [&](bool first) {
-    parallel_chunks(A.block_rows, grain, [&](long I0, long I1) {
-      double* q = part.data() + std::size_t(I0 / grain) * 3 * std::size_t(W);
-      chebyshev_step(A, I0, I1, X, Z, W, first, q, q + W, first ? q + 2 * W : nullptr);
-    });
+  auto sum_step = [&](int t, bool first) {
     std::fill(sums.begin(), sums.end(), 0.0);
+    const double* pt = part.data() + std::size_t(t) * per_step;
     for (long ch = 0; ch < chunks; ++ch)
       for (int k = 0; k < (first ? 3 : 2); ++k)
-        for (int c = 0; c < W; ++c) sums[std::size_t(k * W + c)] += part[std::size_t((ch * 3 + k) * W + c)];
-    std::swap(X, Z);  // X = T_(j+1), Z = T_j
-    step_done();
+        for (int c = 0; c < W; ++c) sums[std::size_t(k * W + c)] += pt[std::size_t((ch * 3 + k) * W + c)];
   };
-  step(true);
+  // `steps` steps, the dot products of each in part[t]; X = T_(j+steps) and
+  // Z = T_(j+steps-1) on return
+  auto run_steps = [&](int steps, bool first) {
+    if (steps == 1) {
+      if (sweep)
+        for (long c = 0; c < chunks; ++c) chunk_step(0, c, first);
+      else
+        parallel_chunks(A.block_rows, grain, [&](long I0, long) { chunk_step(0, I0 / grain, first); });
+      std::swap(X, Z);
+      return;
+    }
+    const std::vector<long>& need = *sweep;
+    std::vector<long> done(std::size_t(steps), -1);  // last chunk done per step
+    for (long c = 0; c < chunks; ++c) {
+      chunk_step(0, c, first);
+      done[0] = c;
+      for (int t = 1; t < steps; ++t)
+        while (done[std::size_t(t)] + 1 < chunks && need[std::size_t(done[std::size_t(t)] + 1)] <= done[std::size_t(t) - 1])
+          chunk_step(t, ++done[std::size_t(t)], false);
+    }
+    if (steps % 2 == 1) std::swap(X, Z);
+  };
+  run_steps(1, true);
+  step_done();
+  sum_step(0, true);
   Eigen::VectorXd mu0(used), mu1(used);
   for (int c = 0; c < used; ++c) {
     mu0[c] = sums[std::size_t(2 * W + c)];
@@ -148,11 +213,18 @@ void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vect
     if (M > 1) mu(c0 + c, 1) = mu1[c];
     if (M > 2) mu(c0 + c, 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
   }
-  for (int j = 1; 2 * j + 1 < M; ++j) {
-    step(false);
-    for (int c = 0; c < used; ++c) {
-      mu(c0 + c, 2 * j + 1) = 2.0 * sums[std::size_t(c)] - mu1[c];
-      if (2 * j + 2 < M) mu(c0 + c, 2 * j + 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
+  // the steps j = 1 .. last (2 j + 1 < M), in batches of `depth`
+  const int last = (M - 2) / 2;
+  for (int j = 1; j <= last;) {
+    const int steps = std::min(depth, last - j + 1);
+    run_steps(steps, false);
+    for (int t = 0; t < steps; ++t, ++j) {
+      step_done();
+      sum_step(t, false);
+      for (int c = 0; c < used; ++c) {
+        mu(c0 + c, 2 * j + 1) = 2.0 * sums[std::size_t(c)] - mu1[c];
+        if (2 * j + 2 < M) mu(c0 + c, 2 * j + 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
+      }
     }
   }
 }
@@ -200,10 +272,12 @@ KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, con
     const long d = ++done;
     if (omp_get_thread_num() == 0) tick(double(d) / double(products));  // the calling thread
   };
+  const std::vector<long> need = sweep_need(A, kpm_chunk_particles);
   if (threads() > 1 && panels >= threads())
-    parallel_tasks(int(panels), [&](int k) { panel_recursion(A, sv, cols, long(k) * W, W, M, mu, step_done); });
+    parallel_tasks(int(panels), [&](int k) { panel_recursion(A, sv, cols, long(k) * W, W, M, mu, &need, step_done); });
   else
-    for (long c0 = 0; c0 < long(cols.size()); c0 += W) panel_recursion(A, sv, cols, c0, W, M, mu, step_done);
+    for (long c0 = 0; c0 < long(cols.size()); c0 += W)
+      panel_recursion(A, sv, cols, c0, W, M, mu, threads() > 1 ? nullptr : &need, step_done);
   tick.done();
 
   long row = 0;
