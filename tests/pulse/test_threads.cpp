@@ -21,10 +21,11 @@ using namespace grainwave::test;
 namespace {
 
 // A packing out of equilibrium (contacts open and close every few steps),
-// 4 x 4 x 40 (672 particles: 11 blocks of 64, so 3 parallel chunks of
-// blocks in each pass), recorded for 1e-4 s.
+// 4 x 4 x 48 (800 particles: 13 blocks of 64, so with 3 threads three
+// ranges of blocks, each with blocks whose pairs reach into the range
+// before), recorded for 1e-4 s.
 PulseResult short_run(const ContactLaw& law, bool unilateral = true) {
-  const Packing p = disordered(29, 40);
+  const Packing p = disordered(29, 48);
   PulseOptions o;
   o.duration = 1e-4;
   o.record_interval = 1e-6;
