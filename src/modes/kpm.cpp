@@ -245,12 +245,13 @@ KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, con
   const int B = dofs.dofs_per_particle;
   const BsrMatrix A = scaled_bsr(K, m, B, r.a, r.b);
 
+  if (o.k_stride < 1) throw std::invalid_argument("kpm_moments: k_stride must be >= 1");
   std::vector<StartColumn> cols;
-  const int nk = p.nz;
+  const int nk = kpm_strided_count(p.nz, o.k_stride);
   if (o.spectral_P)
-    for (int n = 0; n < nk; ++n) cols.push_back({StartColumn::plane_P, n});
+    for (int n = 0; n < p.nz; n += o.k_stride) cols.push_back({StartColumn::plane_P, n});
   if (o.spectral_S)
-    for (int n = 0; n < nk; ++n) cols.push_back({StartColumn::plane_S, n});
+    for (int n = 0; n < p.nz; n += o.k_stride) cols.push_back({StartColumn::plane_S, n});
   for (int v = 0; v < o.random_vectors; ++v) cols.push_back({StartColumn::random, v});
   for (const std::uint32_t i : o.ldos_particles) {
     if (i >= dofs.first_dof.size() || dofs.first_dof[i] < 0)

@@ -130,12 +130,12 @@ SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& km, double
   return fit;
 }
 
-RidgeAnalysis ridge_analysis(const SpectralFunction& s, double cutoff_factor) {
+RidgeAnalysis ridge_analysis(const SpectralFunction& s, double cutoff_factor, long layers) {
   const std::vector<double> centres = s.bins.centres();
   RidgeAnalysis r;
   r.ridge = fit::ridge(kf_map(s, centres), cutoff_factor);
   if (s.k.size() == 0 || !(s.k[0] > 0.0)) return r;
-  const double h_guess = pi / (double(s.k.size() + 1) * s.k[0]);
+  const double h_guess = pi / (double((layers > 0 ? layers : long(s.k.size())) + 1) * s.k[0]);
   r.sine = fit::fit_ridge_sine(r.ridge, h_guess);
   r.velocity = fit::ridge_velocity(r.ridge);
   return r;

@@ -149,11 +149,11 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
     // vectors, in panels of kpm_default_panel columns one after another: the
     // BSR operator (values + block indices), two panels per thread and the
     // q x moments moments.
-    const double q = 2.0 * layers + double(mc.kpm_vectors) + double(per_particle) * double(mc.typical_dos_sites);
+    const double q = 2.0 * double(kpm_strided_count(c.packing.fcc.nz, mc.kpm_k_stride)) + double(mc.kpm_vectors) + double(per_particle) * double(mc.typical_dos_sites);
     const double panels = 2.0 * double(kpm_default_panel) * dofs * kDouble * double(std::max(1, threads()));
     StageEstimate e{"modes: kpm", k * 2.0 + panels + q * double(mc.kpm_moments) * kDouble + grid,
                     2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
-                    "[modes] kpm_moments, kpm_vectors, typical_dos_sites, bins"};
+                    "[modes] kpm_moments, kpm_vectors, typical_dos_sites, kpm_k_stride, bins"};
     e.seconds = e.work * kKpmSecondsPerFlop;
     e.basis = "20 GFLOP/s, block KPM on one core (bench_kpm: 40 GFLOP/s while K fits the cache, 20 beyond)";
     out.push_back(e);

@@ -54,7 +54,7 @@ void analyse_spectral_functions(const Case& c, const SpectralFunction& sp, const
     j.dominance_threshold = mc.gap_threshold;
     j.cutoff_gaps = fit::cutoff_gaps(std::span<const double>(mk.data(), std::size_t(mk.size())), bins);
     // The ridge, its sine fit and velocities: the pulse route's code (fit/) on S(k, f).
-    const RidgeAnalysis ra = ridge_analysis(s, c.analysis.cutoff_factor);
+    const RidgeAnalysis ra = ridge_analysis(s, c.analysis.cutoff_factor, c.packing.fcc.nz);
     const auto cf = crystal_closed_form(c, pol);
     const double nan = std::numeric_limits<double>::quiet_NaN();
     out.ridge(pol, ra, cf ? cf->f0 : nan, cf ? cf->speed : nan);
@@ -79,6 +79,16 @@ struct ModesSystem {
   FrequencyBins bins;
   Eigen::VectorXd k;  ///< wavenumbers of the plane waves
 };
+
+/// The k_n of S(k, f): every plane wave, or with spectrum = "kpm" every
+/// kpm_k_stride-th from n = 1 (the plane waves of kpm_spectrum_moments).
+Eigen::VectorXd spectral_wavenumbers(const ModesConfig& mc, const Packing& p) {
+  const Eigen::VectorXd k = wavenumbers(p);
+  const int s = mc.spectrum == "kpm" ? mc.kpm_k_stride : 1;
+  Eigen::VectorXd out(kpm_strided_count(int(k.size()), s));
+  for (long i = 0; i < out.size(); ++i) out[i] = k[i * s];
+  return out;
+}
 
 /// The DOS and the P and S spectral functions on the bins.
 struct Densities {
@@ -166,6 +176,7 @@ Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSumma
   KpmSpectrumOptions ko;
   ko.moments = mc.kpm_moments;
   ko.random_vectors = mc.kpm_vectors;
+  ko.k_stride = mc.kpm_k_stride;
   ko.ldos_particles = typical_dos_particles(sys.dofs, mc.typical_dos_sites);
   if (progress)
     std::fprintf(stderr, "modes: kernel polynomial method, %d moments on %zu DOFs\n", ko.moments, sys.dofs.size());
@@ -318,7 +329,7 @@ ModesSummary run_modes_stage(const Case& c, const PreparedPacking& prep, const f
   Eigen::VectorXd m = mass_diagonal(p, dofs);
   const double f_bound = frequency_bound_hz(K, m);
   FrequencyBins bins = make_bins(mc.f_max_hz > 0 ? mc.f_max_hz : 1.02 * f_bound, mc.bins);
-  const ModesSystem sys{p, std::move(dofs), std::move(K), std::move(m), bins, wavenumbers(p)};
+  const ModesSystem sys{p, std::move(dofs), std::move(K), std::move(m), bins, spectral_wavenumbers(mc, p)};
   ModesSummary s = system_summary(mc, sys, prep.structure.rattlers, f_bound);
   if (mc.participation == "slices") participation_band(c, bins);  // refused before any work
 

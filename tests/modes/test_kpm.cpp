@@ -7,6 +7,7 @@
 
 #include <Eigen/SparseCore>
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <random>
 #include <string>
@@ -242,6 +243,48 @@ TEST_CASE("typical DOS: equal to the mean on equivalent sites, below it on a dis
   CHECK(td.typical.sum() < 0.95 * td.mean.sum());
 }
 
+TEST_CASE("kpm k_stride: the plane waves n = 1, 1 + s, ... with the bits of the full set", "[kpm][unit]") {
+  const Sys s = make(3, 10, 2e-6, false);
+  KpmSpectrumOptions o;
+  o.moments = 64;
+  o.random_vectors = 4;
+  const KpmSpectrumResult all = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+  REQUIRE(all.spectral_P.rows() == 10);
+  for (const int stride : {1, 3, 4, 10, 11}) {
+    INFO("stride " << stride);
+    o.k_stride = stride;
+    const KpmSpectrumResult r = kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o);
+    const int count = kpm_strided_count(10, stride);
+    CHECK(count == (9 / stride) + 1);
+    REQUIRE(r.spectral_P.rows() == count);
+    REQUIRE(r.spectral_S.rows() == count);
+    for (int i = 0; i < count; ++i) {
+      CHECK(r.spectral_P.row(i) == all.spectral_P.row(i * stride));
+      CHECK(r.spectral_S.row(i) == all.spectral_S.row(i * stride));
+    }
+    CHECK(r.dos_moments == all.dos_moments);
+    CHECK(r.vectors == 2 * count + 4);
+  }
+  o.k_stride = 0;
+  CHECK_THROWS_AS(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o), std::invalid_argument);
+}
+
+TEST_CASE("[modes] kpm_k_stride: default 1, range and route checked", "[kpm][unit]") {
+  CHECK(parse_case("", "x.toml").modes.kpm_k_stride == 1);
+  CHECK(parse_case("[modes]\nkpm_k_stride = 5\n", "x.toml").modes.kpm_k_stride == 5);
+  auto error_of = [](const std::string& text) -> std::string {
+    try {
+      parse_case(text, "bad.toml");
+    } catch (const CaseError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(error_of("[modes]\nkpm_k_stride = 0\n").find("kpm_k_stride") != std::string::npos);
+  CHECK(error_of("[modes]\nspectrum = \"full\"\nkpm_k_stride = 2\n").find("spectrum = \"kpm\"") != std::string::npos);
+  CHECK(error_of("[modes]\nsolver = \"slepc\"\nkpm_k_stride = 2\n").find("kpm_k_stride") != std::string::npos);
+}
+
 TEST_CASE("[modes] typical_dos_sites: default off, range and route checked", "[kpm][unit]") {
   CHECK(parse_case("", "x.toml").modes.typical_dos_sites == 0);
   CHECK(parse_case("[modes]\ntypical_dos_sites = 40\n", "x.toml").modes.typical_dos_sites == 40);
@@ -257,4 +300,31 @@ TEST_CASE("[modes] typical_dos_sites: default off, range and route checked", "[k
   CHECK(error_of("[modes]\ntypical_dos_sites = 200000\n").find("typical_dos_sites") != std::string::npos);
   CHECK(error_of("[modes]\nspectrum = \"full\"\ntypical_dos_sites = 4\n").find("spectrum = \"kpm\"") !=
         std::string::npos);
+}
+
+TEST_CASE("ridge_analysis on every fourth k: the sine fit starts from the column's h, not the sampled grid's", "[kpm][unit]") {
+  // The dispersion of a chain, w = w0 |sin(h k / 2)|, as a sharp S(k, f) on
+  // nz = 200 wavenumbers, and the same on n = 1, 5, 9, ... (kpm_k_stride 4).
+  const int nz = 200, nb = 400;
+  const double h = 1.9e-3, w0 = 2.0 * std::numbers::pi * 48e3;
+  const FrequencyBins bins = make_bins(60e3, nb);
+  auto chain = [&](int stride) {
+    const int nk = kpm_strided_count(nz, stride);
+    SpectralFunction s{Eigen::VectorXd(nk), bins, Eigen::MatrixXd::Zero(nk, nb)};
+    for (int i = 0; i < nk; ++i) {
+      const int n = 1 + i * stride;
+      s.k[i] = n * std::numbers::pi / ((nz + 1) * h);
+      const double f = w0 * std::abs(std::sin(h * s.k[i] / 2.0)) / (2.0 * std::numbers::pi);
+      s.S(i, std::min(nb - 1, int(f / bins.width()))) = 1.0 / bins.width();
+    }
+    return s;
+  };
+  const RidgeAnalysis all = ridge_analysis(chain(1));
+  const RidgeAnalysis strided = ridge_analysis(chain(4), 6.0, nz);
+  REQUIRE(all.sine.points == nz);
+  REQUIRE(strided.sine.points == 50);
+  CHECK(all.sine.omega0 == Approx(w0).epsilon(0.01));
+  CHECK(all.sine.h == Approx(h).epsilon(0.01));
+  CHECK(strided.sine.omega0 == Approx(w0).epsilon(0.01));
+  CHECK(strided.sine.h == Approx(h).epsilon(0.01));
 }

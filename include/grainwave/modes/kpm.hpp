@@ -59,11 +59,15 @@ struct KpmSpectrumOptions {
   int random_vectors = 16;                   ///< Rademacher vectors of the DOS trace (0: no DOS)
   std::uint64_t seed = 7;                    ///< mt19937_64 seed of the Rademacher vectors
   bool spectral_P = true, spectral_S = true; ///< the nz plane waves of P, of S
+  int k_stride = 1;                          ///< of those, n = 1, 1 + k_stride, ... (kpm_strided_count of them)
   std::vector<std::uint32_t> ldos_particles; ///< particles (packing indices, with DOFs) of the local DOS
   int panel = 0;                             ///< vectors per panel: 8, 16 or 32; 0: kpm_default_panel
   /// As KpmOptions::progress, over all panels.
   std::function<void(double fraction_done)> progress;
 };
+/// The plane waves n = 1, 1 + stride, ... <= nz of a k_stride: their count.
+inline int kpm_strided_count(int nz, int stride) { return stride < 1 ? nz : (nz + stride - 1) / stride; }
+
 /// Block rows (particles) per chunk of the row split.
 inline constexpr long kpm_chunk_particles = 64;
 /// The panel width used when KpmSpectrumOptions::panel is 0.

@@ -91,13 +91,16 @@ SpeedFit wave_speed(const SpectralFunction& s, const Eigen::VectorXd& mean_k, do
 /// frequency of the largest S, refined by a log-parabola; k columns whose
 /// maximum is below cutoff_factor x the mean of all S are left out), the
 /// sine fit of it (fit::fit_ridge_sine, h started from the k grid,
-/// h = pi / ((nk + 1) k_1)) and its phase and group velocities
+/// h = pi / ((nz + 1) k_1)) and its phase and group velocities
 /// (fit::ridge_velocity).
 struct RidgeAnalysis {
   fit::DispersionPoints ridge;   ///< k [rad/m], omega [rad/s]
   fit::SineDispersionFit sine;   ///< not fitted below 3 ridge points
   fit::RidgeVelocity velocity;
 };
-RidgeAnalysis ridge_analysis(const SpectralFunction& s, double cutoff_factor = 6.0);
+/// `layers`: nz, the mobile layers whose wavenumbers k_n = n pi / ((nz + 1) h)
+/// s.k samples (0: s.k is the whole grid, nz = s.k.size()); the fit's first
+/// guess of h is pi / ((nz + 1) s.k[0]), s.k[0] being k_1.
+RidgeAnalysis ridge_analysis(const SpectralFunction& s, double cutoff_factor = 6.0, long layers = 0);
 
 }  // namespace grainwave

@@ -121,6 +121,7 @@ struct ModesConfig {
   int kpm_moments = 1024;         ///< Chebyshev moments (resolution ~ f_max / moments)
   int kpm_vectors = 16;           ///< random vectors for the KPM DOS
   int typical_dos_sites = 0;      ///< KPM: particles sampled for the typical (geometric-mean) local DOS; 0 = none
+  int kpm_k_stride = 1;           ///< KPM: S(k, f) at every kpm_k_stride-th wavenumber k_n, n = 1, 1 + s, ...
   double gap_threshold = 0.1;     ///< full spectrum: a mode is plane-wave-like when one k carries this share
   std::vector<int> vtk_modes;     ///< window mode indices written as VTK files
   bool write_matrices = false;    ///< K and M in modes.h5 (CSR) and as K.mtx, M.mtx
