@@ -15,6 +15,7 @@
 #include "grainwave/core/packing.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
+#include "support/relaxed_system.hpp"
 
 using namespace grainwave;
 
@@ -74,18 +75,18 @@ std::vector<int> pattern_index(const ContactList& cl, const DofMap& dofs, const 
 }
 
 void run(bool rotations, int repeats) {
-  FccSpec spec;
-  spec.nx = spec.ny = 8;
-  Packing p = make_fcc(spec);
-  randomise_radii(p, 2e-6, 1);
-  ContactLaw law;
+  bench::SystemOptions o;  // unrelaxed: the assembly's cost does not depend on the positions
+  o.relax = false;
+  o.analyse = false;
   if (rotations) {
-    law.tangential = true;
-    law.k_t = 0.2 * law.k;
+    o.law.tangential = true;
+    o.law.k_t = 0.2 * o.law.k;
   }
-  ContactList cl(5e-5);
-  cl.build(p);
-  const DofMap dofs = make_dof_map(p, rotations);
+  const bench::System sys = bench::relaxed_system(8, 8, 200, o);
+  const Packing& p = sys.p;
+  const ContactLaw& law = sys.law;
+  const ContactList& cl = sys.contacts;
+  const DofMap& dofs = sys.dofs;
   StiffnessAssembler a(p, cl, dofs);
   SparseMatrix old = a.matrix();
   const std::vector<int> index = pattern_index(cl, dofs, old);

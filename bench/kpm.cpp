@@ -18,14 +18,12 @@
 #include <random>
 #include <string>
 
-#include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
-#include "grainwave/statics/relax.hpp"
-#include "grainwave/statics/structure.hpp"
 #include "grainwave/util/simd.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
+#include "support/relaxed_system.hpp"
 
 using namespace grainwave;
 
@@ -82,22 +80,13 @@ int main(int argc, char** argv) {
   const bool eigen = argc > 5 && !std::strcmp(argv[5], "eigen");
   set_library_threads(1);
   set_threads(nthreads);
-  FccSpec spec;
-  spec.nx = spec.ny = nxy;
-  spec.nz = nz;
-  Packing p = make_fcc(spec);
-  randomise_radii(p, 2e-6, 1);
-  ContactLaw law;
-  ContactList cl(0.05e-3);
-  cl.build(p);
-  const RelaxReport rr = relax(p, law, cl, RelaxOptions{});
-  cl.build(p);
-  const Structure st = analyse_structure(p, law, cl);
-  const DofMap dofs = make_dof_map(p, false, st.rattler);
-  const SparseMatrix K = assemble_stiffness(p, law, cl, dofs);
-  const Eigen::VectorXd m = mass_diagonal(p, dofs);
+  const bench::System sys = bench::relaxed_system(nxy, nxy, nz);
+  const Packing& p = sys.p;
+  const DofMap& dofs = sys.dofs;
+  const SparseMatrix& K = sys.K;
+  const Eigen::VectorXd& m = sys.m;
   std::printf("%dx%dx%d: relax converged %d, DOF %zu, K nonzeros %ld, threads %d, kernels %s, peak RSS before KPM %.0f MB\n",
-              nxy, nxy, nz, int(rr.converged), dofs.size(), long(K.nonZeros()), threads(), isa_name(active_isa()),
+              nxy, nxy, nz, int(sys.relax.converged), dofs.size(), long(K.nonZeros()), threads(), isa_name(active_isa()),
               peak_rss_mb());
   KpmSpectrumOptions o;  // cases/default.toml: 1024 moments, 16 vectors, P and S
   o.panel = panel;

@@ -20,43 +20,27 @@
 #include <algorithm>
 #include <string>
 
-#include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
-#include "grainwave/statics/relax.hpp"
 #include "grainwave/fit/gaps.hpp"
 #include "grainwave/modes/kpm.hpp"
 #include "grainwave/modes/spectrum.hpp"
-
-#include "grainwave/statics/structure.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
+#include "support/relaxed_system.hpp"
 
 using namespace grainwave;
 
 namespace {
 
-struct System {
-  Packing p;
-  ContactLaw law;
-  DofMap dofs;
-  SparseMatrix K;
-  Eigen::VectorXd m;
-};
+using bench::System;
 
+/// The FCC crystal nxy x nxy x 200, unrelaxed (every overlap delta_bar).
 System make_system(int nxy, bool tangential) {
-  System s;
-  FccSpec spec;
-  spec.nx = spec.ny = nxy;
-  spec.nz = 200;
-  s.p = make_fcc(spec);
-  s.law.tangential = tangential;
-  ContactList cl(0.05e-3);
-  cl.build(s.p);
-  const Structure st = analyse_structure(s.p, s.law, cl);
-  s.dofs = make_dof_map(s.p, tangential, st.rattler);
-  s.K = assemble_stiffness(s.p, s.law, cl, s.dofs);
-  s.m = mass_diagonal(s.p, s.dofs);
-  return s;
+  bench::SystemOptions o;
+  o.radius_spread_m = 0.0;
+  o.relax = false;
+  o.law.tangential = tangential;
+  return bench::relaxed_system(nxy, nxy, 200, o);
 }
 
 double max_rel_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
@@ -136,18 +120,13 @@ void print_gaps(const char* what, const std::vector<fit::Interval>& g) {
 /// (4x4x200, seed 1): full diagonalisation with vectors vs KPM.
 void kpm() {
   std::printf("\n## DOS and spectral function, Da = 2 delta_bar, 4x4x200 3-DOF, one core\n\n");
-  FccSpec spec;
-  Packing p = make_fcc(spec);
-  randomise_radii(p, 2e-6, 1);
-  ContactLaw law;
-  ContactList cl(0.05e-3);
-  cl.build(p);
-  const RelaxReport rr = relax(p, law, cl, RelaxOptions{});
-  cl.build(p);
-  const Structure st = analyse_structure(p, law, cl);
-  const DofMap dofs = make_dof_map(p, false, st.rattler);
-  const SparseMatrix K = assemble_stiffness(p, law, cl, dofs);
-  const Eigen::VectorXd m = mass_diagonal(p, dofs);
+  const System sys = bench::relaxed_system(4, 4, 200);
+  const Packing& p = sys.p;
+  const RelaxReport& rr = sys.relax;
+  const Structure& st = sys.structure;
+  const DofMap& dofs = sys.dofs;
+  const SparseMatrix& K = sys.K;
+  const Eigen::VectorXd& m = sys.m;
   std::printf("relax: %s, converged %d, residual %.1e; coordination %.3f, rattlers %zu, DOF %zu\n", rr.method.c_str(),
               int(rr.converged), rr.relative_residual, st.coordination, st.rattlers, dofs.size());
   const FrequencyBins bins = make_bins(60e3, 240);

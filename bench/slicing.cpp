@@ -19,43 +19,23 @@
 #include <numbers>
 #include <string>
 
-#include "grainwave/contact/stiffness.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/slicing.hpp"
 #include "grainwave/modes/spectrum.hpp"
-#include "grainwave/statics/relax.hpp"
-#include "grainwave/statics/structure.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
+#include "support/relaxed_system.hpp"
 
 using namespace grainwave;
 
 namespace {
 
-struct System {
-  Packing p;
-  ContactLaw law;
-  DofMap dofs;
-  SparseMatrix K;
-  Eigen::VectorXd m;
-};
+using bench::System;
 
+/// The relaxed Da = 2 delta_bar column (bench/support/relaxed_system.hpp).
 System make_system(int nxy, int nz) {
-  System s;
-  FccSpec spec;
-  spec.nx = spec.ny = nxy;
-  spec.nz = nz;
-  s.p = make_fcc(spec);
-  randomise_radii(s.p, 2e-6, 1);
-  ContactList cl(0.05e-3);
-  cl.build(s.p);
-  const RelaxReport r = relax(s.p, s.law, cl, RelaxOptions{});
-  if (!r.converged) std::fprintf(stderr, "warning: relaxation did not converge\n");
-  cl.build(s.p);
-  const Structure st = analyse_structure(s.p, s.law, cl);
-  s.dofs = make_dof_map(s.p, false, st.rattler);
-  s.K = assemble_stiffness(s.p, s.law, cl, s.dofs);
-  s.m = mass_diagonal(s.p, s.dofs);
+  System s = bench::relaxed_system(nxy, nxy, nz);
+  if (!s.relax.converged) std::fprintf(stderr, "warning: relaxation did not converge\n");
   return s;
 }
 
