@@ -122,9 +122,7 @@ TEST_CASE("the AVX-512, AVX2 and generic force loops record the same signals to 
   // A packing out of equilibrium (contacts open and close every few steps)
   // with the linear and Hertz laws, and bonded contacts: every recorded array
   // but the potential energy (summed in another order) must be identical.
-  const Isa best = active_isa();
-  if (best != Isa::avx512)
-    WARN("this CPU lacks AVX-512" << (best == Isa::generic ? " and AVX2" : "") << ": those loops are not compared");
+  warn_missing_isas();
   struct Run {
     NormalModel model;
     bool unilateral;
@@ -133,34 +131,12 @@ TEST_CASE("the AVX-512, AVX2 and generic force loops record the same signals to 
     const Packing p = disordered(23, 8);
     ContactLaw law;
     law.normal = run.model;
-    PulseOptions o;
-    o.duration = 1e-4;
-    o.record_interval = 1e-6;
-    o.unilateral = run.unilateral;
-    o.check_stability = false;  // the packing is not relaxed: its w_max bound is not the point here
-    o.energy_tolerance = 1e9;   // nor its energy balance
-    PulseResult r[3];
-    for (Isa simd : {Isa::generic, Isa::avx2, Isa::avx512}) {
-      const Isa before = set_isa_limit(simd);
-      r[int(simd)] = run_pulse(p, law, o);
-      set_isa_limit(before);
-    }
+    const std::array<PulseResult, 3> r = run_each_isa([&] { return short_pulse(p, law, run.unilateral); });
     for (int v : {1, 2}) {
       INFO("model " << int(run.model) << ", unilateral " << run.unilateral << ", generic against "
                     << (v == 1 ? "AVX2" : "AVX-512") << ": " << r[v].clapping_contacts << " clapping contacts");
-      REQUIRE(r[0].n_samples == r[v].n_samples);
       if (run.unilateral) CHECK(r[v].clapping_contacts > 0);
-      CHECK(r[0].sigma_zz == r[v].sigma_zz);
-      CHECK(r[0].sigma_xz == r[v].sigma_xz);
-      CHECK(r[0].u_z == r[v].u_z);
-      CHECK(r[0].u_x == r[v].u_x);
-      CHECK(r[0].v_z == r[v].v_z);
-      CHECK(r[0].v_x == r[v].v_x);
-      CHECK(r[0].kinetic == r[v].kinetic);
-      CHECK(r[0].opened == r[v].opened);
-      CHECK(r[0].closed == r[v].closed);
-      for (std::size_t s = 0; s < r[0].n_samples; ++s)
-        CHECK(r[0].potential[s] == Approx(r[v].potential[s]).epsilon(1e-13));
+      check_same_signals_across_isas(r[0], r[v]);
     }
   }
 }

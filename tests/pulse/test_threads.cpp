@@ -22,31 +22,15 @@ namespace {
 
 // A packing out of equilibrium (contacts open and close every few steps),
 // 4 x 4 x 40 (672 particles: 11 blocks of 64, so 3 parallel chunks of
-// blocks in each pass), recorded for 1e-4 s.
+// blocks in each pass), recorded for 1e-4 s (short_pulse).
 PulseResult short_run(const ContactLaw& law, bool unilateral = true) {
-  const Packing p = disordered(29, 40);
-  PulseOptions o;
-  o.duration = 1e-4;
-  o.record_interval = 1e-6;
-  o.unilateral = unilateral;
-  o.check_stability = false;  // not relaxed: its w_max bound is not the point here
-  o.energy_tolerance = 1e9;   // nor its energy balance
-  return run_pulse(p, law, o);
+  return short_pulse(disordered(29, 40), law, unilateral);
 }
 
 void require_same_bits(const PulseResult& a, const PulseResult& b) {
-  REQUIRE(a.n_samples == b.n_samples);
-  CHECK(a.sigma_zz == b.sigma_zz);
-  CHECK(a.sigma_xz == b.sigma_xz);
-  CHECK(a.u_z == b.u_z);
-  CHECK(a.u_x == b.u_x);
-  CHECK(a.v_z == b.v_z);
-  CHECK(a.v_x == b.v_x);
-  CHECK(a.kinetic == b.kinetic);
+  check_same_layer_signals(a, b);
   CHECK(a.potential == b.potential);
   CHECK(a.source_work == b.source_work);
-  CHECK(a.opened == b.opened);
-  CHECK(a.closed == b.closed);
 }
 
 ContactLaw sliding_friction() {
@@ -78,32 +62,14 @@ TEST_CASE("pulse signals are the same bits with 1 2 and 3 threads (frictionless 
 TEST_CASE("the frictional loop in AVX-512 AVX2 and generic versions records the same signals to the bit", "[unit][pulse]") {
   // linear, Hertz and bonded contacts with sliding springs: every recorded
   // array but the potential energy (summed per block in lanes of each width)
-  const Isa best = active_isa();
-  if (best != Isa::avx512)
-    WARN("this CPU lacks AVX-512" << (best == Isa::generic ? " and AVX2" : "") << ": those loops are not compared");
+  warn_missing_isas();
   for (int run = 0; run < 3; ++run) {
     ContactLaw law = sliding_friction();
     if (run == 1) law.normal = NormalModel::hertz;
-    PulseResult r[3];
-    for (Isa simd : {Isa::generic, Isa::avx2, Isa::avx512}) {
-      const Isa limit = set_isa_limit(simd);
-      r[int(simd)] = short_run(law, run != 2);
-      set_isa_limit(limit);
-    }
+    const std::array<PulseResult, 3> r = run_each_isa([&] { return short_run(law, run != 2); });
     for (int v : {1, 2}) {
       INFO("run " << run << " (linear, Hertz, bonded), generic against " << (v == 1 ? "AVX2" : "AVX-512"));
-      REQUIRE(r[0].n_samples == r[v].n_samples);
-      CHECK(r[0].sigma_zz == r[v].sigma_zz);
-      CHECK(r[0].sigma_xz == r[v].sigma_xz);
-      CHECK(r[0].u_z == r[v].u_z);
-      CHECK(r[0].u_x == r[v].u_x);
-      CHECK(r[0].v_z == r[v].v_z);
-      CHECK(r[0].v_x == r[v].v_x);
-      CHECK(r[0].kinetic == r[v].kinetic);
-      CHECK(r[0].opened == r[v].opened);
-      CHECK(r[0].closed == r[v].closed);
-      for (std::size_t s = 0; s < r[0].n_samples; ++s)
-        CHECK(r[0].potential[s] == Approx(r[v].potential[s]).epsilon(1e-13));
+      check_same_signals_across_isas(r[0], r[v]);
     }
   }
 }

@@ -5,7 +5,10 @@
 #include "grainwave/contact/list.hpp"
 #include "grainwave/core/packing.hpp"
 #include "grainwave/pulse/run_pulse.hpp"
+#include "grainwave/util/simd.hpp"
 
+#include <catch2/catch.hpp>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -98,6 +101,64 @@ inline Packing disordered(std::uint64_t seed, int nz = 6) {
   return p;
 }
 
+/// A short pulse through a packing out of equilibrium (disordered(): contacts
+/// open and close every few steps), recorded for 1e-4 s every 1e-6 s.  The
+/// packing is not relaxed: neither its w_max bound nor its energy balance is
+/// the point, so neither is checked.
+inline PulseResult short_pulse(const Packing& p, const ContactLaw& law, bool unilateral = true) {
+  PulseOptions o;
+  o.duration = 1e-4;
+  o.record_interval = 1e-6;
+  o.unilateral = unilateral;
+  o.check_stability = false;
+  o.energy_tolerance = 1e9;
+  return run_pulse(p, law, o);
+}
+
+/// Says which force loops a CPU without AVX-512 (or AVX2) cannot compare.
+inline void warn_missing_isas() {
+  const Isa best = active_isa();
+  if (best != Isa::avx512)
+    WARN("this CPU lacks AVX-512" << (best == Isa::generic ? " and AVX2" : "") << ": those loops are not compared");
+}
+
+/// r[int(isa)]: `run()` with the instruction set limited to generic, AVX2
+/// and AVX-512 in turn (util/simd.hpp); the limit is restored after each.
+template <class F>
+std::array<PulseResult, 3> run_each_isa(F&& run) {
+  std::array<PulseResult, 3> r;
+  for (Isa simd : {Isa::generic, Isa::avx2, Isa::avx512}) {
+    const Isa before = set_isa_limit(simd);
+    r[int(simd)] = run();
+    set_isa_limit(before);
+  }
+  return r;
+}
+
+/// The recorded signals that every version of the force loops (instruction
+/// sets, thread counts) gives to the bit: the layer stresses, displacements
+/// and velocities, the kinetic energy and the clapping counts.
+inline void check_same_layer_signals(const PulseResult& a, const PulseResult& b) {
+  REQUIRE(a.n_samples == b.n_samples);
+  CHECK(a.sigma_zz == b.sigma_zz);
+  CHECK(a.sigma_xz == b.sigma_xz);
+  CHECK(a.u_z == b.u_z);
+  CHECK(a.u_x == b.u_x);
+  CHECK(a.v_z == b.v_z);
+  CHECK(a.v_x == b.v_x);
+  CHECK(a.kinetic == b.kinetic);
+  CHECK(a.opened == b.opened);
+  CHECK(a.closed == b.closed);
+}
+
+/// The instruction-set versions of a force loop record the same signals:
+/// every array of check_same_layer_signals the same bits, and the potential
+/// energy (summed per block in lanes of each width) to 1e-13.
+inline void check_same_signals_across_isas(const PulseResult& a, const PulseResult& b) {
+  check_same_layer_signals(a, b);
+  for (std::size_t s = 0; s < a.n_samples; ++s) CHECK(a.potential[s] == Approx(b.potential[s]).epsilon(1e-13));
+}
+
 inline PulseResult paper_run(Polarisation pol, NormalModel model = NormalModel::linear) {
   Packing p = make_fcc({});
   ContactLaw law;
@@ -115,6 +176,5 @@ inline const PulseResult& mono_s() {
   static const PulseResult r = paper_run(Polarisation::S);
   return r;
 }
-
 
 }  // namespace grainwave::test
