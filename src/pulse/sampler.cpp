@@ -4,36 +4,14 @@
 #include <cmath>
 
 #include "grainwave/pulse/snapshot.hpp"
+#include "grainwave/pulse/stencil.hpp"
 #include "route.hpp"
 
 namespace grainwave::pulse_route {
 
 namespace {
 
-constexpr int P = 6, R = 8;  // stencil points, ring of frames
-
-/// The grid frames of one sample: t_s lies in [t_floor, t_floor+1).
-struct Stencil {
-  long k0 = 0, last = 0, floor = 0;  // first and last grid index used; grid index <= t_s
-  bool on_grid = false;
-  double x = 0.0;  // (t_s - t_k0) / dt
-};
-
-Stencil stencil(long sidx, double interval, double dt) {
-  Stencil st;
-  const double g = double(sidx) * interval / dt;
-  const double gr = std::round(g);
-  if (std::abs(g - gr) <= 1e-9) {
-    st.on_grid = true;
-    st.k0 = st.last = st.floor = long(gr);
-    return st;
-  }
-  st.floor = long(std::floor(g));
-  st.k0 = std::max(0L, st.floor - (P / 2 - 1));
-  st.last = st.k0 + P - 1;
-  st.x = g - double(st.k0);
-  return st;
-}
+constexpr int P = SampleStencil::kPoints, R = 8;  // stencil points, ring of frames
 
 /// The ring of the last R grid frames and the interpolated output frame.
 struct Interpolator {
@@ -45,31 +23,24 @@ struct Interpolator {
   }
   Frame& frame(long k) { return ring[std::size_t(k % R)]; }
 
-  /// The frame at the sample of stencil st: a grid frame, or the Lagrange
-  /// interpolant of the stencil's frames.
-  const Frame& at(const Stencil& st) {
+  /// The frame at the sample of stencil st (pulse/stencil.hpp): a grid frame,
+  /// or the Lagrange interpolant of the stencil's frames.
+  const Frame& at(const SampleStencil& st) {
     if (st.on_grid) return frame(st.k0);
-    double wgt[P];
-    for (int q = 0; q < P; ++q) {
-      double w = 1.0;
-      for (int r = 0; r < P; ++r)
-        if (r != q) w *= (st.x - r) / double(q - r);
-      wgt[q] = w;
-    }
     for (auto m : {&Frame::szz, &Frame::sxz, &Frame::uz, &Frame::ux, &Frame::vz, &Frame::vx}) {
       std::vector<double>& dst = out.*m;
       std::fill(dst.begin(), dst.end(), 0.0);
       for (int q = 0; q < P; ++q) {
         const std::vector<double>& src = frame(st.k0 + q).*m;
-        for (int l = 0; l < L; ++l) dst[l] += wgt[q] * src[l];
+        for (int l = 0; l < L; ++l) dst[l] += st.w[q] * src[l];
       }
     }
     out.ke = out.pe = out.w = 0.0;
     for (int q = 0; q < P; ++q) {
       const Frame& f = frame(st.k0 + q);
-      out.ke += wgt[q] * f.ke;
-      out.pe += wgt[q] * f.pe;
-      out.w += wgt[q] * f.w;
+      out.ke += st.w[q] * f.ke;
+      out.pe += st.w[q] * f.pe;
+      out.w += st.w[q] * f.w;
     }
     out.opened = frame(st.floor).opened;
     out.closed = frame(st.floor).closed;
@@ -103,7 +74,7 @@ bool run_interpolated(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const Pul
   // the grid frames some stencil uses (all of them unless the interval is long)
   std::vector<std::uint8_t> needed;
   for (long sidx = 0; sidx <= n_samples; ++sidx) {
-    const Stencil q = stencil(sidx, o.record_interval, dt);
+    const SampleStencil q = sample_stencil(sidx, o.record_interval, dt);
     if (std::size_t(q.last) >= needed.size()) needed.resize(std::size_t(q.last) + 1, 0);
     for (long k = q.k0; k <= q.last; ++k) needed[std::size_t(k)] = 1;
     needed[std::size_t(q.floor)] = 1;
@@ -113,11 +84,11 @@ bool run_interpolated(Dem& dem, Recorder& rec, EnergyMonitor& monitor, const Pul
   snap(dem);
   rec.capture(ip.frame(0));
   long next = 0;
-  Stencil st = stencil(0, o.record_interval, dt);
+  SampleStencil st = sample_stencil(0, o.record_interval, dt);
   auto emit_ready = [&](long k) {
     while (ok && next <= n_samples && st.last <= k) {
       ok = rec.push(double(next) * o.record_interval, ip.at(st));
-      if (++next <= n_samples) st = stencil(next, o.record_interval, dt);
+      if (++next <= n_samples) st = sample_stencil(next, o.record_interval, dt);
     }
   };
   emit_ready(0);

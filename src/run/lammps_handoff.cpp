@@ -14,6 +14,7 @@
 #include "grainwave/io/lammps_output.hpp"
 #include "grainwave/io/pulse_file.hpp"
 #include "grainwave/pulse/stability.hpp"
+#include "grainwave/pulse/stencil.hpp"
 #include "grainwave/run/realisation.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/util/errors.hpp"
@@ -33,46 +34,12 @@ constexpr const char* handoff_format = "grainwave lammps handoff 1";
                   " (docs/lammps.md lists what the handoff reproduces)");
 }
 
-/// The sample stencil of Sampling::interpolate (src/pulse/sampler.cpp,
-/// pulse/run_pulse.hpp): the 6 grid frames around t_s, or the grid frame
-/// itself when t_s falls on it (|t_s / dt - n| <= 1e-9).
-struct Stencil {
-  long k0 = 0, last = 0, floor = 0;
-  bool on_grid = false;
-  double w[6] = {1, 0, 0, 0, 0, 0};
-};
-
-Stencil stencil(long sidx, double interval, double dt) {
-  constexpr int P = 6;
-  Stencil st;
-  const double g = double(sidx) * interval / dt;
-  const double gr = std::round(g);
-  if (std::abs(g - gr) <= 1e-9) {
-    st.on_grid = true;
-    st.k0 = st.last = st.floor = long(gr);
-    return st;
-  }
-  st.floor = long(std::floor(g));
-  st.k0 = std::max(0L, st.floor - (P / 2 - 1));
-  st.last = st.k0 + P - 1;
-  const double x = g - double(st.k0);
-  for (int q = 0; q < P; ++q) {
-    double w = 1.0;
-    for (int r = 0; r < P; ++r)
-      if (r != q) w *= (x - r) / double(q - r);
-    st.w[q] = w;
-  }
-  return st;
-}
-
-int points(const Stencil& st) { return st.on_grid ? 1 : 6; }
-
 /// Regular steps the pulse route takes (src/pulse/sampler.cpp run_interpolated):
 /// ceil(T / dt), or up to the last frame a sample's stencil needs.
 long steps_of(double duration, double interval, double dt) {
   long steps = long(std::ceil(duration / dt - 1e-9));
   const long n_samples = long(std::floor(duration / interval + 1e-9));
-  for (long s = 0; s <= n_samples; ++s) steps = std::max(steps, stencil(s, interval, dt).last);
+  for (long s = 0; s <= n_samples; ++s) steps = std::max(steps, sample_stencil(s, interval, dt).last);
   return steps;
 }
 
@@ -307,10 +274,10 @@ PulseResult to_record(const Handoff& hd, const LammpsLayerFrames& f, const Lammp
   const long n_samples = long(std::floor(hd.duration / hd.interval + 1e-9));
   std::vector<double> row(6 * std::size_t(L));
   for (long s = 0; s <= n_samples; ++s) {
-    const Stencil st = stencil(s, hd.interval, hd.dt);
+    const SampleStencil st = sample_stencil(s, hd.interval, hd.dt);
     std::fill(row.begin(), row.end(), 0.0);
     double ke = 0.0;
-    for (int q = 0; q < points(st); ++q) {
+    for (int q = 0; q < st.points(); ++q) {
       const std::size_t k = std::size_t(st.k0 + q);
       for (int l = 0; l < L; ++l)
         for (int c = 0; c < 6; ++c) row[std::size_t(c) * L + l] += st.w[q] * f.at(k, l, 1 + c);
