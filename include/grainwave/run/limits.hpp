@@ -27,7 +27,7 @@ struct StageEstimate {
   /// Expected time [s] from the cost model calibrated on this machine
   /// (docs/performance.md, "Estimates of grainwave check"); an order of magnitude, not a promise.
   double seconds = 0.0;
-  std::string basis;      ///< what `seconds` is scaled from ("dsytrd at 20 GFLOP/s-equivalent ...")
+  std::string basis{};    ///< what `seconds` is scaled from ("dsytrd at 20 GFLOP/s-equivalent ...")
   /// Checked against the memory limit by check_resources (the cross-check's
   /// modal superposition only when asked for; shown by `grainwave check` either way).
   bool checked = true;
