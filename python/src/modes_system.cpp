@@ -46,14 +46,14 @@ void full_spectrum(const ModesSystem& sys, Spectra& out, SpectralFunction& sp, S
 }
 
 void kpm_spectrum(const ModesSystem& sys, Spectra& out, SpectralFunction& sp, SpectralFunction& ss) {
-  KpmOptions ko;
+  // The DOS's random vectors and the P and S plane waves in one block
+  // recursion, as the stage runs it (without the typical DOS's unit vectors:
+  // each vector's moments do not depend on the others, modes/kpm.hpp).
+  KpmSpectrumOptions ko;
   ko.moments = sys.config.kpm_moments;
   ko.random_vectors = sys.config.kpm_vectors;
-  ko.polarisation = Polarisation::P;
-  const KpmResult rp = kpm_moments(sys.packing, sys.dofs, sys.K, sys.m, ko);
-  ko.dos = false;
-  ko.polarisation = Polarisation::S;
-  const KpmResult rs = kpm_moments(sys.packing, sys.dofs, sys.K, sys.m, ko);
+  const KpmSpectrumResult r = kpm_spectrum_moments(sys.packing, sys.dofs, sys.K, sys.m, ko);
+  const KpmResult rp = r.polarisation(Polarisation::P), rs = r.polarisation(Polarisation::S);
   out.dos = kpm_dos(rp, sys.bins);
   sp = kpm_spectral_function(rp, sys.k, sys.bins);
   ss = kpm_spectral_function(rs, sys.k, sys.bins);
