@@ -22,7 +22,7 @@ using namespace grainwave;
 namespace {
 
 /// The previous assembly: one loop over the pairs, adding into the pattern
-/// (the same per-entry order as the assembler's chunks).
+/// at the assembler's positions (the same per-entry order as its chunks).
 void one_loop(const Packing& p, const ContactLaw& law, const ContactList& cl, const DofMap& dofs,
               const std::vector<int>& index, SparseMatrix& K) {
   const int q = dofs.dofs_per_particle, w = 2 * q;
@@ -54,26 +54,6 @@ void one_loop(const Packing& p, const ContactLaw& law, const ContactList& cl, co
   }
 }
 
-/// The positions of every pair's (2q)^2 entries in K's value array (as the assembler builds them).
-std::vector<int> pattern_index(const ContactList& cl, const DofMap& dofs, const SparseMatrix& K) {
-  const int q = dofs.dofs_per_particle, w = 2 * q;
-  std::vector<int> index(cl.size() * std::size_t(w * w), -1);
-  for (std::size_t c = 0; c < cl.size(); ++c) {
-    const int first[2] = {dofs.first_dof[cl.pairs[c].i], dofs.first_dof[cl.pairs[c].j]};
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 2; ++b)
-        if (first[a] >= 0 && first[b] >= 0)
-          for (int r = 0; r < q; ++r)
-            for (int s = 0; s < q; ++s) {
-              const int row = first[a] + r, col = first[b] + s;
-              const int* lo = K.innerIndexPtr() + K.outerIndexPtr()[col];
-              const int* hi = K.innerIndexPtr() + K.outerIndexPtr()[col + 1];
-              index[c * w * w + (a * q + r) * w + (b * q + s)] = int(std::lower_bound(lo, hi, row) - K.innerIndexPtr());
-            }
-  }
-  return index;
-}
-
 void run(bool rotations, int repeats) {
   bench::SystemOptions o;  // unrelaxed: the assembly's cost does not depend on the positions
   o.relax = false;
@@ -89,7 +69,7 @@ void run(bool rotations, int repeats) {
   const DofMap& dofs = sys.dofs;
   StiffnessAssembler a(p, cl, dofs);
   SparseMatrix old = a.matrix();
-  const std::vector<int> index = pattern_index(cl, dofs, old);
+  const std::vector<int>& index = a.pair_positions();
   const int calls = 5;  // assemblies per timing
   double best[3] = {1e30, 1e30, 1e30}, cpu[3] = {0, 0, 0};
   for (int rep = 0; rep < repeats; ++rep)

@@ -70,16 +70,20 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
     : dofs_(&dofs), pairs_(cl.size()), chunk_particles_(std::max<std::size_t>(1, particles_per_chunk)) {
   const int q = dofs.dofs_per_particle;
   const int w = 2 * q;  // local DOFs of one pair
+  // f(e, row, col) for every entry of every pair, e its place in index_.
+  auto for_each_entry = [&](auto&& f) {
+    for (std::size_t c = 0; c < cl.size(); ++c) {
+      const int first[2] = {dofs.first_dof[cl.pairs[c].i], dofs.first_dof[cl.pairs[c].j]};
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+          if (first[a] >= 0 && first[b] >= 0)
+            for (int r = 0; r < q; ++r)
+              for (int s = 0; s < q; ++s) f(c * w * w + (a * q + r) * w + (b * q + s), first[a] + r, first[b] + s);
+    }
+  };
   std::vector<Eigen::Triplet<double, int>> t;
   t.reserve(cl.size() * w * w);
-  for (std::size_t c = 0; c < cl.size(); ++c) {
-    const int first[2] = {dofs.first_dof[cl.pairs[c].i], dofs.first_dof[cl.pairs[c].j]};
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 2; ++b)
-        if (first[a] >= 0 && first[b] >= 0)
-          for (int r = 0; r < q; ++r)
-            for (int s = 0; s < q; ++s) t.emplace_back(first[a] + r, first[b] + s, 1.0);
-  }
+  for_each_entry([&t](std::size_t, int row, int col) { t.emplace_back(row, col, 1.0); });
   // Diagonal always present (isolated particles keep a pattern entry).
   for (std::size_t r = 0; r < dofs.size(); ++r) t.emplace_back(int(r), int(r), 1.0);
   K_.resize(int(dofs.size()), int(dofs.size()));
@@ -93,15 +97,7 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
     const int* hi = inner + outer[col + 1];
     return int(std::lower_bound(lo, hi, row) - inner);
   };
-  for (std::size_t c = 0; c < cl.size(); ++c) {
-    const int first[2] = {dofs.first_dof[cl.pairs[c].i], dofs.first_dof[cl.pairs[c].j]};
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 2; ++b)
-        if (first[a] >= 0 && first[b] >= 0)
-          for (int r = 0; r < q; ++r)
-            for (int s = 0; s < q; ++s)
-              index_[c * w * w + (a * q + r) * w + (b * q + s)] = position(first[a] + r, first[b] + s);
-  }
+  for_each_entry([&](std::size_t e, int row, int col) { index_[e] = position(row, col); });
   // The pairs touching each chunk of particles, in the contact list's order
   // (a pair's entries lie in the columns of its two particles).
   const std::size_t chunks = (p.size() + chunk_particles_ - 1) / chunk_particles_;

@@ -86,6 +86,11 @@ class StiffnessAssembler {
                                       double prestress_scale);
   const SparseMatrix& matrix() const { return K_; }
   std::size_t pairs() const { return pairs_; }
+  /// Per pair c of the contact list: the positions in matrix()'s value array
+  /// of its (2q)^2 entries, index c (2q)^2 + (a q + r) 2q + (b q + s) for row
+  /// DOF r of particle a and column DOF s of particle b (a, b = 0 for i, 1
+  /// for j); -1 where a DOF is removed.
+  const std::vector<int>& pair_positions() const { return index_; }
 
  private:
   /// Adds pair c's blocks to the columns of K that belong to particle chunk `chunk`.
