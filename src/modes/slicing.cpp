@@ -247,7 +247,24 @@ void accumulate(ParticipationBins& out, const std::vector<double>& edge, const s
   }
 }
 
-std::string estimator_name(const SliceOptions& o) {
+}  // namespace
+
+void participation_statistics(ParticipationBins& out, const std::vector<double>& omega2, const std::vector<double>& pr) {
+  const int nb = int(out.count.size());
+  std::vector<double> edge(out.edges_hz.size());
+  for (std::size_t e = 0; e < edge.size(); ++e) edge[e] = omega2_of(out.edges_hz[e]);
+  out.found.assign(nb, 0);
+  out.mean_pr.assign(nb, 0.0);
+  out.std_pr.assign(nb, 0.0);
+  out.stderr_pr.assign(nb, 0.0);
+  out.histogram.assign(std::size_t(nb) * out.histogram_bins, 0);
+  accumulate(out, edge, omega2, pr);
+  out.frequency_hz.clear();
+  for (double w2 : omega2) out.frequency_hz.push_back(hz_of(w2));
+  out.pr = pr;
+}
+
+std::string slice_estimator(const SliceOptions& o) {
   if (o.modes_per_bin == 0 && o.bin_stride == 1) return "all modes";
   std::ostringstream t;
   if (o.bin_stride > 1) t << "every " << o.bin_stride << "th bin";
@@ -256,8 +273,6 @@ std::string estimator_name(const SliceOptions& o) {
   return t.str();
 }
 
-}  // namespace
-
 ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m,
                                           const SliceOptions& o) {
   validate(o);
@@ -265,7 +280,7 @@ ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix
   const long n = K.rows();
   ParticipationBins out;
   out.histogram_bins = o.histogram_bins;
-  out.estimator = estimator_name(o);
+  out.estimator = slice_estimator(o);
   const int nb = o.bins;
   out.modes_per_slice = int(std::min<long>(o.modes_per_slice, std::max<long>(1, n / 4)));
   Inertia in(K, m, o.window);
@@ -321,14 +336,7 @@ ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix
     progress(double(done) / double(std::max<long>(1, total)));
   }
   out.inertia_counts = in.calls;
-  out.found.assign(nb, 0);
-  out.mean_pr.assign(nb, 0.0);
-  out.std_pr.assign(nb, 0.0);
-  out.stderr_pr.assign(nb, 0.0);
-  out.histogram.assign(std::size_t(nb) * o.histogram_bins, 0);
-  accumulate(out, edge, omega2, pr);
-  for (double w2 : omega2) out.frequency_hz.push_back(hz_of(w2));
-  out.pr = pr;
+  participation_statistics(out, omega2, pr);
   progress.done();
   out.seconds = clock.seconds();
   return out;

@@ -3,6 +3,10 @@
 
 #include <mpi.h>
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include "grainwave/mpi/session.hpp"
 #include "system.hpp"
 
@@ -23,6 +27,10 @@ struct KpmParameters {
 struct WindowParameters {
   int nev, ncv, max_iterations;
   double tolerance, sigma;
+};
+struct SliceParameters {
+  double f_lo_hz, f_hi_hz, tolerance;
+  int bins, modes_per_slice, modes_per_bin, bin_stride, histogram_bins, max_iterations;
 };
 
 template <class T>
@@ -52,6 +60,23 @@ Modes window_command(ModeRequest r, double sigma) {
   return detail::run_window(detail::shared_system(), r, w.sigma);
 }
 
+ParticipationBins slices_command(SliceOptions o) {
+  SliceParameters p{o.f_lo_hz,        o.f_hi_hz,         o.window.tolerance, o.bins,
+                    o.modes_per_slice, o.modes_per_bin, o.bin_stride,       o.histogram_bins,
+                    o.window.max_iterations};
+  broadcast_value(p);
+  o.f_lo_hz = p.f_lo_hz;
+  o.f_hi_hz = p.f_hi_hz;
+  o.window.tolerance = p.tolerance;
+  o.bins = p.bins;
+  o.modes_per_slice = p.modes_per_slice;
+  o.modes_per_bin = p.modes_per_bin;
+  o.bin_stride = p.bin_stride;
+  o.histogram_bins = p.histogram_bins;
+  o.window.max_iterations = p.max_iterations;
+  return detail::run_slicing(detail::shared_system(), o);
+}
+
 }  // namespace
 
 void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pair>& pairs,
@@ -78,6 +103,20 @@ Modes window(const ModeRequest& request, double sigma) {
   return window_command(request, sigma);
 }
 
+ParticipationBins participation_by_slices(const SliceOptions& o) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("participation_by_slices: " + what); };
+  if (!(o.f_lo_hz >= 0.0) || !std::isfinite(o.f_lo_hz)) fail("f_lo_hz must be >= 0 Hz");
+  if (!(o.f_hi_hz > o.f_lo_hz) || !std::isfinite(o.f_hi_hz)) fail("f_hi_hz must exceed f_lo_hz");
+  if (o.bins < 1) fail("bins must be >= 1");
+  if (o.modes_per_slice < 1) fail("modes_per_slice must be >= 1");
+  if (o.modes_per_bin != 0) fail("the distributed slicing computes every mode of the sliced bins: modes_per_bin must be 0");
+  if (o.bin_stride < 1) fail("bin_stride must be >= 1");
+  if (o.histogram_bins < 1) fail("histogram_bins must be >= 1");
+  if (!(o.window.tolerance > 0.0) || o.window.max_iterations < 1) fail("the tolerance and max_iterations must be > 0");
+  detail::send(Command::slices);
+  return slices_command(o);
+}
+
 void stop() {
   if (size() > 1) detail::send(Command::stop);
   detail::shared_system().release();
@@ -93,6 +132,7 @@ int serve(const ContactLaw& law) {
       case Command::share: detail::share(s); break;
       case Command::kpm: kpm_command({}, 0.0); break;
       case Command::window: window_command({}, 0.0); break;
+      case Command::slices: slices_command({}); break;
       case Command::stop: s.release(); return 0;
     }
   }

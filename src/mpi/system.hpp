@@ -12,11 +12,12 @@
 #include "grainwave/core/packing.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/slicing.hpp"
 
 namespace grainwave::mpi::detail {
 
 /// The commands rank 0 broadcasts to the ranks waiting in serve().
-enum class Command : int { stop = 0, share = 1, kpm = 2, window = 3 };
+enum class Command : int { stop = 0, share = 1, kpm = 2, window = 3, slices = 4 };
 void send(Command c);  ///< rank 0: MPI_Bcast of the command
 
 /// Aborts every rank on a PETSc error (inside collective calls).
@@ -45,5 +46,12 @@ void share(System& s);
 /// The command bodies, the same on every rank; results on rank 0.
 KpmResult run_kpm(System& s, const KpmOptions& o, double ab);
 Modes run_window(System& s, const ModeRequest& r, double sigma);
+/// The PR per bin by SLEPc's spectrum slicing (src/mpi/slicing.cpp); options
+/// validated by rank 0 before; throws on rank 0 only, after the collective calls.
+ParticipationBins run_slicing(System& s, const SliceOptions& o);
+
+/// Column j of `out` on rank 0 from the distributed x (x^T M x = 1 first;
+/// collective).
+void gather(const System& s, Vec x, Eigen::MatrixXd& out, long j);
 
 }  // namespace grainwave::mpi::detail

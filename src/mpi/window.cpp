@@ -41,6 +41,8 @@ void configure(EPS eps, const System& s, const ModeRequest& r, double sigma) {
   check(EPSSetFromOptions(eps), "EPSSetFromOptions");
 }
 
+}  // namespace
+
 /// Column j of `out` on rank 0 from the distributed x (x^T M x = 1 first).
 void gather(const System& s, Vec x, Eigen::MatrixXd& out, long j) {
   Vec mx;
@@ -64,8 +66,6 @@ void gather(const System& s, Vec x, Eigen::MatrixXd& out, long j) {
   VecScatterDestroy(&sc);
   VecDestroy(&all);
 }
-
-}  // namespace
 
 Modes run_window(System& s, const ModeRequest& r, double sigma) {
   const auto t0 = std::chrono::steady_clock::now();

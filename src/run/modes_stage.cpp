@@ -276,11 +276,13 @@ void participation_slices(const Case& c, const ModesSystem& sys, ModesFileWriter
   o.bin_stride = mc.participation_bin_stride;
   o.window.dof_block = dof_layers(sys.p, sys.dofs);
   char label[128];
-  std::snprintf(label, sizeof label, "modes: participation ratio by spectrum slicing, %.1f-%.1f kHz", o.f_lo_hz / 1e3,
-                o.f_hi_hz / 1e3);
+  std::snprintf(label, sizeof label, "modes: participation ratio by spectrum slicing%s, %.1f-%.1f kHz",
+                mc.solver == "slepc" ? " (SLEPc)" : "", o.f_lo_hz / 1e3, o.f_hi_hz / 1e3);
   Progress line(label, progress);
   o.progress = line.callback();
-  const ParticipationBins r = participation_by_slices(sys.dofs, sys.K, sys.m, o);
+  // solver = "slepc": SLEPc's spectrum slicing on the distributed K (src/mpi), the same bins and statistics.
+  const ParticipationBins r =
+      mc.solver == "slepc" ? distributed().slices(o) : participation_by_slices(sys.dofs, sys.K, sys.m, o);
   out.participation(r);
   double mean = 0.0;
   for (double v : r.pr) mean += v;

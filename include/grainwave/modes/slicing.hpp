@@ -90,4 +90,14 @@ struct ParticipationBins {
 ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m,
                                           const SliceOptions& o);
 
+/// The per-bin part of `out` from the modes kept (w^2 [rad^2/s^2] and PR,
+/// ascending in w^2): found, mean_pr, std_pr, stderr_pr, histogram,
+/// frequency_hz and pr, each mode assigned to its bin by w^2 against
+/// (2 pi edges_hz)^2; out.edges_hz, count and histogram_bins must be set.
+/// Shared by participation_by_slices and the distributed slicing (src/mpi).
+void participation_statistics(ParticipationBins& out, const std::vector<double>& omega2, const std::vector<double>& pr);
+
+/// The estimator's name for the options (ParticipationBins::estimator).
+std::string slice_estimator(const SliceOptions& o);
+
 }  // namespace grainwave

@@ -16,6 +16,7 @@
 #include "grainwave/core/packing.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/slicing.hpp"
 
 namespace grainwave::mpi {
 
@@ -38,6 +39,20 @@ KpmResult kpm_moments(const KpmOptions& options, double ab);
 /// M-normalised vectors gathered on rank 0; residual left empty (the caller
 /// has K: modes/eigensolver.hpp mode_residuals).
 Modes window(const ModeRequest& request, double sigma);
+
+/// Rank 0: the participation ratio per bin by SLEPc's spectrum slicing
+/// (as modes/slicing.hpp participation_by_slices, the same edges and
+/// statistics): the counts per bin by the inertia of MUMPS LDL^T factors of
+/// K - sigma M at the edges; every mode of the sliced bins (bin_stride
+/// kept; modes_per_bin must be 0) by Krylov-Schur on EPSSetInterval, with
+/// modes_per_slice eigenvalues per shift (EPSKrylovSchurSetDimensions) and
+/// the window's tolerance and max_iterations; PR from the M-normalised
+/// vectors gathered on rank 0 a block at a time; max_residual
+/// |K x - w^2 M x| / |K x|.  slices: the shifts SLEPc factored; inertia_counts:
+/// those and the bin edges'; solves: the shift-invert applications.
+/// Throws std::invalid_argument on bad options (before any collective
+/// call), std::runtime_error when the modes found differ from the inertia.
+ParticipationBins participation_by_slices(const SliceOptions& options);
 
 /// Rank 0: ends serve() on the other ranks.
 void stop();

@@ -9,6 +9,7 @@
 #include "grainwave/io/modes_file.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/slicing.hpp"
 #include "grainwave/modes/spectrum.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/summary.hpp"
@@ -35,6 +36,7 @@ struct DistributedModesRoute {
       share;
   std::function<KpmResult(const KpmOptions&, double ab)> kpm;
   std::function<Modes(const ModeRequest&, double sigma)> window;
+  std::function<ParticipationBins(const SliceOptions&)> slices;  ///< [modes] participation = "slices"
 };
 void set_distributed_modes_route(DistributedModesRoute route);
 
