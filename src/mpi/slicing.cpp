@@ -7,6 +7,7 @@
 // on rank 0 for its participation ratio, its residual computed on the ranks.
 // The options prefix "slice_" (PETSC_OPTIONS "-slice_eps_view",
 // "-slice_eps_krylovschur_partitions 2") keeps the window's "-eps_" apart.
+#include <mpi.h>
 #include <slepceps.h>
 
 #include <algorithm>
@@ -128,13 +129,19 @@ Interval solve_interval(const System& s, const SliceOptions& o, double lo, doubl
   check(EPSKrylovSchurGetInertias(eps, &ns, &shifts, &inertias), "EPSKrylovSchurGetInertias");
   PetscFree(shifts);
   PetscFree(inertias);
+  // The solves of every partition (-slice_eps_krylovschur_partitions p: p
+  // sub-communicators, each its own KSP), counted once per sub-communicator.
   KSP ksp;
   PetscInt its = 0;
   check(EPSKrylovSchurGetKSP(eps, &ksp), "EPSKrylovSchurGetKSP");
   check(KSPGetTotalIterations(ksp, &its), "KSPGetTotalIterations");
+  int subrank = 0;
+  MPI_Comm_rank(PetscObjectComm(PetscObject(ksp)), &subrank);
+  long mine = subrank == 0 ? long(its) : 0, solves = 0;
+  MPI_Allreduce(&mine, &solves, 1, MPI_LONG, MPI_SUM, PETSC_COMM_WORLD);
   Interval out;
   out.shifts = long(ns);
-  out.solves = long(its);
+  out.solves = solves;
   std::vector<double> lambda(static_cast<std::size_t>(nconv));
   for (PetscInt i = 0; i < nconv; ++i) check(EPSGetEigenvalue(eps, i, &lambda[std::size_t(i)], nullptr), "EPSGetEigenvalue");
   std::vector<int> keep;  // [lo, hi), ascending
