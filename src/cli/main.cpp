@@ -342,7 +342,7 @@ int unknown_verb(const CLI::App& app) {
 int main(int argc, char** argv) {
 #ifdef GRAINWAVE_MPI
   mpi::Session mpi_session(&argc, &argv);
-  set_distributed_modes_route({mpi::share_system, mpi::kpm_moments, mpi::window, mpi::participation_by_slices});
+  set_distributed_modes_route({mpi::share_system, mpi::kpm_spectrum_moments, mpi::window, mpi::participation_by_slices});
   // Output from rank 0 only: the other ranks print nothing (not even errors:
   // they read the same case and fail alike).
   if (mpi::rank() > 0) discard_standard_output();

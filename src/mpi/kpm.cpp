@@ -1,7 +1,7 @@
 // The kernel polynomial method on the distributed K (modes/kpm.hpp has the
-// serial one and the definitions): the same start vectors (plane waves and
-// the same Rademacher sequence, each rank keeping its rows), the same
-// Chebyshev recursion on the whole block of vectors at once (one MatMatMult
+// serial one and the definitions): the same start vectors (the same
+// Rademacher sequence and the P and S plane waves, each rank keeping its
+// rows), the same Chebyshev recursion on the whole block of vectors at once (one MatMatMult
 // of the MPIAIJ A~ by an MPIDENSE block per step, so one halo exchange per
 // step), and the moments' local sums added in rank order (MPI_Allgather,
 // then a fixed loop): one rank count gives one result, on every rank.
@@ -37,20 +37,25 @@ Eigen::VectorXd dots(const Local& x, const Local& y) {
   return out;
 }
 
-/// The start block: plane waves (nk columns) then Rademacher vectors drawn
-/// row by row as the serial kpm_moments draws them.
-Local start_vectors(const System& s, const KpmOptions& o, int nk, int q) {
+/// The start block: the Rademacher vectors (nr columns, drawn row by row as
+/// the serial kpm_moments draws them), then nz plane waves of each of
+/// `pols`.  Each column's moments do not depend on the others (the product
+/// and the dots work column by column), so the columns' order and the
+/// block's width leave every column's bits as they are.
+Local start_vectors(const System& s, std::uint64_t seed, int nr, const std::vector<Polarisation>& pols) {
+  const int nk = s.p.nz, q = nr + nk * int(pols.size());
   Local X0(s.hi - s.lo, q);
-  Eigen::MatrixXd pw;
-  if (nk) pw = plane_waves(s.p, s.dofs, s.m, o.polarisation);
-  std::mt19937_64 gen(o.seed);
+  std::mt19937_64 gen(seed);
   for (PetscInt i = 0; i < s.hi; ++i) {
     const bool mine = i >= s.lo;
-    for (int c = 0; c < nk && mine; ++c) X0(i - s.lo, c) = pw(i, c);
-    for (int c = nk; c < q; ++c) {
+    for (int c = 0; c < nr; ++c) {
       const double v = (gen() & 1) ? 1.0 : -1.0;
       if (mine) X0(i - s.lo, c) = v;
     }
+  }
+  for (std::size_t g = 0; g < pols.size(); ++g) {
+    const Eigen::MatrixXd pw = plane_waves(s.p, s.dofs, s.m, pols[g]);
+    X0.middleCols(nr + long(g) * nk, nk) = pw.middleRows(s.lo, s.hi - s.lo);
   }
   return X0;
 }
@@ -102,16 +107,16 @@ class BlockProduct {
 
 }  // namespace
 
-KpmResult run_kpm(System& s, const KpmOptions& o, double ab) {
+KpmSpectrumResult run_kpm(System& s, const KpmOptions& o, double ab, const std::vector<Polarisation>& pols) {
   if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
   if (o.dos && o.random_vectors < 1) throw std::invalid_argument("kpm_moments: random_vectors must be >= 1");
   const auto t0 = std::chrono::steady_clock::now();
-  KpmResult r;
+  KpmSpectrumResult r;
   r.a = r.b = ab;
   Mat A = scaled_matrix(s, r.a, r.b);
-  const int nk = o.spectral ? s.p.nz : 0, nr = o.dos ? o.random_vectors : 0, q = nk + nr;
+  const int nk = s.p.nz, nr = o.dos ? o.random_vectors : 0, q = nr + nk * int(pols.size());
   const int M = o.moments;
-  Local X0 = start_vectors(s, o, nk, q), X1, X2;
+  Local X0 = start_vectors(s, o.seed, nr, pols), X1, X2;
   {
     BlockProduct product(A, s.hi - s.lo, PetscInt(s.dofs.size()), q);
     Eigen::MatrixXd mu(q, M);
@@ -133,10 +138,17 @@ KpmResult run_kpm(System& s, const KpmOptions& o, double ab) {
       X1.swap(X2);
     }
     tick.done();
-    if (nk) r.spectral_moments = mu.topRows(nk);
-    if (nr) r.dos_moments = mu.bottomRows(nr).colwise().mean().transpose();
+    if (nr) {  // the mean over the vectors with the memory layout of the P-then-random block it had (Eigen's
+               // sums of a column start at its first aligned entry): the same bits
+      Eigen::MatrixXd laid(nk + nr, M);
+      laid.bottomRows(nr) = mu.topRows(nr);
+      r.dos_moments = laid.bottomRows(nr).colwise().mean().transpose();
+    }
+    for (std::size_t g = 0; g < pols.size(); ++g)
+      (pols[g] == Polarisation::P ? r.spectral_P : r.spectral_S) = mu.middleRows(nr + long(g) * nk, nk);
   }
   MatDestroy(&A);
+  r.vectors = q;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

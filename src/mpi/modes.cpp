@@ -20,7 +20,7 @@ namespace {
 struct KpmParameters {
   int moments, random_vectors;
   std::uint64_t seed;
-  bool dos, spectral;
+  bool dos, spectral, both;  ///< both: P and S plane waves in one recursion
   int polarisation;
   double ab;
 };
@@ -38,16 +38,19 @@ void broadcast_value(T& x) {
   MPI_Bcast(&x, int(sizeof(T)), MPI_BYTE, 0, MPI_COMM_WORLD);
 }
 
-KpmResult kpm_command(KpmOptions o, double ab) {
-  KpmParameters k{o.moments, o.random_vectors, o.seed, o.dos, o.spectral, int(o.polarisation), ab};
+/// The DOS and the spectral moments of o.polarisation (both false) or of
+/// P and S (both true) in one recursion.
+KpmSpectrumResult kpm_command(KpmOptions o, double ab, bool both) {
+  KpmParameters k{o.moments, o.random_vectors, o.seed, o.dos, o.spectral, both, int(o.polarisation), ab};
   broadcast_value(k);
   o.moments = k.moments;
   o.random_vectors = k.random_vectors;
   o.seed = k.seed;
   o.dos = k.dos;
-  o.spectral = k.spectral;
-  o.polarisation = Polarisation(k.polarisation);
-  return detail::run_kpm(detail::shared_system(), o, k.ab);
+  std::vector<Polarisation> pols;
+  if (k.spectral && k.both) pols = {Polarisation::P, Polarisation::S};
+  else if (k.spectral) pols = {Polarisation(k.polarisation)};
+  return detail::run_kpm(detail::shared_system(), o, k.ab, pols);
 }
 
 Modes window_command(ModeRequest r, double sigma) {
@@ -95,7 +98,12 @@ void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pai
 
 KpmResult kpm_moments(const KpmOptions& options, double ab) {
   detail::send(Command::kpm);
-  return kpm_command(options, ab);
+  return kpm_command(options, ab, false).polarisation(options.polarisation);
+}
+
+KpmSpectrumResult kpm_spectrum_moments(const KpmOptions& options, double ab) {
+  detail::send(Command::kpm);
+  return kpm_command(options, ab, true);
 }
 
 Modes window(const ModeRequest& request, double sigma) {
@@ -130,7 +138,7 @@ int serve(const ContactLaw& law) {
     MPI_Bcast(&c, 1, MPI_INT, 0, MPI_COMM_WORLD);
     switch (Command(c)) {
       case Command::share: detail::share(s); break;
-      case Command::kpm: kpm_command({}, 0.0); break;
+      case Command::kpm: kpm_command({}, 0.0, false); break;
       case Command::window: window_command({}, 0.0); break;
       case Command::slices: slices_command({}); break;
       case Command::stop: s.release(); return 0;

@@ -44,7 +44,9 @@ System& shared_system();
 void share(System& s);
 
 /// The command bodies, the same on every rank; results on rank 0.
-KpmResult run_kpm(System& s, const KpmOptions& o, double ab);
+/// KPM: the DOS (o.dos) and the spectral moments of each of `pols` in one
+/// block recursion (o.spectral and o.polarisation are not read).
+KpmSpectrumResult run_kpm(System& s, const KpmOptions& o, double ab, const std::vector<Polarisation>& pols);
 Modes run_window(System& s, const ModeRequest& r, double sigma);
 /// The PR per bin by SLEPc's spectrum slicing (src/mpi/slicing.cpp); options
 /// validated by rank 0 before; throws on rank 0 only, after the collective calls.

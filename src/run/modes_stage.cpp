@@ -174,24 +174,13 @@ Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSumma
   KpmSpectrumResult r;
   if (mc.solver == "slepc") {
     // The same moments on the distributed K (src/mpi), a = b as kpm_moments
-    // sets them: the DOS with P, then S (case.cpp refuses typical_dos_sites here).
+    // sets them: the DOS, P and S in one recursion (case.cpp refuses typical_dos_sites here).
     KpmOptions o;
     o.moments = ko.moments;
     o.random_vectors = ko.random_vectors;
     o.seed = ko.seed;
     o.progress = ko.progress;
-    const double ab = 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m);
-    o.polarisation = Polarisation::P;
-    const KpmResult p = distributed().kpm(o, ab);
-    o.dos = false;
-    o.polarisation = Polarisation::S;
-    const KpmResult q = distributed().kpm(o, ab);
-    r.a = p.a;
-    r.b = p.b;
-    r.dos_moments = p.dos_moments;
-    r.spectral_P = p.spectral_moments;
-    r.spectral_S = q.spectral_moments;
-    r.seconds = p.seconds + q.seconds;
+    r = distributed().kpm(o, 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m));
   } else {
     r = kpm_spectrum_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
   }

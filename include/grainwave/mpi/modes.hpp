@@ -33,6 +33,13 @@ void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pai
 /// rank 0.
 KpmResult kpm_moments(const KpmOptions& options, double ab);
 
+/// Rank 0: as kpm_moments, the DOS (options.dos) and the P and S spectral
+/// moments (options.spectral; options.polarisation not read) in one block
+/// recursion (the Rademacher vectors, the P, then the S plane waves): each
+/// vector's moments are the bits kpm_moments gives it (as the serial
+/// kpm_spectrum_moments against kpm_moments); no local DOS.
+KpmSpectrumResult kpm_spectrum_moments(const KpmOptions& options, double ab);
+
 /// Rank 0: the window of `request` (nev, tolerance, max_iterations, ncv) at
 /// the shift sigma [rad^2/s^2] (the serial solvers' shift: (2 pi target)^2,
 /// or -1e-8 lambda_G for the lowest): omega2 and frequency ascending,

@@ -28,13 +28,13 @@ BinsSummary to_summary(const FrequencyBins& bins);
 
 /// The distributed route of [modes] solver = "slepc" (src/mpi, docs/scaling.md):
 /// installed by the CLI of an MPI build (grainwave::mpi share_system,
-/// kpm_moments, window); empty otherwise.  The modes stage calls it on rank 0
+/// kpm_spectrum_moments, window, participation_by_slices); empty otherwise.  The modes stage calls it on rank 0
 /// and writes every file itself.
 struct DistributedModesRoute {
   std::function<void(const Packing&, const ContactLaw&, const std::vector<Pair>&, const std::vector<std::uint8_t>&,
                      bool rotations, bool prestress)>
       share;
-  std::function<KpmResult(const KpmOptions&, double ab)> kpm;
+  std::function<KpmSpectrumResult(const KpmOptions&, double ab)> kpm;  ///< DOS, P and S in one recursion
   std::function<Modes(const ModeRequest&, double sigma)> window;
   std::function<ParticipationBins(const SliceOptions&)> slices;  ///< [modes] participation = "slices"
 };
