@@ -117,7 +117,7 @@ ParticipationBins participation_by_slices(const SliceOptions& o) {
   if (!(o.f_hi_hz > o.f_lo_hz) || !std::isfinite(o.f_hi_hz)) fail("f_hi_hz must exceed f_lo_hz");
   if (o.bins < 1) fail("bins must be >= 1");
   if (o.modes_per_slice < 1) fail("modes_per_slice must be >= 1");
-  if (o.modes_per_bin != 0) fail("the distributed slicing computes every mode of the sliced bins: modes_per_bin must be 0");
+  if (o.modes_per_bin < 0) fail("modes_per_bin must be >= 0 (0: every mode)");
   if (o.bin_stride < 1) fail("bin_stride must be >= 1");
   if (o.histogram_bins < 1) fail("histogram_bins must be >= 1");
   if (!(o.window.tolerance > 0.0) || o.window.max_iterations < 1) fail("the tolerance and max_iterations must be > 0");

@@ -92,23 +92,6 @@ void configure(EPS eps, const System& s, const SliceOptions& o, double lo, doubl
   check(EPSSetFromOptions(eps), "EPSSetFromOptions");
 }
 
-/// |K x - w^2 M x| / |K x| (as modes/eigensolver.hpp mode_residuals; |K x| = 0
-/// does not occur for w^2 in a band above 0 Hz with x != 0).
-double residual(const System& s, Vec x, double omega2) {
-  Vec kx, mx;
-  check(VecDuplicate(x, &kx), "VecDuplicate");
-  check(VecDuplicate(x, &mx), "VecDuplicate");
-  check(MatMult(s.K, x, kx), "MatMult(K)");
-  check(MatMult(s.M, x, mx), "MatMult(M)");
-  PetscReal kn = 0.0, rn = 0.0;
-  check(VecNorm(kx, NORM_2, &kn), "VecNorm");
-  check(VecAXPY(kx, -omega2, mx), "VecAXPY");
-  check(VecNorm(kx, NORM_2, &rn), "VecNorm");
-  VecDestroy(&kx);
-  VecDestroy(&mx);
-  return kn > 0.0 ? rn / kn : rn;
-}
-
 /// What one interval gives: the w^2 of its modes in [lo, hi), ascending, and
 /// (rank 0) their PR; the largest residual; the shifts SLEPc factored.
 struct Interval {
@@ -173,19 +156,96 @@ Interval solve_interval(const System& s, const SliceOptions& o, double lo, doubl
   return out;
 }
 
-/// Runs of consecutive sliced bins [first, last): one interval each (all
-/// bins one interval with bin_stride 1; every k-th bin alone otherwise).
-std::vector<std::pair<int, int>> runs(int nb, int stride) {
-  std::vector<std::pair<int, int>> out;
-  for (int b = 0; b < nb; ++b) {
-    if (b % stride != 0) continue;
-    if (!out.empty() && out.back().second == b) out.back().second = b + 1;
-    else out.push_back({b, b + 1});
+/// The pieces of the band in ascending order: runs of consecutive bins
+/// sliced fully [first, last) (one interval each: all bins one interval
+/// with bin_stride 1 and no sampling), and sampled bins alone (a bin of more
+/// than modes_per_bin > 0 modes).
+struct Piece {
+  int first, last;
+  bool sampled;
+};
+std::vector<Piece> pieces_of(const std::vector<long>& count, const SliceOptions& o) {
+  std::vector<Piece> out;
+  for (int b = 0; b < int(count.size()); ++b) {
+    if (b % o.bin_stride != 0) continue;
+    const bool sampled = o.modes_per_bin > 0 && count[std::size_t(b)] > o.modes_per_bin;
+    if (!sampled && !out.empty() && !out.back().sampled && out.back().last == b) out.back().last = b + 1;
+    else out.push_back({b, b + 1, sampled});
+  }
+  return out;
+}
+
+/// A sampled bin [lo, hi) of w^2: the `want` modes nearest its midpoint
+/// sigma_b, by one window of want + max(4, want / 8) modes at sigma_b (run_window,
+/// as the serial slicing's first window), checked by the inertia of
+/// [sigma_b - r, sigma_b + r] (r their largest distance, widened by 1e-12
+/// relative): it must count `want`.  A failure is written to `failure`.
+Interval sample_bin(System& s, const SliceOptions& o, double lo, double hi, long want, std::ostringstream& failure) {
+  const long n = long(s.dofs.size()), margin = std::max<long>(4, want / 8);
+  ModeRequest rq = o.window;
+  rq.nev = int(std::min<long>(want + margin, n - 2));
+  const double mid = 0.5 * (lo + hi);
+  const Modes md = run_window(s, rq, mid, true);
+  Interval out;
+  out.shifts = 1;
+  if (!md.ok()) {
+    failure << md.message;
+    return out;
+  }
+  std::vector<long> inside;
+  for (long j = 0; j < md.omega2.size(); ++j)
+    if (md.omega2[j] >= lo && md.omega2[j] < hi) inside.push_back(j);
+  std::stable_sort(inside.begin(), inside.end(),
+                   [&](long x, long y) { return std::abs(md.omega2[x] - mid) < std::abs(md.omega2[y] - mid); });
+  if (long(inside.size()) < want) {
+    failure << "the window of " << rq.nev << " modes nearest the midpoint of a sampled bin found " << inside.size()
+            << " inside it, " << want << " wanted";
+    return out;
+  }
+  inside.resize(std::size_t(want));
+  std::sort(inside.begin(), inside.end());
+  double r = 0.0;
+  for (long j : inside) r = std::max(r, std::abs(md.omega2[j] - mid));
+  r += 1e-12 * std::abs(mid) + 1e-300;
+  const long above = modes_below(s, mid + r), below = modes_below(s, mid - r);
+  if (above < 0 || below < 0 || above - below != want) {
+    failure << "the " << want << " modes found nearest the midpoint of a sampled bin are not the nearest: the inertia "
+            << "counts " << above - below << " as close";
+    return out;
+  }
+  Eigen::MatrixXd v;
+  if (rank() == 0) v.resize(n, want);
+  for (long q = 0; q < want; ++q) {
+    const long j = inside[std::size_t(q)];
+    out.omega2.push_back(md.omega2[j]);
+    out.max_residual = std::max(out.max_residual, md.residual[j]);
+    if (rank() == 0) v.col(q) = md.vectors.col(j);
+  }
+  if (rank() == 0) {
+    const Eigen::VectorXd pr = participation_ratio(s.dofs, s.m, v);
+    out.pr.assign(pr.data(), pr.data() + pr.size());
   }
   return out;
 }
 
 }  // namespace
+
+/// |K x - w^2 M x| / |K x| (as modes/eigensolver.hpp mode_residuals; |K x| = 0
+/// does not occur for w^2 in a band above 0 Hz with x != 0).
+double residual(const System& s, Vec x, double omega2) {
+  Vec kx, mx;
+  check(VecDuplicate(x, &kx), "VecDuplicate");
+  check(VecDuplicate(x, &mx), "VecDuplicate");
+  check(MatMult(s.K, x, kx), "MatMult(K)");
+  check(MatMult(s.M, x, mx), "MatMult(M)");
+  PetscReal kn = 0.0, rn = 0.0;
+  check(VecNorm(kx, NORM_2, &kn), "VecNorm");
+  check(VecAXPY(kx, -omega2, mx), "VecAXPY");
+  check(VecNorm(kx, NORM_2, &rn), "VecNorm");
+  VecDestroy(&kx);
+  VecDestroy(&mx);
+  return kn > 0.0 ? rn / kn : rn;
+}
 
 ParticipationBins run_slicing(System& s, const SliceOptions& o) {
   const Stopwatch clock;
@@ -215,28 +275,31 @@ ParticipationBins run_slicing(System& s, const SliceOptions& o) {
   }
   out.inertia_counts = nb + 1;
   std::vector<double> omega2, pr;
-  const std::vector<std::pair<int, int>> pieces = runs(nb, o.bin_stride);
+  std::vector<Piece> pieces;
   long total = 0, done = 0;
   if (failure.tellp() == 0) {
     for (int b = 0; b < nb; ++b) out.count.push_back(nu[std::size_t(b) + 1] - nu[std::size_t(b)]);
     out.band_modes = nu[std::size_t(nb)] - nu[0];
-    for (const auto& [b0, b1] : pieces) total += nu[std::size_t(b1)] - nu[std::size_t(b0)];
+    pieces = pieces_of(out.count, o);
+    for (const Piece& p : pieces)
+      total += p.sampled ? o.modes_per_bin : nu[std::size_t(p.last)] - nu[std::size_t(p.first)];
   }
   for (std::size_t k = 0; k < pieces.size() && failure.tellp() == 0; ++k) {
-    const auto [b0, b1] = pieces[k];
-    const long want = nu[std::size_t(b1)] - nu[std::size_t(b0)];
+    const Piece& p = pieces[k];
+    const long count = nu[std::size_t(p.last)] - nu[std::size_t(p.first)], want = p.sampled ? o.modes_per_bin : count;
     if (want == 0) continue;
-    const double lo = edge[std::size_t(b0)], hi = edge[std::size_t(b1)];
-    const Interval r = solve_interval(s, o, lo, hi, out.modes_per_slice);
-    if (long(r.omega2.size()) != want)
-      failure << "the inertia counts " << want << " modes in [" << out.edges_hz[std::size_t(b0)] << ", "
-              << out.edges_hz[std::size_t(b1)] << ") Hz, SLEPc's slicing found " << r.omega2.size()
+    const double lo = edge[std::size_t(p.first)], hi = edge[std::size_t(p.last)];
+    const Interval r = p.sampled ? sample_bin(s, o, lo, hi, want, failure) : solve_interval(s, o, lo, hi, out.modes_per_slice);
+    if (!p.sampled && long(r.omega2.size()) != want)
+      failure << "the inertia counts " << want << " modes in [" << out.edges_hz[std::size_t(p.first)] << ", "
+              << out.edges_hz[std::size_t(p.last)] << ") Hz, SLEPc's slicing found " << r.omega2.size()
               << "; tighten the tolerance or change participation_modes_per_slice";
+    if (failure.tellp() != 0) break;
     omega2.insert(omega2.end(), r.omega2.begin(), r.omega2.end());
     pr.insert(pr.end(), r.pr.begin(), r.pr.end());
     out.max_residual = std::max(out.max_residual, r.max_residual);
     out.slices += r.shifts;
-    out.inertia_counts += r.shifts;
+    out.inertia_counts += r.shifts + (p.sampled ? 2 : 0);
     out.solves += r.solves;
     done += want;
     progress(double(done) / double(std::max<long>(1, total)));
@@ -246,7 +309,8 @@ ParticipationBins run_slicing(System& s, const SliceOptions& o) {
   // Each sliced bin holds the modes its edges' inertia counts (a mode put
   // across an edge by round-off would show here).
   for (int b = 0; b < nb && failure.tellp() == 0; ++b)
-    if (b % o.bin_stride == 0 && out.found[std::size_t(b)] != out.count[std::size_t(b)])
+    if (b % o.bin_stride == 0 &&
+        out.found[std::size_t(b)] != std::min<long>(out.count[std::size_t(b)], o.modes_per_bin > 0 ? o.modes_per_bin : out.count[std::size_t(b)]))
       failure << "bin [" << out.edges_hz[std::size_t(b)] << ", " << out.edges_hz[std::size_t(b) + 1]
               << ") Hz: the inertia counts " << out.count[std::size_t(b)] << " modes, the slicing found "
               << out.found[std::size_t(b)];

@@ -47,7 +47,9 @@ void share(System& s);
 /// KPM: the DOS (o.dos) and the spectral moments of each of `pols` in one
 /// block recursion (o.spectral and o.polarisation are not read).
 KpmSpectrumResult run_kpm(System& s, const KpmOptions& o, double ab, const std::vector<Polarisation>& pols);
-Modes run_window(System& s, const ModeRequest& r, double sigma);
+/// residuals: Modes::residual filled on every rank (|K x - w^2 M x| / |K x|,
+/// distributed); otherwise left empty.
+Modes run_window(System& s, const ModeRequest& r, double sigma, bool residuals = false);
 /// The PR per bin by SLEPc's spectrum slicing (src/mpi/slicing.cpp); options
 /// validated by rank 0 before; throws on rank 0 only, after the collective calls.
 ParticipationBins run_slicing(System& s, const SliceOptions& o);
@@ -55,5 +57,8 @@ ParticipationBins run_slicing(System& s, const SliceOptions& o);
 /// Column j of `out` on rank 0 from the distributed x (x^T M x = 1 first;
 /// collective).
 void gather(const System& s, Vec x, Eigen::MatrixXd& out, long j);
+
+/// |K x - w^2 M x| / |K x| of the distributed x (collective).
+double residual(const System& s, Vec x, double omega2);
 
 }  // namespace grainwave::mpi::detail

@@ -67,7 +67,7 @@ void gather(const System& s, Vec x, Eigen::MatrixXd& out, long j) {
   VecDestroy(&all);
 }
 
-Modes run_window(System& s, const ModeRequest& r, double sigma) {
+Modes run_window(System& s, const ModeRequest& r, double sigma, bool residuals) {
   const auto t0 = std::chrono::steady_clock::now();
   const long n = long(s.dofs.size());
   if (r.nev < 1 || r.nev >= n) throw std::invalid_argument("window: nev must be in [1, ndof)");
@@ -100,6 +100,7 @@ Modes run_window(System& s, const ModeRequest& r, double sigma) {
   out.omega2.resize(r.nev);
   out.frequency.resize(r.nev);
   if (rank() == 0) out.vectors.resize(n, r.nev);
+  if (residuals) out.residual.resize(r.nev);
   Vec x;
   check(MatCreateVecs(s.K, &x, nullptr), "MatCreateVecs");
   for (int k = 0; k < r.nev; ++k) {
@@ -109,6 +110,7 @@ Modes run_window(System& s, const ModeRequest& r, double sigma) {
     out.frequency[k] = std::copysign(std::sqrt(std::abs(w2)), w2) / (2.0 * std::numbers::pi);
     check(EPSGetEigenvector(eps, i, x, nullptr), "EPSGetEigenvector");
     gather(s, x, out.vectors, k);
+    if (residuals) out.residual[k] = residual(s, x, w2);
   }
   VecDestroy(&x);
   EPSDestroy(&eps);

@@ -338,9 +338,6 @@ void read_participation(Section& md, ModesConfig& m) {
   m.participation_modes_per_slice =
       int(md.integer("participation_modes_per_slice", m.participation_modes_per_slice, 1, 100000));
   m.participation_modes_per_bin = int(md.integer("participation_modes_per_bin", m.participation_modes_per_bin, 0, 100000));
-  if (m.solver == "slepc" && m.participation_modes_per_bin > 0)
-    md.fail("participation_modes_per_bin", "SLEPc's spectrum slicing (solver = \"slepc\") computes every mode of the "
-                                           "sliced bins: set 0 (participation_bin_stride samples bins) or use a serial solver");
   m.participation_bin_stride = int(md.integer("participation_bin_stride", m.participation_bin_stride, 1, 100000));
 }
 

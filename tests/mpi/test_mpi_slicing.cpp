@@ -5,9 +5,11 @@
 // tangential springs (4800 DOFs), 8 bins on 10-20 kHz (482 modes): the
 // inertia counts per bin exactly, every mode's frequency to 1e-9 relative,
 // the mean PR per bin to 1e-8; every 2nd bin alone (participation_bin_stride
-// = 2, one interval per bin) gives those bins of the full slicing; sampling
-// by modes per bin is refused with one message.  Skipped with a warning
-// when grainwave was built without MPI (-DGRAINWAVE_MPI=ON).
+// = 2, one interval per bin) gives those bins of the full slicing; sampled
+// bins (participation_modes_per_bin = 30: the 30 modes nearest each bin's
+// midpoint) give the serial sampling's modes, means and standard errors; a
+// bad band is refused with one message.  Skipped with a warning when
+// grainwave was built without MPI (-DGRAINWAVE_MPI=ON).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -123,6 +125,35 @@ TEST_CASE("mpirun -np 2 modes: the PR per bin by SLEPc spectrum slicing is the s
       CHECK(std::isnan(mc[k]));
     }
   }
+  // Sampled bins: the serial sampling's 30 nearest modes, means and standard errors.
+  const std::string sampled = "participation_modes_per_bin = 30\n";
+  write(dir / "block-sampled.toml", slicing_case("block", sampled));
+  write(dir / "sampled.toml", slicing_case("slepc", sampled));
+  const test::CliResult ss = test::run_cli(
+      "-q modes " + (dir / "block-sampled.toml").string() + " -o " + (dir / "serial-sampled").string(), dir);
+  INFO(ss.err);
+  REQUIRE(ss.exit_code == 0);
+  run_distributed(dir, "sampled", dir / "serial" / "packing.h5");
+  const H5File d = H5File::open((dir / "serial-sampled" / "modes.h5").string());
+  const H5File e = H5File::open((dir / "sampled" / "modes.h5").string());
+  const std::vector<std::int64_t> nd = d.read_ints("participation/found");
+  CHECK(e.read_ints("participation/found") == nd);
+  CHECK(e.read_ints("participation/count") == na);
+  long sampled_bins = 0;
+  for (std::size_t k = 0; k < nd.size(); ++k) sampled_bins += na[k] > 30 ? 1 : 0;
+  CHECK(sampled_bins >= 4);  // bins of 50 to 121 modes: 30 each
+  const std::vector<double> fd = d.read_doubles("participation/frequency"), fe = e.read_doubles("participation/frequency");
+  REQUIRE(fe.size() == fd.size());
+  for (std::size_t i = 0; i < fd.size(); ++i) CHECK(std::abs(fe[i] - fd[i]) <= 1e-9 * fd[i]);
+  const std::vector<double> md = d.read_doubles("participation/mean_pr"), me = e.read_doubles("participation/mean_pr"),
+                            sd = d.read_doubles("participation/stderr_pr"), se = e.read_doubles("participation/stderr_pr");
+  for (std::size_t k = 0; k < md.size(); ++k) {
+    INFO("sampled, bin " << k);
+    CHECK(std::abs(me[k] - md[k]) <= 1e-8 * md[k]);
+    CHECK(std::abs(se[k] - sd[k]) <= 1e-8 * md[k]);
+    CHECK((na[k] > 30) == (sd[k] > 0.0));  // a standard error where sampled, 0 where every mode was found
+  }
+  CHECK(e.read_string_attribute("estimator", "/participation") == d.read_string_attribute("estimator", "/participation"));
   const nlohmann::json s = nlohmann::json::parse(test::read_text(dir / "slepc" / "summary.json"));
   const auto& p = s.at("modes").at("participation");
   CHECK(p.at("modes_found").get<long>() == band);
@@ -132,15 +163,17 @@ TEST_CASE("mpirun -np 2 modes: the PR per bin by SLEPc spectrum slicing is the s
   fs::remove_all(dir);
 }
 
-TEST_CASE("mpirun -np 2 modes: slicing with sampling by modes per bin is refused once, exit code 2", "[mpi][cli]") {
+TEST_CASE("mpirun -np 2 modes: a bad slicing band is refused once, exit code 2, nothing written", "[mpi][cli]") {
   if (!*mpiexec) {
     WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
     return;
   }
   const fs::path dir = test::fresh_test_dir("mpi-slicing-bad");
-  const std::string text = slicing_case("slepc", "participation_modes_per_bin = 8\n");
+  std::string text = slicing_case("slepc");
+  const std::string good = "participation_f_max_khz = 20";
+  text.replace(text.find(good), good.size(), "participation_f_max_khz = 5");  // below participation_f_min_khz
   write(dir / "bad.toml", text);
-  const auto line = std::count(text.begin(), text.begin() + long(text.find("participation_modes_per_bin")), '\n') + 1;
+  const auto line = std::count(text.begin(), text.begin() + long(text.find("participation_f_max_khz")), '\n') + 1;
   const ProgramResult r = mpirun2({"modes", (dir / "bad.toml").string(), "-o", (dir / "out").string()},
                                   dir / "mpirun.log");
   const std::string log = test::read_text(dir / "mpirun.log");
@@ -150,8 +183,8 @@ TEST_CASE("mpirun -np 2 modes: slicing with sampling by modes per bin is refused
   std::size_t count = 0;
   for (std::size_t at = log.find(message); at != std::string::npos; at = log.find(message, at + 1)) ++count;
   CHECK(count == 1);
-  CHECK(log.find("participation_modes_per_bin") != std::string::npos);
-  CHECK(log.find("computes every mode") != std::string::npos);
+  CHECK(log.find("participation_f_max_khz") != std::string::npos);
+  CHECK(log.find("must exceed participation_f_min_khz") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
   fs::remove_all(dir);
 }

@@ -50,10 +50,13 @@ Modes window(const ModeRequest& request, double sigma);
 /// Rank 0: the participation ratio per bin by SLEPc's spectrum slicing
 /// (as modes/slicing.hpp participation_by_slices, the same edges and
 /// statistics): the counts per bin by the inertia of MUMPS LDL^T factors of
-/// K - sigma M at the edges; every mode of the sliced bins (bin_stride
-/// kept; modes_per_bin must be 0) by Krylov-Schur on EPSSetInterval, with
+/// K - sigma M at the edges; every mode of the runs of sliced bins
+/// (bin_stride kept) by Krylov-Schur on EPSSetInterval, with
 /// modes_per_slice eigenvalues per shift (EPSKrylovSchurSetDimensions) and
-/// the window's tolerance and max_iterations; PR from the M-normalised
+/// the window's tolerance and max_iterations; a bin of more than
+/// modes_per_bin > 0 modes by the window (as window()) of
+/// modes_per_bin + max(4, modes_per_bin / 8) modes at its midpoint in w^2,
+/// its modes_per_bin nearest checked by the inertia; PR from the M-normalised
 /// vectors gathered on rank 0 a block at a time; max_residual
 /// |K x - w^2 M x| / |K x|.  slices: the shifts SLEPc factored; inertia_counts:
 /// those and the bin edges'; solves: the shift-invert applications.
