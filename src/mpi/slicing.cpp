@@ -4,7 +4,9 @@
 // LDL^T factor of K - sigma M (Sylvester), every mode of the sliced bins by
 // Krylov-Schur with EPSSetInterval (EPS_ALL, shift-invert, MUMPS Cholesky
 // with its inertia, zero detection), each vector M-normalised and gathered
-// on rank 0 for its participation ratio, its residual computed on the ranks.
+// on rank 0 for its participation ratio, its residual computed on the ranks;
+// a sampled bin (modes_per_bin) by the distributed window at its midpoint,
+// its nearest modes checked by the inertia as in the serial slicing.
 // The options prefix "slice_" (PETSC_OPTIONS "-slice_eps_view",
 // "-slice_eps_krylovschur_partitions 2") keeps the window's "-eps_" apart.
 #include <mpi.h>

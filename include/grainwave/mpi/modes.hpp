@@ -59,7 +59,8 @@ Modes window(const ModeRequest& request, double sigma);
 /// its modes_per_bin nearest checked by the inertia; PR from the M-normalised
 /// vectors gathered on rank 0 a block at a time; max_residual
 /// |K x - w^2 M x| / |K x|.  slices: the shifts SLEPc factored; inertia_counts:
-/// those and the bin edges'; solves: the shift-invert applications.
+/// those, the bin edges' and the sampled bins' checks; solves: the shift-invert
+/// applications of the intervals (the sampled bins' windows not counted).
 /// Throws std::invalid_argument on bad options (before any collective
 /// call), std::runtime_error when the modes found differ from the inertia.
 ParticipationBins participation_by_slices(const SliceOptions& options);
