@@ -3,6 +3,10 @@
 
 #include <mpi.h>
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include "grainwave/mpi/session.hpp"
 #include "system.hpp"
 
@@ -16,7 +20,7 @@ namespace {
 struct KpmParameters {
   int moments, random_vectors;
   std::uint64_t seed;
-  bool dos, spectral;
+  bool dos, spectral, both;  ///< both: P and S plane waves in one recursion
   int polarisation;
   double ab;
 };
@@ -24,22 +28,29 @@ struct WindowParameters {
   int nev, ncv, max_iterations;
   double tolerance, sigma;
 };
+struct SliceParameters {
+  double f_lo_hz, f_hi_hz, tolerance;
+  int bins, modes_per_slice, modes_per_bin, bin_stride, histogram_bins, max_iterations;
+};
 
 template <class T>
 void broadcast_value(T& x) {
   MPI_Bcast(&x, int(sizeof(T)), MPI_BYTE, 0, MPI_COMM_WORLD);
 }
 
-KpmResult kpm_command(KpmOptions o, double ab) {
-  KpmParameters k{o.moments, o.random_vectors, o.seed, o.dos, o.spectral, int(o.polarisation), ab};
+/// The DOS and the spectral moments of o.polarisation (both false) or of
+/// P and S (both true) in one recursion.
+KpmSpectrumResult kpm_command(KpmOptions o, double ab, bool both) {
+  KpmParameters k{o.moments, o.random_vectors, o.seed, o.dos, o.spectral, both, int(o.polarisation), ab};
   broadcast_value(k);
   o.moments = k.moments;
   o.random_vectors = k.random_vectors;
   o.seed = k.seed;
   o.dos = k.dos;
-  o.spectral = k.spectral;
-  o.polarisation = Polarisation(k.polarisation);
-  return detail::run_kpm(detail::shared_system(), o, k.ab);
+  std::vector<Polarisation> pols;
+  if (k.spectral && k.both) pols = {Polarisation::P, Polarisation::S};
+  else if (k.spectral) pols = {Polarisation(k.polarisation)};
+  return detail::run_kpm(detail::shared_system(), o, k.ab, pols);
 }
 
 Modes window_command(ModeRequest r, double sigma) {
@@ -50,6 +61,23 @@ Modes window_command(ModeRequest r, double sigma) {
   r.max_iterations = w.max_iterations;
   r.tolerance = w.tolerance;
   return detail::run_window(detail::shared_system(), r, w.sigma);
+}
+
+ParticipationBins slices_command(SliceOptions o) {
+  SliceParameters p{o.f_lo_hz,        o.f_hi_hz,         o.window.tolerance, o.bins,
+                    o.modes_per_slice, o.modes_per_bin, o.bin_stride,       o.histogram_bins,
+                    o.window.max_iterations};
+  broadcast_value(p);
+  o.f_lo_hz = p.f_lo_hz;
+  o.f_hi_hz = p.f_hi_hz;
+  o.window.tolerance = p.tolerance;
+  o.bins = p.bins;
+  o.modes_per_slice = p.modes_per_slice;
+  o.modes_per_bin = p.modes_per_bin;
+  o.bin_stride = p.bin_stride;
+  o.histogram_bins = p.histogram_bins;
+  o.window.max_iterations = p.max_iterations;
+  return detail::run_slicing(detail::shared_system(), o);
 }
 
 }  // namespace
@@ -70,12 +98,31 @@ void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pai
 
 KpmResult kpm_moments(const KpmOptions& options, double ab) {
   detail::send(Command::kpm);
-  return kpm_command(options, ab);
+  return kpm_command(options, ab, false).polarisation(options.polarisation);
+}
+
+KpmSpectrumResult kpm_spectrum_moments(const KpmOptions& options, double ab) {
+  detail::send(Command::kpm);
+  return kpm_command(options, ab, true);
 }
 
 Modes window(const ModeRequest& request, double sigma) {
   detail::send(Command::window);
   return window_command(request, sigma);
+}
+
+ParticipationBins participation_by_slices(const SliceOptions& o) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("participation_by_slices: " + what); };
+  if (!(o.f_lo_hz >= 0.0) || !std::isfinite(o.f_lo_hz)) fail("f_lo_hz must be >= 0 Hz");
+  if (!(o.f_hi_hz > o.f_lo_hz) || !std::isfinite(o.f_hi_hz)) fail("f_hi_hz must exceed f_lo_hz");
+  if (o.bins < 1) fail("bins must be >= 1");
+  if (o.modes_per_slice < 1) fail("modes_per_slice must be >= 1");
+  if (o.modes_per_bin < 0) fail("modes_per_bin must be >= 0 (0: every mode)");
+  if (o.bin_stride < 1) fail("bin_stride must be >= 1");
+  if (o.histogram_bins < 1) fail("histogram_bins must be >= 1");
+  if (!(o.window.tolerance > 0.0) || o.window.max_iterations < 1) fail("the tolerance and max_iterations must be > 0");
+  detail::send(Command::slices);
+  return slices_command(o);
 }
 
 void stop() {
@@ -91,8 +138,9 @@ int serve(const ContactLaw& law) {
     MPI_Bcast(&c, 1, MPI_INT, 0, MPI_COMM_WORLD);
     switch (Command(c)) {
       case Command::share: detail::share(s); break;
-      case Command::kpm: kpm_command({}, 0.0); break;
+      case Command::kpm: kpm_command({}, 0.0, false); break;
       case Command::window: window_command({}, 0.0); break;
+      case Command::slices: slices_command({}); break;
       case Command::stop: s.release(); return 0;
     }
   }

@@ -185,24 +185,13 @@ Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSumma
   KpmSpectrumResult r;
   if (mc.solver == "slepc") {
     // The same moments on the distributed K (src/mpi), a = b as kpm_moments
-    // sets them: the DOS with P, then S (case.cpp refuses typical_dos_sites here).
+    // sets them: the DOS, P and S in one recursion (case.cpp refuses typical_dos_sites here).
     KpmOptions o;
     o.moments = ko.moments;
     o.random_vectors = ko.random_vectors;
     o.seed = ko.seed;
     o.progress = ko.progress;
-    const double ab = 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m);
-    o.polarisation = Polarisation::P;
-    const KpmResult p = distributed().kpm(o, ab);
-    o.dos = false;
-    o.polarisation = Polarisation::S;
-    const KpmResult q = distributed().kpm(o, ab);
-    r.a = p.a;
-    r.b = p.b;
-    r.dos_moments = p.dos_moments;
-    r.spectral_P = p.spectral_moments;
-    r.spectral_S = q.spectral_moments;
-    r.seconds = p.seconds + q.seconds;
+    r = distributed().kpm(o, 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m));
   } else {
     r = kpm_spectrum_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
   }
@@ -287,11 +276,13 @@ void participation_slices(const Case& c, const ModesSystem& sys, ModesFileWriter
   o.bin_stride = mc.participation_bin_stride;
   o.window.dof_block = dof_layers(sys.p, sys.dofs);
   char label[128];
-  std::snprintf(label, sizeof label, "modes: participation ratio by spectrum slicing, %.1f-%.1f kHz", o.f_lo_hz / 1e3,
-                o.f_hi_hz / 1e3);
+  std::snprintf(label, sizeof label, "modes: participation ratio by spectrum slicing%s, %.1f-%.1f kHz",
+                mc.solver == "slepc" ? " (SLEPc)" : "", o.f_lo_hz / 1e3, o.f_hi_hz / 1e3);
   Progress line(label, progress);
   o.progress = line.callback();
-  const ParticipationBins r = participation_by_slices(sys.dofs, sys.K, sys.m, o);
+  // solver = "slepc": SLEPc's spectrum slicing on the distributed K (src/mpi), the same bins and statistics.
+  const ParticipationBins r =
+      mc.solver == "slepc" ? distributed().slices(o) : participation_by_slices(sys.dofs, sys.K, sys.m, o);
   out.participation(r);
   double mean = 0.0;
   for (double v : r.pr) mean += v;

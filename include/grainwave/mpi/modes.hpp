@@ -16,6 +16,7 @@
 #include "grainwave/core/packing.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/slicing.hpp"
 
 namespace grainwave::mpi {
 
@@ -32,12 +33,37 @@ void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pai
 /// rank 0.
 KpmResult kpm_moments(const KpmOptions& options, double ab);
 
+/// Rank 0: as kpm_moments, the DOS (options.dos) and the P and S spectral
+/// moments (options.spectral; options.polarisation not read) in one block
+/// recursion (the Rademacher vectors, the P, then the S plane waves): each
+/// vector's moments are the bits kpm_moments gives it (as the serial
+/// kpm_spectrum_moments against kpm_moments); no local DOS.
+KpmSpectrumResult kpm_spectrum_moments(const KpmOptions& options, double ab);
+
 /// Rank 0: the window of `request` (nev, tolerance, max_iterations, ncv) at
 /// the shift sigma [rad^2/s^2] (the serial solvers' shift: (2 pi target)^2,
 /// or -1e-8 lambda_G for the lowest): omega2 and frequency ascending,
 /// M-normalised vectors gathered on rank 0; residual left empty (the caller
 /// has K: modes/eigensolver.hpp mode_residuals).
 Modes window(const ModeRequest& request, double sigma);
+
+/// Rank 0: the participation ratio per bin by SLEPc's spectrum slicing
+/// (as modes/slicing.hpp participation_by_slices, the same edges and
+/// statistics): the counts per bin by the inertia of MUMPS LDL^T factors of
+/// K - sigma M at the edges; every mode of the runs of sliced bins
+/// (bin_stride kept) by Krylov-Schur on EPSSetInterval, with
+/// modes_per_slice eigenvalues per shift (EPSKrylovSchurSetDimensions) and
+/// the window's tolerance and max_iterations; a bin of more than
+/// modes_per_bin > 0 modes by the window (as window()) of
+/// modes_per_bin + max(4, modes_per_bin / 8) modes at its midpoint in w^2,
+/// its modes_per_bin nearest checked by the inertia; PR from the M-normalised
+/// vectors gathered on rank 0 a block at a time; max_residual
+/// |K x - w^2 M x| / |K x|.  slices: the shifts SLEPc factored; inertia_counts:
+/// those, the bin edges' and the sampled bins' checks; solves: the shift-invert
+/// applications of the intervals (the sampled bins' windows not counted).
+/// Throws std::invalid_argument on bad options (before any collective
+/// call), std::runtime_error when the modes found differ from the inertia.
+ParticipationBins participation_by_slices(const SliceOptions& options);
 
 /// Rank 0: ends serve() on the other ranks.
 void stop();

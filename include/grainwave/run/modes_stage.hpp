@@ -9,6 +9,7 @@
 #include "grainwave/io/modes_file.hpp"
 #include "grainwave/modes/eigensolver.hpp"
 #include "grainwave/modes/kpm.hpp"
+#include "grainwave/modes/slicing.hpp"
 #include "grainwave/modes/spectrum.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/summary.hpp"
@@ -27,14 +28,15 @@ BinsSummary to_summary(const FrequencyBins& bins);
 
 /// The distributed route of [modes] solver = "slepc" (src/mpi, docs/scaling.md):
 /// installed by the CLI of an MPI build (grainwave::mpi share_system,
-/// kpm_moments, window); empty otherwise.  The modes stage calls it on rank 0
+/// kpm_spectrum_moments, window, participation_by_slices); empty otherwise.  The modes stage calls it on rank 0
 /// and writes every file itself.
 struct DistributedModesRoute {
   std::function<void(const Packing&, const ContactLaw&, const std::vector<Pair>&, const std::vector<std::uint8_t>&,
                      bool rotations, bool prestress)>
       share;
-  std::function<KpmResult(const KpmOptions&, double ab)> kpm;
+  std::function<KpmSpectrumResult(const KpmOptions&, double ab)> kpm;  ///< DOS, P and S in one recursion
   std::function<Modes(const ModeRequest&, double sigma)> window;
+  std::function<ParticipationBins(const SliceOptions&)> slices;  ///< [modes] participation = "slices"
 };
 void set_distributed_modes_route(DistributedModesRoute route);
 
