@@ -99,7 +99,6 @@ void Dem::Impl::load_pairs() {
     std::vector<std::uint32_t> fill(jstart.begin(), jstart.end() - 1);
     for (std::size_t c = 0; c < m; ++c) jlist[fill[pj[c]]++] = std::uint32_t(c);
   }
-  block_first = dem_blocks::first_blocks(n, pi, jstart, jlist);
   for (auto* a : {&now_d, &told_d}) a->assign(m, 0.0);
   pout.assign(m, PairOut{});
   setup_layers();

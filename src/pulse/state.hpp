@@ -43,7 +43,6 @@ struct PairTable {
   std::vector<PairOut> pout;             // per pair: force on j [N], r_z [m]
   std::vector<std::uint32_t> istart;     // pairs [istart[p], istart[p+1]) have i = p, [n + 1]
   std::vector<std::uint32_t> jstart, jlist;  // pairs jlist[jstart[p] .. jstart[p+1]) have j = p
-  std::vector<std::uint32_t> block_first;    // per block of the force loops: forces/blocks.hpp first_blocks
 };
 
 /// Per pair results of the frictional loop (forces/tangential.cpp), one array

@@ -21,9 +21,9 @@ using namespace grainwave::test;
 namespace {
 
 // A packing out of equilibrium (contacts open and close every few steps),
-// 4 x 4 x 48 (800 particles: 13 blocks of 64, so with 3 threads three
-// ranges of blocks, each with blocks whose pairs reach into the range
-// before), recorded for 1e-4 s (short_pulse).
+// 4 x 4 x 48 (800 particles: 13 blocks of 64, so 4 parallel chunks of
+// blocks in each pass, more than 3 threads), recorded for 1e-4 s
+// (short_pulse).
 PulseResult short_run(const ContactLaw& law, bool unilateral = true) {
   return short_pulse(disordered(29, 48), law, unilateral);
 }

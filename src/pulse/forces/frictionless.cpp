@@ -254,7 +254,7 @@ void Dem::Impl::kernel_frictionless(double kick) {
   const std::size_t nb = dem_blocks::count(n);
   block_sums.assign(2 * nb, 0.0);
   dem_blocks::run(
-      n, block_first,
+      n,
       [&](std::size_t b) {
         PairPass pass = a;
         pass.begin = IS[b * kBlock];

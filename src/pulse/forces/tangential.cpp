@@ -280,7 +280,7 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
   const FrictionGather g{istart.data(), jstart.data(), jlist.data(), *this, *this, kick};
   using dem_blocks::kBlock;
   dem_blocks::run(
-      n, block_first,
+      n,
       [&](std::size_t b) {
         FrictionPass a = with_rows;
         a.begin = istart[b * kBlock];
