@@ -203,12 +203,35 @@ void initialise_hdf5() {
 }
 }  // namespace
 
+namespace {
+/// File access without HDF5's file locks (flock).  grainwave's files are
+/// written under a temporary name and renamed when complete (atomic_file),
+/// so no reader sees a file being written and the locks protect nothing;
+/// but a lock outlives its writer's close while a forked child (a figure's
+/// program, started by another thread) still holds a copy of the
+/// descriptor, and reading the renamed file back then failed ("not a
+/// readable HDF5 file") in ensembles run side by side.
+hid_t unlocked_access() {
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (fapl >= 0) H5Pset_file_locking(fapl, false, true);
+  return fapl;
+}
+
+struct PropertyList {
+  hid_t id;
+  ~PropertyList() {
+    if (id >= 0) H5Pclose(id);
+  }
+};
+}  // namespace
+
 H5File H5File::create(const std::string& path) {
   initialise_hdf5();
   H5File f;
   f.path_ = path;
   f.tmp_ = std::make_unique<TemporaryFile>(path);
-  f.id_ = H5Fcreate(f.tmp_->path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const PropertyList fapl{unlocked_access()};
+  f.id_ = H5Fcreate(f.tmp_->path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id >= 0 ? fapl.id : H5P_DEFAULT);
   if (f.id_ < 0) fail(path, "cannot create (is the directory there and writable?)");
   f.writing_ = true;
   return f;
@@ -219,7 +242,8 @@ H5File H5File::open(const std::string& path) {
   if (!std::filesystem::exists(path)) refuse(path, "does not exist");
   H5File f;
   f.path_ = path;
-  f.id_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const PropertyList fapl{unlocked_access()};
+  f.id_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.id >= 0 ? fapl.id : H5P_DEFAULT);
   if (f.id_ < 0) refuse(path, "not a readable HDF5 file");
   return f;
 }

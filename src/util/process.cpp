@@ -53,6 +53,7 @@ int spawn_program(const std::vector<std::string>& argv, const std::filesystem::p
   // so a program drawing a figure never outlives a killed grainwave.  Between
   // fork and exec only async-signal-safe calls (the parent may run threads).
   const pid_t parent = ::getpid();
+  const long open_max = ::sysconf(_SC_OPEN_MAX);  // before fork: sysconf is not async-signal-safe
   const pid_t pid = ::fork();
   if (pid < 0) return -1;
   if (pid == 0) {
@@ -65,6 +66,12 @@ int spawn_program(const std::vector<std::string>& argv, const std::filesystem::p
       if (fd < 0 || ::dup2(fd, STDOUT_FILENO) < 0 || ::dup2(fd, STDERR_FILENO) < 0) ::_exit(127);
     }
     if (dir && ::chdir(dir) != 0) ::_exit(127);
+    // No other descriptor of the parent goes to the program: another thread
+    // may hold a file open at the fork (an HDF5 file being written), and a
+    // copy of it in the child would keep its lock (flock) after the parent
+    // closes it, so that reading the file back fails while the program runs.
+    if (::close_range(3, ~0U, 0) != 0)
+      for (long fd = 3; fd < (open_max > 0 ? open_max : 1024); ++fd) ::close(int(fd));
     ::execve(program.c_str(), args.data(), environ);
     ::_exit(127);
   }
