@@ -48,16 +48,6 @@ struct Slice {
   long take = 0;
 };
 
-void validate(const SliceOptions& o) {
-  auto fail = [](const std::string& what) { throw std::invalid_argument("participation_by_slices: " + what); };
-  if (!(o.f_lo_hz >= 0.0) || !std::isfinite(o.f_lo_hz)) fail("f_lo_hz must be >= 0 Hz");
-  if (!(o.f_hi_hz > o.f_lo_hz) || !std::isfinite(o.f_hi_hz)) fail("f_hi_hz must exceed f_lo_hz");
-  if (o.bins < 1) fail("bins must be >= 1");
-  if (o.modes_per_slice < 1) fail("modes_per_slice must be >= 1");
-  if (o.modes_per_bin < 0) fail("modes_per_bin must be >= 0 (0: every mode)");
-  if (o.bin_stride < 1) fail("bin_stride must be >= 1");
-  if (o.histogram_bins < 1) fail("histogram_bins must be >= 1");
-}
 
 /// Counts the inertia evaluations (one factorisation each).
 class Inertia {
@@ -249,6 +239,17 @@ void accumulate(ParticipationBins& out, const std::vector<double>& edge, const s
 
 }  // namespace
 
+void validate_slice_options(const SliceOptions& o) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("participation_by_slices: " + what); };
+  if (!(o.f_lo_hz >= 0.0) || !std::isfinite(o.f_lo_hz)) fail("f_lo_hz must be >= 0 Hz");
+  if (!(o.f_hi_hz > o.f_lo_hz) || !std::isfinite(o.f_hi_hz)) fail("f_hi_hz must exceed f_lo_hz");
+  if (o.bins < 1) fail("bins must be >= 1");
+  if (o.modes_per_slice < 1) fail("modes_per_slice must be >= 1");
+  if (o.modes_per_bin < 0) fail("modes_per_bin must be >= 0 (0: every mode)");
+  if (o.bin_stride < 1) fail("bin_stride must be >= 1");
+  if (o.histogram_bins < 1) fail("histogram_bins must be >= 1");
+}
+
 void participation_statistics(ParticipationBins& out, const std::vector<double>& omega2, const std::vector<double>& pr) {
   const int nb = int(out.count.size());
   std::vector<double> edge(out.edges_hz.size());
@@ -275,7 +276,7 @@ std::string slice_estimator(const SliceOptions& o) {
 
 ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix& K, const Eigen::VectorXd& m,
                                           const SliceOptions& o) {
-  validate(o);
+  validate_slice_options(o);
   const Stopwatch clock;
   const long n = K.rows();
   ParticipationBins out;

@@ -112,15 +112,9 @@ Modes window(const ModeRequest& request, double sigma) {
 }
 
 ParticipationBins participation_by_slices(const SliceOptions& o) {
-  auto fail = [](const std::string& what) { throw std::invalid_argument("participation_by_slices: " + what); };
-  if (!(o.f_lo_hz >= 0.0) || !std::isfinite(o.f_lo_hz)) fail("f_lo_hz must be >= 0 Hz");
-  if (!(o.f_hi_hz > o.f_lo_hz) || !std::isfinite(o.f_hi_hz)) fail("f_hi_hz must exceed f_lo_hz");
-  if (o.bins < 1) fail("bins must be >= 1");
-  if (o.modes_per_slice < 1) fail("modes_per_slice must be >= 1");
-  if (o.modes_per_bin < 0) fail("modes_per_bin must be >= 0 (0: every mode)");
-  if (o.bin_stride < 1) fail("bin_stride must be >= 1");
-  if (o.histogram_bins < 1) fail("histogram_bins must be >= 1");
-  if (!(o.window.tolerance > 0.0) || o.window.max_iterations < 1) fail("the tolerance and max_iterations must be > 0");
+  validate_slice_options(o);
+  if (!(o.window.tolerance > 0.0) || o.window.max_iterations < 1)
+    throw std::invalid_argument("participation_by_slices: the tolerance and max_iterations must be > 0");
   detail::send(Command::slices);
   return slices_command(o);
 }

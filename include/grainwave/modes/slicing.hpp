@@ -97,6 +97,11 @@ ParticipationBins participation_by_slices(const DofMap& dofs, const SparseMatrix
 /// Shared by participation_by_slices and the distributed slicing (src/mpi).
 void participation_statistics(ParticipationBins& out, const std::vector<double>& omega2, const std::vector<double>& pr);
 
+/// Throws std::invalid_argument (message "participation_by_slices: ...")
+/// for options outside their ranges: the band, bins, modes per slice and
+/// per bin, the stride and the histogram bins.
+void validate_slice_options(const SliceOptions& o);
+
 /// The estimator's name for the options (ParticipationBins::estimator).
 std::string slice_estimator(const SliceOptions& o);
 
