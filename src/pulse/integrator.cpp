@@ -158,20 +158,23 @@ bool Dem::Impl::evaluate(double tau, bool record, double kick) {
 }
 
 void Dem::Impl::update_flags() {
-  const std::size_t m = pi.size();
-  constexpr long grain = dem_blocks::kPairGrain;
-  std::vector<std::int64_t> counts(2 * std::size_t((long(m) + grain - 1) / grain), 0);
-  parallel_chunks(long(m), grain, [&](long c0, long c1) {
-    std::int64_t o = 0, cl = 0;
+  // per chunk of particles (the pairs of pass 1), the counts summed in chunk order
+  std::vector<std::int64_t> counts(2 * dem_blocks::particle_chunks(n), 0);
+  dem_blocks::pair_chunks(n, istart.data(), [&](std::size_t k, long c0, long c1) {
+    const double* __restrict N = now_d.data();
+    std::uint8_t* __restrict T = touch.data();
+    std::uint8_t* __restrict E = ever.data();
+    std::int64_t o = 0, cl = 0;  // integer sums: exact in any order
+#pragma omp simd reduction(+ : o, cl)
     for (long c = c0; c < c1; ++c) {
-      const std::uint8_t now = now_d[c] > 0.5, before = touch[c];
+      const std::uint8_t now = N[c] > 0.5, before = T[c];
       o += before & (now ^ 1);
       cl += now & (before ^ 1);
-      ever[c] |= before ^ now;
-      touch[c] = now;
+      E[c] |= before ^ now;
+      T[c] = now;
     }
-    counts[2 * (c0 / grain)] = o;
-    counts[2 * (c0 / grain) + 1] = cl;
+    counts[2 * k] = o;
+    counts[2 * k + 1] = cl;
   });
   for (std::size_t k = 0; k < counts.size(); k += 2) {
     opened += counts[k];
@@ -251,7 +254,7 @@ double Dem::Impl::first_half(double tau) {
   // particles in parallel); the maximum per chunk, then over the chunks.
   const double h = 0.5 * tau;
   constexpr long grain = dem_blocks::kParticleGrain;
-  std::vector<double> dmax(std::size_t((long(n) + grain - 1) / grain), 0.0);
+  std::vector<double> dmax(dem_blocks::particle_chunks(n), 0.0);
   parallel_chunks(long(n), grain, [&](long b, long e) {
     double* __restrict Vx = vx.data();
     double* __restrict Vy = vy.data();

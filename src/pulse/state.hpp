@@ -139,6 +139,7 @@ struct Dem::Impl : ParticleArrays, PairTable, ContactFlags, FrictionPairs {
   // forces/reference.cpp
   void reference_kernel(double tau, bool record);
   double kinetic() const;
+  double kinetic_vectorised() const;  // one vectorised loop: the frictionless records' sum (other bits than kinetic())
 };
 
 }  // namespace grainwave

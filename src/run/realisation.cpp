@@ -10,6 +10,7 @@
 #include "grainwave/run/dispersion_stage.hpp"
 #include "grainwave/run/figures.hpp"
 #include "grainwave/run/report.hpp"
+#include "grainwave/util/memory.hpp"
 #include "grainwave/version.hpp"
 
 namespace fs = std::filesystem;
@@ -131,9 +132,12 @@ PulseSummary run_pulse_stage_or_record_failure(StartedRun& run, const Case& c, c
 
 namespace {
 
-/// The stage lines of a realisation: "== STAGE" as a stage starts, or, for
-/// a labelled realisation (one of several side by side), "LABEL: STAGE
-/// done, T s" as it ends.
+/// The stage lines of a realisation: "== STAGE" as a stage starts and
+/// "== STAGE: T s, peak resident memory M GiB" as it ends, or, for a
+/// labelled realisation (one of several side by side), "LABEL: STAGE done,
+/// T s" as it ends.  Every stage's wall time and peak memory go to usage().
+/// The peak is reset at each stage start (util/memory.hpp) only when the
+/// realisation runs alone: side by side, the others share the process.
 class StageLines {
  public:
   explicit StageLines(const RunOptions& o) : o_(o) {}
@@ -143,22 +147,34 @@ class StageLines {
   void operator()(const char* what) {
     finish();
     current_ = what;
+    peak_of_stage_ = o_.label.empty() && reset_peak_resident();
     clock_.restart();
     if (stage_progress(o_)) std::fprintf(stderr, "== %s\n", what);
   }
   void finish() {
-    if (current_ && !o_.quiet && !o_.label.empty()) {
-      char t[32];
-      std::snprintf(t, sizeof t, "%.1f", clock_.seconds());
-      print_line(o_.label + ": " + current_ + " done, " + t + " s");
+    if (!current_) return;
+    const double t = clock_.seconds();
+    const double peak = double(peak_resident_bytes());
+    usage_.push_back({current_, t, peak, peak_of_stage_});
+    char line[160];
+    if (stage_progress(o_)) {
+      std::snprintf(line, sizeof line, "== %s: %.1f s, peak resident memory %.2f GiB%s", current_, t,
+                    peak / double(1ULL << 30), peak_of_stage_ ? "" : " (of the process so far)");
+      print_line(line);
+    } else if (!o_.quiet && !o_.label.empty()) {
+      std::snprintf(line, sizeof line, "%.1f", t);
+      print_line(o_.label + ": " + current_ + " done, " + line + " s");
     }
     current_ = nullptr;
   }
+  const std::vector<StageUsage>& usage() const { return usage_; }
 
  private:
   const RunOptions& o_;
   const char* current_ = nullptr;
+  bool peak_of_stage_ = false;
   Stopwatch clock_;
+  std::vector<StageUsage> usage_;
 };
 
 }  // namespace
@@ -208,8 +224,9 @@ RunSummary run_realisation(const Case& c, const fs::path& out, const RunOptions&
   // embeds the figures; its table also goes into summary.json.
   stage("report");
   s.report = write_report(c, s, out, figures);
-  finish_run(run, out);
   stage.finish();
+  s.stages = stage.usage();
+  finish_run(run, out);
   return s;
 }
 

@@ -242,6 +242,14 @@ json to_json(const RunSummary& s) {
   if (s.crosscheck) j["crosscheck"] = to_json(*s.crosscheck);
   if (s.dispersion) j["dispersion"] = to_json(*s.dispersion);
   if (!s.report.is_null()) j["report"] = s.report;
+  if (!s.stages.empty()) {
+    j["stages"] = json::array();
+    for (const StageUsage& u : s.stages)
+      j["stages"].push_back({{"stage", u.stage},
+                             {"wall_time_s", u.wall_s},
+                             {"peak_resident_gib", u.peak_resident_bytes / double(1ULL << 30)},
+                             {"peak_since", u.peak_of_stage ? "stage start" : "process start"}});
+  }
   j["wall_time_s"] = s.wall_time_s;
   if (!s.directory.empty()) j["directory"] = s.directory;
   return j;

@@ -1,16 +1,49 @@
 #include "grainwave/util/memory.hpp"
 
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
+#include <fcntl.h>
+#include <malloc.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 namespace grainwave {
 
 namespace {
 constexpr std::size_t kHuge = std::size_t(2) << 20;
 constexpr std::size_t kHugeFrom = std::size_t(1) << 20;
+/// The value in kB of the line "KEY:   N kB" of /proc/self/status, in bytes.
+std::size_t status_bytes(const char* key) {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  std::size_t bytes = 0;
+  const std::size_t len = std::strlen(key);
+  while (std::fgets(line, sizeof line, f))
+    if (std::strncmp(line, key, len) == 0 && line[len] == ':') {
+      bytes = std::size_t(std::strtoull(line + len + 1, nullptr, 10)) * 1024;
+      break;
+    }
+  std::fclose(f);
+  return bytes;
+}
 }  // namespace
+
+std::size_t resident_bytes() { return status_bytes("VmRSS"); }
+
+std::size_t peak_resident_bytes() { return status_bytes("VmHWM"); }
+
+bool reset_peak_resident() {
+  malloc_trim(0);
+  const int fd = ::open("/proc/self/clear_refs", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::write(fd, "5", 1) == 1;
+  ::close(fd);
+  return ok;
+}
 
 void advise_huge(void* p, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
@@ -126,6 +127,20 @@ TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embe
   std::ifstream html(dir / "out" / "report.html");
   const std::string page((std::istreambuf_iterator<char>(html)), {});
   CHECK(page.find("data:image/png;base64,iVBORw0KGgo") != std::string::npos);  // a PNG, inline
+  // Every stage's wall time and peak memory, in the order the stages ran;
+  // their times add up to the run's (whose clock starts after the case is
+  // printed and the output folder made, inside the packing stage).
+  const char* order[] = {"packing", "modes", "pulse", "cross-check", "dispersion", "figures", "report"};
+  REQUIRE(sm["stages"].size() == std::size(order));
+  double sum = 0.0;
+  for (std::size_t k = 0; k < std::size(order); ++k) {
+    const json& u = sm["stages"][k];
+    CHECK(u["stage"] == order[k]);
+    CHECK(u["peak_resident_gib"].get<double>() > 0.0);
+    sum += u["wall_time_s"].get<double>();
+  }
+  CHECK(sum <= sm["wall_time_s"].get<double>() + 0.05);
+  CHECK(sum >= 0.9 * sm["wall_time_s"].get<double>());
   fs::remove_all(dir);
 }
 

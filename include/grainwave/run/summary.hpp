@@ -216,6 +216,17 @@ struct DispersionSummary {
   DispersionBranchSummary P, S;
 };
 
+/// What one stage of `grainwave run` took: wall time and peak resident
+/// memory.  The peak is the stage's own when the kernel allows resetting it
+/// (util/memory.hpp) and the realisation runs alone; otherwise it is the
+/// process's since it started (peak_of_stage false).
+struct StageUsage {
+  std::string stage;
+  double wall_s = 0.0;
+  double peak_resident_bytes = 0.0;
+  bool peak_of_stage = true;
+};
+
 /// One realisation; the stages a verb did not run are absent.
 struct RunSummary {
   RunHeader header;
@@ -225,6 +236,7 @@ struct RunSummary {
   std::optional<CrosscheckSummary> crosscheck;
   std::optional<DispersionSummary> dispersion;
   nlohmann::json report;  ///< the report's table (run/report.hpp); null when none
+  std::vector<StageUsage> stages;  ///< `grainwave run`: per stage, in order; empty for the other verbs
   double wall_time_s = 0.0;
   std::string directory;  ///< seed-N of an ensemble; empty otherwise (not written)
 };

@@ -5,6 +5,19 @@
 
 namespace grainwave {
 
+/// Resident memory of this process in bytes (VmRSS of /proc/self/status); 0
+/// where unknown.
+std::size_t resident_bytes();
+/// The peak resident memory in bytes (VmHWM): since the process started or
+/// since the last successful reset_peak_resident(); 0 where unknown.
+std::size_t peak_resident_bytes();
+/// Hands the heap's free memory back to the system (malloc_trim), then
+/// resets the peak to the current resident size (writes "5" to
+/// /proc/self/clear_refs), so that the next peak_resident_bytes() is the
+/// peak of what ran in between.  False where the kernel refuses the reset;
+/// the peak is then the one since the process started.
+bool reset_peak_resident();
+
 /// Ask the kernel to back the 2 MB-aligned interior of [p, p + bytes) with
 /// transparent huge pages, before it is first written.  On a virtual machine
 /// the first touch of a 4 KB page can be expensive (docs/performance.md,

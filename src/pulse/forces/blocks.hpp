@@ -15,6 +15,7 @@
 // count.
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 
 #include "grainwave/util/threads.hpp"
 
@@ -22,17 +23,43 @@ namespace grainwave::dem_blocks {
 
 constexpr std::size_t kBlock = 64;        // particles per block
 constexpr long kBlocksPerChunk = 4;       // blocks per parallel chunk
-/// Particles per chunk of the element-by-element loops (drift, kicks, rows)
-/// and, summed over its layers, of a chunk of the layer sums: below this the
-/// work (~10 us) does not pay for a parallel region and its barrier.
-constexpr long kParticleGrain = 16384;
-/// Pairs per chunk of the touching flag update.
-constexpr long kPairGrain = 65536;
+/// Particles per chunk of the element-by-element loops (drift, kicks, rows,
+/// the layer sums): the chunks of the force loop's pass 2, so that the static
+/// schedule hands every thread the same particles in every loop of a step
+/// and a thread's particles stay in its own cache (with other chunks the
+/// lines migrate between cores every step).
+constexpr long kParticleGrain = long(kBlock) * kBlocksPerChunk;
 
 /// Layers per chunk of the layer sums of n particles in n_layers layers.
 inline long layer_grain(std::size_t n, int n_layers) {
   const long per_layer = std::max<long>(1, long(n) / std::max(1, n_layers));
   return std::max<long>(1, kParticleGrain / per_layer);
+}
+
+/// Chunks of particles of n particles.
+inline std::size_t particle_chunks(std::size_t n) { return (n + kParticleGrain - 1) / kParticleGrain; }
+
+/// body(k, c0, c1) for every chunk k of particles, with [c0, c1) the pairs
+/// whose first particle is in the chunk (istart[q] is the first pair of
+/// particle q, istart[n] the number of pairs): the same threads own the same
+/// pairs as in pass 1 of the force loop.
+template <class Body>
+void pair_chunks(std::size_t n, const std::uint32_t* istart, Body&& body) {
+  parallel_chunks(long(n), kParticleGrain, [&](long q0, long q1) {
+    body(std::size_t(q0 / kParticleGrain), long(istart[q0]), long(istart[q1]));
+  });
+}
+
+/// One(), and body(b, e) for the chunks [c grain, min(n, (c+1) grain)) of
+/// [0, n), as tasks side by side (one() is a single task, so a serial sum in
+/// it keeps its order and its bits).
+template <class One, class Body>
+void beside(One&& one, long n, long grain, Body&& body) {
+  const long chunks = (n + grain - 1) / grain;
+  parallel_tasks(int(chunks + 1), [&](int t) {
+    if (t == 0) one();
+    else body((t - 1) * grain, std::min(n, t * grain));
+  });
 }
 
 inline std::size_t count(std::size_t n) { return (n + kBlock - 1) / kBlock; }

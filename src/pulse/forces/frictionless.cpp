@@ -301,12 +301,7 @@ void Dem::Impl::evaluate_frictionless(bool record, double h) {
   else record ? kernel_frictionless<NM::hertz, true, false>(h) : kernel_frictionless<NM::hertz, false, false>(h);
 }
 
-void Dem::Impl::record_sums() {
-  for (auto* v : {&szz, &sxz, &lsum.u_z, &lsum.u_x, &lsum.v_z, &lsum.v_x}) v->assign(n_layers, 0.0);
-  const double* __restrict VirZ = virial_zz.data();
-  const double* __restrict VirX = virial_xz.data();
-  const double* __restrict Ux = ux.data();
-  const double* __restrict Uz = uz.data();
+double Dem::Impl::kinetic_vectorised() const {
   const double* __restrict Vx = vx.data();
   const double* __restrict Vy = vy.data();
   const double* __restrict Vz = vz.data();
@@ -316,9 +311,28 @@ void Dem::Impl::record_sums() {
   const double* __restrict Mv = move.data();
   const double* __restrict Mass = p.mass.data();
   const double* __restrict Inert = p.inertia.data();
+  double kin = 0.0;
+#pragma omp simd reduction(+ : kin)
+  for (std::size_t q = 0; q < n; ++q)
+    kin += Mv[q] * (0.5 * Mass[q] * (Vx[q] * Vx[q] + Vy[q] * Vy[q] + Vz[q] * Vz[q]) +
+                    0.5 * Inert[q] * (Wx[q] * Wx[q] + Wy[q] * Wy[q] + Wz[q] * Wz[q]));
+  return kin;
+}
+
+void Dem::Impl::record_sums() {
+  for (auto* v : {&szz, &sxz, &lsum.u_z, &lsum.u_x, &lsum.v_z, &lsum.v_x}) v->assign(n_layers, 0.0);
+  const double* __restrict VirZ = virial_zz.data();
+  const double* __restrict VirX = virial_xz.data();
+  const double* __restrict Ux = ux.data();
+  const double* __restrict Uz = uz.data();
+  const double* __restrict Vx = vx.data();
+  const double* __restrict Vz = vz.data();
+  const auto kinetic_sum = [this] { kin_rec = kinetic_vectorised(); };
   if (layers_sorted) {
-    // one layer per task, each summed by the same vectorised loop
-    parallel_chunks(n_layers, dem_blocks::layer_grain(n, n_layers), [&](long l0, long l1) {
+    // one layer per task, each summed by the same vectorised loop; the
+    // kinetic energy (one sum over all particles) beside them
+    const long grain = dem_blocks::layer_grain(n, n_layers);
+    dem_blocks::beside(kinetic_sum, n_layers, grain, [&](long l0, long l1) {
       for (long l = l0; l < l1; ++l) {
         double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
 #pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5)
@@ -338,13 +352,8 @@ void Dem::Impl::record_sums() {
       sxz[l] += VirX[q] * inv_volume;
       lsum.u_z[l] += Uz[q]; lsum.u_x[l] += Ux[q]; lsum.v_z[l] += Vz[q]; lsum.v_x[l] += Vx[q];
     }
+    kinetic_sum();
   }
-  double kin = 0.0;
-#pragma omp simd reduction(+ : kin)
-  for (std::size_t q = 0; q < n; ++q)
-    kin += Mv[q] * (0.5 * Mass[q] * (Vx[q] * Vx[q] + Vy[q] * Vy[q] + Vz[q] * Vz[q]) +
-                    0.5 * Inert[q] * (Wx[q] * Wx[q] + Wy[q] * Wy[q] + Wz[q] * Wz[q]));
-  kin_rec = kin;
   rec_sums_valid = true;
   lsums_valid = true;
 }

@@ -341,8 +341,9 @@ void Dem::Impl::record_tangential() {
   if (layers_sorted) {
     // Per layer, in particle order: the sums of layer_stress_from_virials and
     // Dem::sum_layers, one layer per task.
+    // The kinetic energy (one sum over all particles) beside them.
     for (auto* v : {&lsum.u_z, &lsum.u_x, &lsum.v_z, &lsum.v_x}) v->resize(std::size_t(n_layers));
-    parallel_chunks(n_layers, dem_blocks::layer_grain(n, n_layers), [&](long l0, long l1) {
+    dem_blocks::beside([&] { kin_rec = kinetic(); }, n_layers, dem_blocks::layer_grain(n, n_layers), [&](long l0, long l1) {
       for (long l = l0; l < l1; ++l) {
         double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
         for (std::size_t q = layer_begin[l]; q < layer_begin[l + 1]; ++q) {
@@ -358,8 +359,8 @@ void Dem::Impl::record_tangential() {
   } else {
     layer_stress_from_virials();
     lsums_valid = false;
+    kin_rec = kinetic();
   }
-  kin_rec = kinetic();
   rec_sums_valid = true;
 }
 

@@ -1,0 +1,32 @@
+// Resident memory and its peak per stage (util/memory.hpp): the peak follows
+// what a stage touches, and a reset forgets what an earlier stage held.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <memory>
+
+#include "grainwave/util/memory.hpp"
+
+using namespace grainwave;
+
+TEST_CASE("peak resident memory: a stage's peak counts the pages it touched, a reset forgets them", "[unit]") {
+  constexpr std::size_t mib = std::size_t(1) << 20;
+  const std::size_t base = resident_bytes();
+  REQUIRE(base > 0);  // /proc/self/status is readable
+  const bool resettable = reset_peak_resident();
+  if (!resettable) WARN("the kernel refuses /proc/self/clear_refs: the peak is the process's since its start");
+  {
+    const std::size_t bytes = 256 * mib;
+    std::unique_ptr<char[]> block(new char[bytes]);
+    std::memset(block.get(), 1, bytes);  // every page touched
+    CHECK(peak_resident_bytes() >= base + 200 * mib);
+    CHECK(resident_bytes() >= base + 200 * mib);
+    CHECK(block[bytes / 2] == 1);
+  }
+  // The block is gone; the next stage's peak no longer holds it.
+  if (resettable) {
+    REQUIRE(reset_peak_resident());
+    CHECK(peak_resident_bytes() < base + 100 * mib);
+  }
+  CHECK(peak_resident_bytes() >= resident_bytes());
+}
