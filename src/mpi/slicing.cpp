@@ -39,8 +39,7 @@ double omega2_of(double f_hz) {
 /// whose root factor gives no inertia), null pivots detected (ICNTL(24),
 /// CNTL(3) = 1e-12 of the matrix's norm), as SLEPc's slicing needs them.
 void mumps_for_inertia(PC pc) {
-  check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  mumps_cholesky(pc);
   check(PCFactorSetUpMatSolverType(pc), "PCFactorSetUpMatSolverType");
   Mat F;
   check(PCFactorGetMatrix(pc, &F), "PCFactorGetMatrix");
@@ -74,16 +73,11 @@ long modes_below(const System& s, double sigma) {
 /// The eigensolver of one interval [lo, hi] of w^2: every pair, nev per shift.
 void configure(EPS eps, const System& s, const SliceOptions& o, double lo, double hi, int nev) {
   check(EPSSetOptionsPrefix(eps, "slice_"), "EPSSetOptionsPrefix");
-  check(EPSSetOperators(eps, s.K, s.M), "EPSSetOperators");
-  check(EPSSetProblemType(eps, EPS_GHEP), "EPSSetProblemType");
-  check(EPSSetType(eps, EPSKRYLOVSCHUR), "EPSSetType");
+  krylov_schur_shift_invert(eps, s);
   check(EPSSetInterval(eps, lo, hi), "EPSSetInterval");
   check(EPSSetWhichEigenpairs(eps, EPS_ALL), "EPSSetWhichEigenpairs");
   check(EPSSetTolerances(eps, o.window.tolerance, o.window.max_iterations), "EPSSetTolerances");
   check(EPSKrylovSchurSetDimensions(eps, nev, PETSC_DEFAULT, PETSC_DEFAULT), "EPSKrylovSchurSetDimensions");
-  ST st;
-  check(EPSGetST(eps, &st), "EPSGetST");
-  check(STSetType(st, STSINVERT), "STSetType");
   check(EPSKrylovSchurSetDetectZeros(eps, PETSC_TRUE), "EPSKrylovSchurSetDetectZeros");
   KSP ksp;
   check(EPSKrylovSchurGetKSP(eps, &ksp), "EPSKrylovSchurGetKSP");

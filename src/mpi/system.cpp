@@ -168,4 +168,18 @@ void share(System& s) {
   assemble(s);
 }
 
+void krylov_schur_shift_invert(EPS eps, const System& s) {
+  check(EPSSetOperators(eps, s.K, s.M), "EPSSetOperators");
+  check(EPSSetProblemType(eps, EPS_GHEP), "EPSSetProblemType");
+  check(EPSSetType(eps, EPSKRYLOVSCHUR), "EPSSetType");
+  ST st;
+  check(EPSGetST(eps, &st), "EPSGetST");
+  check(STSetType(st, STSINVERT), "STSetType");
+}
+
+void mumps_cholesky(PC pc) {
+  check(PCSetType(pc, PCCHOLESKY), "PCSetType");
+  check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+}
+
 }  // namespace grainwave::mpi::detail

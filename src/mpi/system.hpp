@@ -1,7 +1,7 @@
 #pragma once
 // The distributed system every rank holds (private to src/mpi): the
 // broadcast packing, the DOF map, the owned rows and the PETSc matrices.
-#include <petscmat.h>
+#include <slepceps.h>
 
 #include <cstdint>
 #include <vector>
@@ -36,6 +36,15 @@ struct System {
   void release();  ///< destroys K and M (before PetscFinalize)
   ~System();
 };
+
+/// The eigensolver both distributed routes start from: Krylov-Schur on
+/// K x = w^2 M x (generalised Hermitian) with a shift-and-invert
+/// spectral transformation; the caller sets the target or interval and
+/// the inner solver.
+void krylov_schur_shift_invert(EPS eps, const System& s);
+
+/// pc as a MUMPS Cholesky factorisation (the inner solve of shift-invert).
+void mumps_cholesky(PC pc);
 
 /// The one system of this process (made by share_system / serve).
 System& shared_system();

@@ -21,23 +21,19 @@ namespace grainwave::mpi::detail {
 namespace {
 
 void configure(EPS eps, const System& s, const ModeRequest& r, double sigma) {
-  check(EPSSetOperators(eps, s.K, s.M), "EPSSetOperators");
-  check(EPSSetProblemType(eps, EPS_GHEP), "EPSSetProblemType");
-  check(EPSSetType(eps, EPSKRYLOVSCHUR), "EPSSetType");
+  krylov_schur_shift_invert(eps, s);
   check(EPSSetDimensions(eps, r.nev, r.ncv > 0 ? r.ncv : PETSC_DEFAULT, PETSC_DEFAULT), "EPSSetDimensions");
   check(EPSSetTarget(eps, sigma), "EPSSetTarget");
   check(EPSSetWhichEigenpairs(eps, EPS_TARGET_MAGNITUDE), "EPSSetWhichEigenpairs");
   check(EPSSetTolerances(eps, r.tolerance, r.max_iterations), "EPSSetTolerances");
   ST st;
   check(EPSGetST(eps, &st), "EPSGetST");
-  check(STSetType(st, STSINVERT), "STSetType");
   KSP ksp;
   check(STGetKSP(st, &ksp), "STGetKSP");
   check(KSPSetType(ksp, KSPPREONLY), "KSPSetType");
   PC pc;
   check(KSPGetPC(ksp, &pc), "KSPGetPC");
-  check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  mumps_cholesky(pc);
   check(EPSSetFromOptions(eps), "EPSSetFromOptions");
 }
 

@@ -22,6 +22,7 @@
 #include "grainwave/statics/structure.hpp"
 #include "grainwave/util/simd.hpp"
 #include "grainwave/util/threads.hpp"
+#include "support/case_error.hpp"
 #include "support/fixtures.hpp"
 
 using namespace grainwave;
@@ -243,18 +244,6 @@ TEST_CASE("typical DOS: equal to the mean on equivalent sites, below it on a dis
   CHECK(td.typical.sum() < 0.95 * td.mean.sum());
 }
 
-namespace {
-/// The message of parse_case's refusal of `text` ("" when accepted).
-std::string error_of(const std::string& text) {
-  try {
-    parse_case(text, "bad.toml");
-  } catch (const CaseError& e) {
-    return e.what();
-  }
-  return "";
-}
-}  // namespace
-
 TEST_CASE("kpm k_stride: the plane waves n = 1, 1 + s, ... with the bits of the full set", "[kpm][unit]") {
   const Sys s = make(3, 10, 2e-6, false);
   KpmSpectrumOptions o;
@@ -284,17 +273,17 @@ TEST_CASE("kpm k_stride: the plane waves n = 1, 1 + s, ... with the bits of the 
 TEST_CASE("[modes] kpm_k_stride: default 1, range and route checked", "[kpm][unit]") {
   CHECK(parse_case("", "x.toml").modes.kpm_k_stride == 1);
   CHECK(parse_case("[modes]\nkpm_k_stride = 5\n", "x.toml").modes.kpm_k_stride == 5);
-  CHECK(error_of("[modes]\nkpm_k_stride = 0\n").find("kpm_k_stride") != std::string::npos);
-  CHECK(error_of("[modes]\nspectrum = \"full\"\nkpm_k_stride = 2\n").find("spectrum = \"kpm\"") != std::string::npos);
-  CHECK(error_of("[modes]\nsolver = \"slepc\"\nkpm_k_stride = 2\n").find("kpm_k_stride") != std::string::npos);
+  CHECK(test::case_error_of("[modes]\nkpm_k_stride = 0\n").find("kpm_k_stride") != std::string::npos);
+  CHECK(test::case_error_of("[modes]\nspectrum = \"full\"\nkpm_k_stride = 2\n").find("spectrum = \"kpm\"") != std::string::npos);
+  CHECK(test::case_error_of("[modes]\nsolver = \"slepc\"\nkpm_k_stride = 2\n").find("kpm_k_stride") != std::string::npos);
 }
 
 TEST_CASE("[modes] typical_dos_sites: default off, range and route checked", "[kpm][unit]") {
   CHECK(parse_case("", "x.toml").modes.typical_dos_sites == 0);
   CHECK(parse_case("[modes]\ntypical_dos_sites = 40\n", "x.toml").modes.typical_dos_sites == 40);
-  CHECK(error_of("[modes]\ntypical_dos_sites = -1\n").find("typical_dos_sites") != std::string::npos);
-  CHECK(error_of("[modes]\ntypical_dos_sites = 200000\n").find("typical_dos_sites") != std::string::npos);
-  CHECK(error_of("[modes]\nspectrum = \"full\"\ntypical_dos_sites = 4\n").find("spectrum = \"kpm\"") !=
+  CHECK(test::case_error_of("[modes]\ntypical_dos_sites = -1\n").find("typical_dos_sites") != std::string::npos);
+  CHECK(test::case_error_of("[modes]\ntypical_dos_sites = 200000\n").find("typical_dos_sites") != std::string::npos);
+  CHECK(test::case_error_of("[modes]\nspectrum = \"full\"\ntypical_dos_sites = 4\n").find("spectrum = \"kpm\"") !=
         std::string::npos);
 }
 

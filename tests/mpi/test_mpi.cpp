@@ -16,37 +16,21 @@
 #include "grainwave/io/h5.hpp"
 #include "grainwave/util/process.hpp"
 #include "support/cli.hpp"
+#include "support/mpi.hpp"
 
 using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
 
-#ifdef GRAINWAVE_MPIEXEC
-constexpr const char* mpiexec = GRAINWAVE_MPIEXEC;
-#else
-constexpr const char* mpiexec = "";
-#endif
-
-/// A 4 x 4 x 50 packing, radii a0 + U(-2 delta_bar, 2 delta_bar), with friction; `solver` for the window.
+/// The MPI tests' packing (support/mpi.hpp); `solver` for the window.
 std::string small_case(const std::string& solver, const std::string& extra = "") {
-  return "[case]\nname = \"mpi_small\"\n"
-         "[packing]\nnx = 4\nny = 4\nnz = 50\nradius_m = 1e-3\ndensity_kg_m3 = 2000\noverlap_m = 1e-6\n"
-         "radius_spread_overlaps = 2.0\nseeds = [1]\n"
-         "[contact]\nmodel = \"linear\"\nk_N_m = 1e5\ntangential = true\nkt_over_k = 0.2\nmu = 0.5\n"
-         "[modes]\nspectrum = \"kpm\"\nsolver = \"" +
-         solver + "\"\nnev = 40\ntarget_khz = 20\nkpm_moments = 128\nkpm_vectors = 2\nbins = 80\n" + extra;
+  return test::mpi_case("mpi_small", "spectrum = \"kpm\"\nsolver = \"" + solver +
+                                         "\"\nnev = 40\ntarget_khz = 20\nkpm_moments = 128\nkpm_vectors = 2\nbins = 80\n" +
+                                         extra);
 }
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
-
-/// `mpirun -np 2 grainwave --threads 1 -q ARGS`, output and errors in `log`.
-ProgramResult mpirun2(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> argv{mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", "2", GRAINWAVE_CLI,
-                                "--threads", "1"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return run_program(argv, {}, log);
-}
 
 double max_abs(const std::vector<double>& v) {
   double m = 0.0;
@@ -57,10 +41,7 @@ double max_abs(const std::vector<double>& v) {
 }  // namespace
 
 TEST_CASE("mpirun -np 2 modes with solver = slepc: the serial block window and the serial KPM", "[mpi][physics]") {
-  if (!*mpiexec) {
-    WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
-    return;
-  }
+  GRAINWAVE_SKIP_WITHOUT_MPI();
   const fs::path dir = test::fresh_test_dir("mpi-window");
   write(dir / "block.toml", small_case("block"));
   write(dir / "slepc.toml", small_case("slepc"));
@@ -70,7 +51,7 @@ TEST_CASE("mpirun -np 2 modes with solver = slepc: the serial block window and t
   // The same relaxed packing (reused: the solver is not a packing parameter).
   fs::create_directories(dir / "mpi");
   fs::copy_file(dir / "serial" / "packing.h5", dir / "mpi" / "packing.h5");
-  const ProgramResult r = mpirun2({"-q", "modes", (dir / "slepc.toml").string(), "-o", (dir / "mpi").string()},
+  const ProgramResult r = test::mpirun2({"-q", "modes", (dir / "slepc.toml").string(), "-o", (dir / "mpi").string()},
                                   dir / "mpirun.log");
   INFO(test::read_text(dir / "mpirun.log"));
   REQUIRE(r.ok());
@@ -103,15 +84,12 @@ TEST_CASE("mpirun -np 2 modes with solver = slepc: the serial block window and t
 }
 
 TEST_CASE("mpirun -np 2 modes with bad input: one message, exit code 2, nothing written", "[mpi][cli]") {
-  if (!*mpiexec) {
-    WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
-    return;
-  }
+  GRAINWAVE_SKIP_WITHOUT_MPI();
   const fs::path dir = test::fresh_test_dir("mpi-bad");
   const std::string text = small_case("slepc", "kpm_vectors_typo = 3\n");
   write(dir / "bad.toml", text);
   const auto line = std::count(text.begin(), text.begin() + long(text.find("kpm_vectors_typo")), '\n') + 1;
-  const ProgramResult r = mpirun2({"modes", (dir / "bad.toml").string(), "-o", (dir / "out").string()},
+  const ProgramResult r = test::mpirun2({"modes", (dir / "bad.toml").string(), "-o", (dir / "out").string()},
                                   dir / "mpirun.log");
   const std::string log = test::read_text(dir / "mpirun.log");
   INFO(log);
@@ -132,7 +110,7 @@ TEST_CASE("solver = slepc without spectrum = kpm is refused", "[mpi][unit]") {
   write(dir / "full.toml", text);
   const test::CliResult r = test::run_cli("check " + (dir / "full.toml").string(), dir);
   CHECK(r.exit_code == 2);
-  if (*mpiexec) CHECK(r.err.find("needs spectrum = \"kpm\"") != std::string::npos);
+  if (*test::mpiexec) CHECK(r.err.find("needs spectrum = \"kpm\"") != std::string::npos);
   else CHECK(r.err.find("this grainwave was built without MPI (-DGRAINWAVE_MPI=ON)") != std::string::npos);
   fs::remove_all(dir);
 }

@@ -23,41 +23,23 @@
 #include "grainwave/io/h5.hpp"
 #include "grainwave/util/process.hpp"
 #include "support/cli.hpp"
+#include "support/mpi.hpp"
 
 using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
 
-#ifdef GRAINWAVE_MPIEXEC
-constexpr const char* mpiexec = GRAINWAVE_MPIEXEC;
-#else
-constexpr const char* mpiexec = "";
-#endif
-
-/// The 4 x 4 x 50 packing of test_mpi.cpp, no window, the PR per bin on 10-20 kHz.
+/// The MPI tests' packing (support/mpi.hpp), no window, the PR per bin on 10-20 kHz.
 std::string slicing_case(const std::string& solver, const std::string& extra = "") {
-  return "[case]\nname = \"mpi_slices\"\n"
-         "[packing]\nnx = 4\nny = 4\nnz = 50\nradius_m = 1e-3\ndensity_kg_m3 = 2000\noverlap_m = 1e-6\n"
-         "radius_spread_overlaps = 2.0\nseeds = [1]\n"
-         "[contact]\nmodel = \"linear\"\nk_N_m = 1e5\ntangential = true\nkt_over_k = 0.2\nmu = 0.5\n"
-         "[modes]\nspectrum = \"kpm\"\nsolver = \"" +
-         solver +
-         "\"\nnev = 0\nkpm_moments = 64\nkpm_vectors = 2\nbins = 80\n"
-         "participation = \"slices\"\nparticipation_f_min_khz = 10\nparticipation_f_max_khz = 20\n"
-         "participation_bins = 8\n" +
-         extra;
+  return test::mpi_case("mpi_slices", "spectrum = \"kpm\"\nsolver = \"" + solver +
+                                          "\"\nnev = 0\nkpm_moments = 64\nkpm_vectors = 2\nbins = 80\n"
+                                          "participation = \"slices\"\nparticipation_f_min_khz = 10\n"
+                                          "participation_f_max_khz = 20\nparticipation_bins = 8\n" +
+                                          extra);
 }
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
-
-/// `mpirun -np 2 grainwave --threads 1 ARGS`, output and errors in `log`.
-ProgramResult mpirun2(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> argv{mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", "2", GRAINWAVE_CLI,
-                                "--threads", "1"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return run_program(argv, {}, log);
-}
 
 /// `mpirun -np 2 grainwave -q modes CASE -o DIR` with DIR/packing.h5 from `packing`.
 void run_distributed(const fs::path& dir, const std::string& name, const fs::path& packing) {
@@ -65,7 +47,7 @@ void run_distributed(const fs::path& dir, const std::string& name, const fs::pat
   fs::copy_file(packing, dir / name / "packing.h5");
   const fs::path log = dir / (name + ".log");
   const ProgramResult r =
-      mpirun2({"-q", "modes", (dir / (name + ".toml")).string(), "-o", (dir / name).string()}, log);
+      test::mpirun2({"-q", "modes", (dir / (name + ".toml")).string(), "-o", (dir / name).string()}, log);
   INFO(test::read_text(log));
   REQUIRE(r.ok());
 }
@@ -73,10 +55,7 @@ void run_distributed(const fs::path& dir, const std::string& name, const fs::pat
 }  // namespace
 
 TEST_CASE("mpirun -np 2 modes: the PR per bin by SLEPc spectrum slicing is the serial slicing's", "[mpi][physics]") {
-  if (!*mpiexec) {
-    WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
-    return;
-  }
+  GRAINWAVE_SKIP_WITHOUT_MPI();
   const fs::path dir = test::fresh_test_dir("mpi-slicing");
   write(dir / "block.toml", slicing_case("block"));
   write(dir / "slepc.toml", slicing_case("slepc"));
@@ -164,17 +143,14 @@ TEST_CASE("mpirun -np 2 modes: the PR per bin by SLEPc spectrum slicing is the s
 }
 
 TEST_CASE("mpirun -np 2 modes: a bad slicing band is refused once, exit code 2, nothing written", "[mpi][cli]") {
-  if (!*mpiexec) {
-    WARN("skipped: grainwave was built without MPI (-DGRAINWAVE_MPI=ON)");
-    return;
-  }
+  GRAINWAVE_SKIP_WITHOUT_MPI();
   const fs::path dir = test::fresh_test_dir("mpi-slicing-bad");
   std::string text = slicing_case("slepc");
   const std::string good = "participation_f_max_khz = 20";
   text.replace(text.find(good), good.size(), "participation_f_max_khz = 5");  // below participation_f_min_khz
   write(dir / "bad.toml", text);
   const auto line = std::count(text.begin(), text.begin() + long(text.find("participation_f_max_khz")), '\n') + 1;
-  const ProgramResult r = mpirun2({"modes", (dir / "bad.toml").string(), "-o", (dir / "out").string()},
+  const ProgramResult r = test::mpirun2({"modes", (dir / "bad.toml").string(), "-o", (dir / "out").string()},
                                   dir / "mpirun.log");
   const std::string log = test::read_text(dir / "mpirun.log");
   INFO(log);

@@ -9,20 +9,12 @@
 
 #include "grainwave/util/process.hpp"
 #include "grainwave/run/case.hpp"
+#include "support/case_error.hpp"
 
 using namespace grainwave;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string error_of(const std::string& text) {
-  try {
-    parse_case(text, "bad.toml");
-  } catch (const CaseError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
@@ -70,7 +62,7 @@ TEST_CASE("bad input is refused naming file, line, key, value and what is allowe
       {"[case]\nname = \"a;touch x;#\"\n", {"name", "letters, digits"}},
   };
   for (const auto& b : cases) {
-    const std::string msg = error_of(b.text);
+    const std::string msg = test::case_error_of(b.text);
     INFO("case text: " << b.text << "\nmessage: " << msg);
     REQUIRE(!msg.empty());
     for (auto part : b.parts) CHECK(contains(msg, part));
@@ -118,19 +110,19 @@ TEST_CASE("the report's tolerances are settable per quantity", "[unit][case]") {
   CHECK(c.paper.band_edge_hz.tolerance == 0.5);
   CHECK(c.paper.coordination.tolerance == 0.02);
   CHECK(c.paper.wave_speed_m_s.tolerance == 0.05);
-  const std::string e = error_of("[case]\npaper_wave_speed_m_s_tolerance = -1\n");
+  const std::string e = test::case_error_of("[case]\npaper_wave_speed_m_s_tolerance = -1\n");
   CHECK(contains(e, "bad.toml:2"));
   CHECK(contains(e, "paper_wave_speed_m_s_tolerance = -1"));
   CHECK(contains(e, "relative tolerance"));
 }
 
 TEST_CASE("a window solver that would compute every mode is refused with the KPM spectrum", "[unit][case]") {
-  const std::string e = error_of("[modes]\nspectrum = \"kpm\"\nsolver = \"dense\"\n");
+  const std::string e = test::case_error_of("[modes]\nspectrum = \"kpm\"\nsolver = \"dense\"\n");
   CHECK(contains(e, "bad.toml:3"));
   CHECK(contains(e, "solver = \"dense\""));
   CHECK(contains(e, "spectrum = \"full\""));
-  CHECK(error_of("[modes]\nspectrum = \"full\"\nsolver = \"dense\"\n").empty());
-  CHECK(error_of("[modes]\nsolver = \"block\"\n").empty());
+  CHECK(test::case_error_of("[modes]\nspectrum = \"full\"\nsolver = \"dense\"\n").empty());
+  CHECK(test::case_error_of("[modes]\nsolver = \"block\"\n").empty());
 }
 
 TEST_CASE("pulse contacts and sampling keys", "[unit][case]") {
@@ -140,10 +132,10 @@ TEST_CASE("pulse contacts and sampling keys", "[unit][case]") {
   const Case b = parse_case("[pulse]\ncontacts = \"bonded\"\nsampling = \"split\"\n", "t.toml");
   CHECK_FALSE(b.pulse.unilateral);
   CHECK(b.pulse.sampling == Sampling::split);
-  const std::string e = error_of("[contact]\nmodel = \"hertz\"\n[pulse]\ncontacts = \"bonded\"\n");
+  const std::string e = test::case_error_of("[contact]\nmodel = \"hertz\"\n[pulse]\ncontacts = \"bonded\"\n");
   CHECK(contains(e, "bad.toml:4"));
   CHECK(contains(e, "Hertz"));
-  CHECK(contains(error_of("[pulse]\ncontacts = \"glued\"\n"), "unilateral"));
+  CHECK(contains(test::case_error_of("[pulse]\ncontacts = \"glued\"\n"), "unilateral"));
 }
 
 TEST_CASE("every enum of the case file round-trips through its name, spelt as its owner writes it", "[unit][case][enum_names]") {
@@ -193,11 +185,11 @@ TEST_CASE("enum keys: the value read, the default, and the table's allowed list 
   CHECK(s.analysis.baseline == Baseline::time_mean);
   CHECK(s.analysis.space == SpaceTransform::zero_pad);
   CHECK(s.analysis.window == Window::none);
-  const std::string e = error_of("[analysis]\nbaseline = \"given\"\n");
+  const std::string e = test::case_error_of("[analysis]\nbaseline = \"given\"\n");
   CHECK(contains(e, "bad.toml:2"));
   CHECK(contains(e, "[analysis] baseline = \"given\""));
   CHECK(contains(e, "allowed: " + allowed_names<Baseline>()));
   CHECK(contains(e, "allowed: static, none, first_sample, time_mean"));
-  CHECK(contains(error_of("[pulse]\npolarisation = \"p\"\n"), "allowed: P, S"));
-  CHECK(contains(error_of("[relax]\nmethod = 3\n"), "must be a string"));
+  CHECK(contains(test::case_error_of("[pulse]\npolarisation = \"p\"\n"), "allowed: P, S"));
+  CHECK(contains(test::case_error_of("[relax]\nmethod = 3\n"), "must be a string"));
 }
