@@ -1,9 +1,9 @@
 #include "grainwave/util/memory.hpp"
 
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <fstream>
+#include <string>
 
 #include <fcntl.h>
 #include <malloc.h>
@@ -16,19 +16,12 @@ namespace {
 constexpr std::size_t kHuge = std::size_t(2) << 20;
 constexpr std::size_t kHugeFrom = std::size_t(1) << 20;
 /// The value in kB of the line "KEY:   N kB" of /proc/self/status, in bytes.
-std::size_t status_bytes(const char* key) {
-  std::FILE* f = std::fopen("/proc/self/status", "r");
-  if (!f) return 0;
-  char line[256];
-  std::size_t bytes = 0;
-  const std::size_t len = std::strlen(key);
-  while (std::fgets(line, sizeof line, f))
-    if (std::strncmp(line, key, len) == 0 && line[len] == ':') {
-      bytes = std::size_t(std::strtoull(line + len + 1, nullptr, 10)) * 1024;
-      break;
-    }
-  std::fclose(f);
-  return bytes;
+std::size_t status_bytes(const std::string& key) {
+  std::ifstream f("/proc/self/status");
+  for (std::string line; std::getline(f, line);)
+    if (line.compare(0, key.size(), key) == 0 && line.size() > key.size() && line[key.size()] == ':')
+      return std::size_t(std::strtoull(line.c_str() + key.size() + 1, nullptr, 10)) * 1024;
+  return 0;
 }
 }  // namespace
 
@@ -38,6 +31,7 @@ std::size_t peak_resident_bytes() { return status_bytes("VmHWM"); }
 
 bool reset_peak_resident() {
   malloc_trim(0);
+  // A request to the kernel, not a file of results (those go through src/io).
   const int fd = ::open("/proc/self/clear_refs", O_WRONLY | O_CLOEXEC);
   if (fd < 0) return false;
   const bool ok = ::write(fd, "5", 1) == 1;

@@ -63,7 +63,9 @@ namespace {
 // byte for byte (dtype, shape and raw bytes), except the window of modes
 // (docs/performance.md: the one result the library threads may change);
 // summary.json compared with the times (and the rate from a time), the
-// command line and the window left out.  Prints what differs; exit code 1
+// stages' times and memory (a measurement of the machine; realisations side
+// by side share the process's peak), the command line and the window left
+// out.  Prints what differs; exit code 1
 // then.
 const char* const compare_runs_py = R"PY(
 import json, os, sys
@@ -97,7 +99,8 @@ for root, _, names in os.walk(a):
             def strip(j):
                 if isinstance(j, dict):
                     return {k: strip(v) for k, v in j.items()
-                            if k not in ('command', 'window', 'seconds', 'wall_time_s', 'particle_steps_per_s')}
+                            if k not in ('command', 'window', 'seconds', 'wall_time_s', 'particle_steps_per_s',
+                                      'stages')}
                 if isinstance(j, list):
                     return [strip(v) for v in j]
                 return j
