@@ -81,14 +81,7 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
               for (int s = 0; s < q; ++s) f(c * w * w + (a * q + r) * w + (b * q + s), first[a] + r, first[b] + s);
     }
   };
-  std::vector<Eigen::Triplet<double, int>> t;
-  t.reserve(cl.size() * w * w);
-  for_each_entry([&t](std::size_t, int row, int col) { t.emplace_back(row, col, 1.0); });
-  // Diagonal always present (isolated particles keep a pattern entry).
-  for (std::size_t r = 0; r < dofs.size(); ++r) t.emplace_back(int(r), int(r), 1.0);
-  K_.resize(int(dofs.size()), int(dofs.size()));
-  K_.setFromTriplets(t.begin(), t.end());
-  K_.makeCompressed();
+  build_pattern(p, cl, dofs);
   index_.assign(cl.size() * w * w, -1);
   const int* outer = K_.outerIndexPtr();
   const int* inner = K_.innerIndexPtr();
@@ -114,6 +107,74 @@ StiffnessAssembler::StiffnessAssembler(const Packing& p, const ContactList& cl, 
     const Pair& pr = cl.pairs[c];
     chunk_pairs_[fill[chunk_of(pr.i)]++] = std::uint32_t(c);
     if (chunk_of(pr.j) != chunk_of(pr.i)) chunk_pairs_[fill[chunk_of(pr.j)]++] = std::uint32_t(c);
+  }
+}
+
+// The pattern written directly in compressed form (no triplets: at a million
+// particles they and setFromTriplets' copy cost several GB): the entries
+// for_each_entry visits plus every diagonal entry.  The columns of particle
+// P hold the q x q blocks of the particles coupled to it, in increasing row
+// order: P itself when it is in a pair (with a mobile or a fixed partner),
+// and every partner with DOFs; a particle in no pair keeps its diagonal only.
+void StiffnessAssembler::build_pattern(const Packing& p, const ContactList& cl, const DofMap& dofs) {
+  const int q = dofs.dofs_per_particle;
+  const std::size_t np = p.size();
+  std::vector<std::uint32_t> start(np + 1, 0);
+  std::vector<std::uint8_t> in_pair(np, 0);
+  for (const Pair& pr : cl.pairs) {
+    const int fi = dofs.first_dof[pr.i], fj = dofs.first_dof[pr.j];
+    if (fi >= 0) in_pair[pr.i] = 1;
+    if (fj >= 0) in_pair[pr.j] = 1;
+    if (fi >= 0 && fj >= 0) ++start[pr.i + 1], ++start[pr.j + 1];
+  }
+  for (std::size_t k = 0; k < np; ++k) start[k + 1] += start[k];
+  std::vector<int> blocks(start[np]);  // first row of each coupled partner, per particle
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (const Pair& pr : cl.pairs) {
+      const int fi = dofs.first_dof[pr.i], fj = dofs.first_dof[pr.j];
+      if (fi >= 0 && fj >= 0) blocks[fill[pr.i]++] = fj, blocks[fill[pr.j]++] = fi;
+    }
+  }
+  // Row blocks of each particle: its partners and itself, sorted, once each.
+  std::vector<std::uint32_t> count(np, 0);
+  std::size_t nnz = 0;
+  for (std::size_t i = 0; i < np; ++i) {
+    if (dofs.first_dof[i] < 0) continue;
+    int* b = blocks.data() + start[i];
+    int* e = blocks.data() + start[i + 1];
+    std::sort(b, e);
+    count[i] = std::uint32_t(std::unique(b, e) - b);
+    nnz += in_pair[i] ? std::size_t(q) * q * (count[i] + 1) : std::size_t(q);
+  }
+  const int n = int(dofs.size());
+  K_.resize(n, n);
+  K_.resizeNonZeros(Eigen::Index(nnz));
+  int* outer = K_.outerIndexPtr();
+  int* inner = K_.innerIndexPtr();
+  std::fill(K_.valuePtr(), K_.valuePtr() + nnz, 0.0);
+  outer[0] = 0;
+  for (int col = 0; col < n; ++col) {
+    const std::uint32_t i = dofs.particle[std::size_t(col)];
+    const int own = dofs.first_dof[i];
+    int k = outer[col];
+    if (!in_pair[i]) {
+      inner[k++] = col;
+    } else {
+      const int* b = blocks.data() + start[i];
+      const int* e = b + count[i];
+      bool own_done = false;
+      for (;; ++b) {
+        const bool partner = b != e;
+        if (!own_done && (!partner || own < *b)) {
+          for (int r = 0; r < q; ++r) inner[k++] = own + r;
+          own_done = true;
+        }
+        if (!partner) break;
+        for (int r = 0; r < q; ++r) inner[k++] = *b + r;
+      }
+    }
+    outer[col + 1] = k;
   }
 }
 

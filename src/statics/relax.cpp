@@ -93,6 +93,7 @@ class NewtonHessian {
   bool assemble(const Packing& p, const ContactLaw& law, const ContactList& cl) {
     const bool new_pattern = !assembler_ || built_for_ != cl.builds();
     if (new_pattern) {
+      assembler_.reset();  // the old pattern goes before the new one is built
       assembler_ = std::make_unique<StiffnessAssembler>(p, cl, dofs_);
       built_for_ = cl.builds();
     }

@@ -3,6 +3,7 @@
 // pairs, whatever the thread count.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -84,5 +85,53 @@ TEST_CASE("parallel assembly of K: the same bits as one loop over the pairs, for
       }
     }
     set_threads(before);
+  }
+}
+
+// The pattern the assembler writes directly (StiffnessAssembler::build_pattern)
+// against the one Eigen makes from triplets of every entry a pair's blocks
+// touch plus the diagonal: particles without DOFs, fixed end layers, a
+// particle in no pair (diagonal only), 3 and 6 DOFs, 4 x 4 and 3 x 3
+// cross-sections (the smallest the minimum image allows).
+TEST_CASE("stiffness pattern written directly: the triplet pattern, entry for entry", "[unit][contact]") {
+  for (const int nxy : {4, 3}) {
+    FccSpec spec;
+    spec.nx = spec.ny = nxy;
+    spec.nz = 10;
+    Packing p = make_fcc(spec);
+    p.radius[std::size_t(3 * nxy * nxy)] *= 0.5;  // no contact within the skin: in no pair
+    p.update_masses();
+    ContactList cl(1e-4);
+    cl.build(p);
+    std::vector<std::uint8_t> exclude(p.size(), 0);
+    for (std::size_t i = 7; i < p.size(); i += 23) exclude[i] = 1;
+    for (const bool rotations : {false, true}) {
+      INFO(nxy << " x " << nxy << ", rotations " << rotations);
+      const DofMap dofs = make_dof_map(p, rotations, exclude);
+      const int q = dofs.dofs_per_particle;
+      std::vector<Eigen::Triplet<double, int>> t;
+      for (const Pair& pr : cl.pairs) {
+        const int first[2] = {dofs.first_dof[pr.i], dofs.first_dof[pr.j]};
+        for (int a = 0; a < 2; ++a)
+          for (int b = 0; b < 2; ++b)
+            if (first[a] >= 0 && first[b] >= 0)
+              for (int r = 0; r < q; ++r)
+                for (int s = 0; s < q; ++s) t.emplace_back(first[a] + r, first[b] + s, 1.0);
+      }
+      for (int r = 0; r < int(dofs.size()); ++r) t.emplace_back(r, r, 1.0);
+      SparseMatrix ref(int(dofs.size()), int(dofs.size()));
+      ref.setFromTriplets(t.begin(), t.end());
+      ref.makeCompressed();
+      const StiffnessAssembler a(p, cl, dofs);
+      const SparseMatrix& K = a.matrix();
+      REQUIRE(K.isCompressed());
+      REQUIRE(K.nonZeros() == ref.nonZeros());
+      CHECK(std::equal(ref.outerIndexPtr(), ref.outerIndexPtr() + ref.cols() + 1, K.outerIndexPtr()));
+      CHECK(std::equal(ref.innerIndexPtr(), ref.innerIndexPtr() + ref.nonZeros(), K.innerIndexPtr()));
+      // the particle in no pair keeps its diagonal only
+      const int lone = dofs.first_dof[std::size_t(3 * nxy * nxy)];
+      REQUIRE(lone >= 0);
+      CHECK(K.outerIndexPtr()[lone + 1] - K.outerIndexPtr()[lone] == 1);
+    }
   }
 }

@@ -93,6 +93,8 @@ class StiffnessAssembler {
   const std::vector<int>& pair_positions() const { return index_; }
 
  private:
+  /// K_'s pattern (values zero): every entry a pair's blocks touch and every diagonal entry.
+  void build_pattern(const Packing& p, const ContactList& cl, const DofMap& dofs);
   /// Adds pair c's blocks to the columns of K that belong to particle chunk `chunk`.
   void add_pair_columns(const Packing& p, const Pair& pr, std::size_t c, const ContactBlocks& blk, std::size_t chunk,
                         double* val) const;
