@@ -1,5 +1,6 @@
 #include "grainwave/run/summary.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "grainwave/fit/sine.hpp"
@@ -244,11 +245,17 @@ json to_json(const RunSummary& s) {
   if (!s.report.is_null()) j["report"] = s.report;
   if (!s.stages.empty()) {
     j["stages"] = json::array();
-    for (const StageUsage& u : s.stages)
+    double peak = 0.0;
+    for (const StageUsage& u : s.stages) {
       j["stages"].push_back({{"stage", u.stage},
                              {"wall_time_s", u.wall_s},
                              {"peak_resident_gib", u.peak_resident_bytes / double(1ULL << 30)},
                              {"peak_since", u.peak_of_stage ? "stage start" : "process start"}});
+      peak = std::max(peak, u.peak_resident_bytes);
+    }
+    // The run's peak: the largest of the stages' (the resets make the
+    // process's own maximum, as /usr/bin/time reports it, the last stage's).
+    j["peak_resident_gib"] = peak / double(1ULL << 30);
   }
   j["wall_time_s"] = s.wall_time_s;
   if (!s.directory.empty()) j["directory"] = s.directory;

@@ -132,13 +132,15 @@ TEST_CASE("run verb: report with the paper's values and verdicts, HTML with embe
   // printed and the output folder made, inside the packing stage).
   const char* order[] = {"packing", "modes", "pulse", "cross-check", "dispersion", "figures", "report"};
   REQUIRE(sm["stages"].size() == std::size(order));
-  double sum = 0.0;
+  double sum = 0.0, peak = 0.0;
   for (std::size_t k = 0; k < std::size(order); ++k) {
     const json& u = sm["stages"][k];
     CHECK(u["stage"] == order[k]);
     CHECK(u["peak_resident_gib"].get<double>() > 0.0);
     sum += u["wall_time_s"].get<double>();
+    peak = std::max(peak, u["peak_resident_gib"].get<double>());
   }
+  CHECK(sm["peak_resident_gib"].get<double>() == peak);
   CHECK(sum <= sm["wall_time_s"].get<double>() + 0.05);
   CHECK(sum >= 0.9 * sm["wall_time_s"].get<double>());
   fs::remove_all(dir);
