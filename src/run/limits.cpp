@@ -135,6 +135,12 @@ StageEstimate full_spectrum_estimate(const std::string& stage, double dofs, doub
 void modes_stages(const Case& c, double dofs, int per_particle, std::vector<StageEstimate>& out) {
   const ModesConfig& mc = c.modes;
   const double k = stiffness_entries(dofs, per_particle) * 12.0;
+  // What every modes stage holds besides its own arrays: the packing and
+  // its contact list, and the stiffness assembler's index ((2q)^2 value
+  // positions per pair within the skin).
+  const double particles = dofs / double(per_particle);
+  const double held = particles * kParticleBytes +
+                      particles * kPairsPerParticle * (kPairBytes + 4.0 * 4.0 * per_particle * per_particle);
   const double layers = double(c.packing.fcc.nz);
   const double grid = double(mc.bins) * layers * kDouble * 4.0;  // DOS, S_P, S_S, weights
   if (mc.spectrum == "full") {
@@ -151,7 +157,7 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
     // q x moments moments.
     const double q = 2.0 * double(kpm_strided_count(c.packing.fcc.nz, mc.kpm_k_stride)) + double(mc.kpm_vectors) + double(per_particle) * double(mc.typical_dos_sites);
     const double panels = 2.0 * double(kpm_default_panel) * dofs * kDouble * double(std::max(1, threads()));
-    StageEstimate e{"modes: kpm", k * 2.0 + panels + q * double(mc.kpm_moments) * kDouble + grid,
+    StageEstimate e{"modes: kpm", held + k * 2.0 + panels + q * double(mc.kpm_moments) * kDouble + grid,
                     2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
                     "[modes] kpm_moments, kpm_vectors, typical_dos_sites, kpm_k_stride, bins"};
     e.seconds = e.work * kKpmSecondsPerFlop;
@@ -162,7 +168,7 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
     // Shift-invert: the factor within the band, a Krylov basis of ~3 nev + block vectors.
     const double factor = dofs * half_bandwidth(c, per_particle) * 12.0;
     const double basis = (3.0 * mc.nev + 64.0) * dofs * kDouble;
-    StageEstimate e{"modes: window", k + factor + basis,
+    StageEstimate e{"modes: window", held + k + factor + basis,
                     dofs * half_bandwidth(c, per_particle) * half_bandwidth(c, per_particle), "flops (factor)",
                     "[modes] nev"};
     e.seconds = e.work * kWindowSecondsPerUnit * std::max(1.0, mc.nev / 40.0);
