@@ -100,7 +100,7 @@ for root, _, names in os.walk(a):
                 if isinstance(j, dict):
                     return {k: strip(v) for k, v in j.items()
                             if k not in ('command', 'window', 'seconds', 'wall_time_s', 'particle_steps_per_s',
-                                      'stages')}
+                                      'stages', 'peak_resident_gib')}
                 if isinstance(j, list):
                     return [strip(v) for v in j]
                 return j
