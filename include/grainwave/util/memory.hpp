@@ -11,7 +11,7 @@ std::size_t resident_bytes();
 /// The peak resident memory in bytes (VmHWM): since the process started or
 /// since the last successful reset_peak_resident(); 0 where unknown.
 std::size_t peak_resident_bytes();
-/// Hands the heap's free memory back to the system (malloc_trim), then
+/// Returns the heap's free memory to the kernel (malloc_trim), then
 /// resets the peak to the current resident size (writes "5" to
 /// /proc/self/clear_refs), so that the next peak_resident_bytes() is the
 /// peak of what ran in between.  False where the kernel refuses the reset;
