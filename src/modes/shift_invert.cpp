@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "grainwave/util/timer.hpp"
+#include "grainwave/util/threads.hpp"
 #include "solvers.hpp"
 
 namespace grainwave {
@@ -94,7 +95,10 @@ void CholmodShiftInvert::set_shift(double sigma) {
     impl_->L = cholmod_analyze(&cs, &impl_->c);
     if (!impl_->L) throw std::runtime_error("CHOLMOD analyse failed (status " + std::to_string(impl_->c.status) + ")");
   }
-  cholmod_factorize(&cs, impl_->L, &impl_->c);
+  {
+    const ScopedBoundedTeams bounded;  // CHOLMOD's team no larger than the library threads
+    cholmod_factorize(&cs, impl_->L, &impl_->c);
+  }
   if (impl_->c.status != CHOLMOD_OK || impl_->L->minor < impl_->L->n) {
     std::ostringstream s;
     s << "CHOLMOD LDL^T of A - sigma I failed at sigma = " << sigma << " rad^2/s^2 (status " << impl_->c.status

@@ -193,7 +193,10 @@ Eigen::VectorXd solve_step(NewtonHessian& hessian, bool new_pattern, NewtonFacto
     hessian.add_to_diagonal(add);
     applied += add;
     ++rep.factorizations;
-    nf.llt.factorize(K);
+    {
+      const ScopedBoundedTeams bounded;  // CHOLMOD's team no larger than the library threads
+      nf.llt.factorize(K);
+    }
     if (nf.llt.info() == Eigen::Success) {
       nf.have_factor = true;
       nf.touching_at_factor = cl.touching;

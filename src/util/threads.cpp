@@ -28,6 +28,10 @@ ScopedLibraryThreads::~ScopedLibraryThreads() {
   if (current_library_threads != previous_) set_library_threads(previous_);
 }
 
+ScopedBoundedTeams::ScopedBoundedTeams() : previous_(omp_get_dynamic()) { omp_set_dynamic(1); }
+
+ScopedBoundedTeams::~ScopedBoundedTeams() { omp_set_dynamic(previous_); }
+
 int available_cores() {
   cpu_set_t set;
   CPU_ZERO(&set);

@@ -28,6 +28,24 @@ class ScopedLibraryThreads {
   int previous_;
 };
 
+/// For its scope, OpenMP teams no larger than the library thread count
+/// (omp_set_dynamic on the calling thread; restored after): CHOLMOD's
+/// supernodal factorisation opens a team of 4 threads whatever
+/// omp_set_num_threads says, which on 2 cores costs more in context
+/// switches than it gains (docs/performance.md).  Around CHOLMOD's
+/// factorisations only: dynamic teams also shrink with the load average,
+/// which grainwave's own loops must not do.
+class ScopedBoundedTeams {
+ public:
+  ScopedBoundedTeams();
+  ~ScopedBoundedTeams();
+  ScopedBoundedTeams(const ScopedBoundedTeams&) = delete;
+  ScopedBoundedTeams& operator=(const ScopedBoundedTeams&) = delete;
+
+ private:
+  int previous_;
+};
+
 /// The cores this process may run on (sched_getaffinity), at least 1.
 int available_cores();
 
