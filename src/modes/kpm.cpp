@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "grainwave/modes/bsr.hpp"
+#include "grainwave/modes/kpm_start.hpp"
 #include "grainwave/util/progress.hpp"
 #include "grainwave/util/threads.hpp"
 
@@ -33,76 +34,97 @@ double jackson(int m, int M) {
 }
 }  // namespace
 
-namespace {
-
-/// One start vector of the block recursion.
-struct StartColumn {
-  enum Kind { plane_P, plane_S, random, unit } kind;
-  long index;  ///< plane wave n - 1, random vector r, or DOF row
-};
-
-/// What the start vectors are made of: the plane waves' amplitudes (the
-/// expressions of modes/spectrum.cpp plane_waves, so the same bits) and the
-/// Rademacher signs, draw i * R + r of mt19937_64(seed) for row i, vector r.
-class StartVectors {
- public:
-  StartVectors(const Packing& p, const DofMap& dofs, const Eigen::VectorXd& m, int random, std::uint64_t seed)
-      : nz_(p.nz), random_(random), layer_(dofs.size()) {
-    for (std::size_t r = 0; r < dofs.size(); ++r) layer_[r] = p.layer[dofs.particle[r]];
-    for (const Polarisation pol : {Polarisation::P, Polarisation::S}) {
-      const int comp = component(pol);
-      std::vector<double> layer_mass(std::size_t(p.nz) + 2, 0.0);
-      for (std::size_t r = 0; r < dofs.size(); ++r)
-        if (dofs.component[r] == comp) layer_mass[std::size_t(layer_[r])] += m[long(r)];
-      const double norm = std::sqrt(2.0 / (p.nz + 1));
-      std::vector<double>& amp = pol == Polarisation::P ? amp_P_ : amp_S_;
-      std::vector<std::uint8_t>& on = pol == Polarisation::P ? on_P_ : on_S_;
-      amp.assign(dofs.size(), 0.0);
-      on.assign(dofs.size(), 0);
-      for (std::size_t r = 0; r < dofs.size(); ++r)
-        if (dofs.component[r] == comp) {
-          amp[r] = std::sqrt(m[long(r)] / layer_mass[std::size_t(layer_[r])]) * norm;
-          on[r] = 1;
-        }
-    }
-    const std::size_t draws = dofs.size() * std::size_t(random);
-    bits_.assign((draws + 63) / 64, 0);
-    std::mt19937_64 gen(seed);
-    for (std::size_t d = 0; d < draws; ++d)
-      if (gen() & 1) bits_[d / 64] |= std::uint64_t(1) << (d % 64);
-  }
-  /// Column cc of the row-major panel X (width W) from `col`.
-  void fill(const StartColumn& col, double* X, int W, int cc) const {
-    const long n = long(layer_.size());
-    switch (col.kind) {
-      case StartColumn::plane_P:
-      case StartColumn::plane_S: {
-        const std::vector<double>& amp = col.kind == StartColumn::plane_P ? amp_P_ : amp_S_;
-        const std::vector<std::uint8_t>& on = col.kind == StartColumn::plane_P ? on_P_ : on_S_;
-        const int k = int(col.index) + 1;
-        for (long r = 0; r < n; ++r)
-          X[r * W + cc] = on[std::size_t(r)] ? amp[std::size_t(r)] * std::sin(k * pi * layer_[std::size_t(r)] / (nz_ + 1)) : 0.0;
-        break;
+StartVectors::StartVectors(const Packing& p, const DofMap& dofs, const Eigen::VectorXd& m, int random,
+                           std::uint64_t seed)
+    : nz_(p.nz), random_(random), layer_(dofs.size()) {
+  for (std::size_t r = 0; r < dofs.size(); ++r) layer_[r] = p.layer[dofs.particle[r]];
+  for (const Polarisation pol : {Polarisation::P, Polarisation::S}) {
+    const int comp = component(pol);
+    std::vector<double> layer_mass(std::size_t(p.nz) + 2, 0.0);
+    for (std::size_t r = 0; r < dofs.size(); ++r)
+      if (dofs.component[r] == comp) layer_mass[std::size_t(layer_[r])] += m[long(r)];
+    const double norm = std::sqrt(2.0 / (p.nz + 1));
+    std::vector<double>& amp = pol == Polarisation::P ? amp_P_ : amp_S_;
+    std::vector<std::uint8_t>& on = pol == Polarisation::P ? on_P_ : on_S_;
+    amp.assign(dofs.size(), 0.0);
+    on.assign(dofs.size(), 0);
+    for (std::size_t r = 0; r < dofs.size(); ++r)
+      if (dofs.component[r] == comp) {
+        amp[r] = std::sqrt(m[long(r)] / layer_mass[std::size_t(layer_[r])]) * norm;
+        on[r] = 1;
       }
-      case StartColumn::random:
-        for (long r = 0; r < n; ++r) {
-          const std::size_t d = std::size_t(r) * std::size_t(random_) + std::size_t(col.index);
-          X[r * W + cc] = (bits_[d / 64] >> (d % 64)) & 1 ? 1.0 : -1.0;
-        }
-        break;
-      case StartColumn::unit:
-        for (long r = 0; r < n; ++r) X[r * W + cc] = r == col.index ? 1.0 : 0.0;
-        break;
-    }
   }
+  const std::size_t draws = dofs.size() * std::size_t(random);
+  bits_.assign((draws + 63) / 64, 0);
+  std::mt19937_64 gen(seed);
+  for (std::size_t d = 0; d < draws; ++d)
+    if (gen() & 1) bits_[d / 64] |= std::uint64_t(1) << (d % 64);
+}
 
- private:
-  int nz_, random_;
-  std::vector<int> layer_;
-  std::vector<double> amp_P_, amp_S_;
-  std::vector<std::uint8_t> on_P_, on_S_;
-  std::vector<std::uint64_t> bits_;
-};
+void StartVectors::fill(const StartColumn& col, double* X, int W, int cc, long r0, long r1) const {
+  if (r1 < 0) r1 = long(layer_.size());
+  switch (col.kind) {
+    case StartColumn::plane_P:
+    case StartColumn::plane_S: {
+      const std::vector<double>& amp = col.kind == StartColumn::plane_P ? amp_P_ : amp_S_;
+      const std::vector<std::uint8_t>& on = col.kind == StartColumn::plane_P ? on_P_ : on_S_;
+      const int k = int(col.index) + 1;
+      for (long r = r0; r < r1; ++r)
+        X[(r - r0) * W + cc] =
+            on[std::size_t(r)] ? amp[std::size_t(r)] * std::sin(k * pi * layer_[std::size_t(r)] / (nz_ + 1)) : 0.0;
+      break;
+    }
+    case StartColumn::random:
+      for (long r = r0; r < r1; ++r) {
+        const std::size_t d = std::size_t(r) * std::size_t(random_) + std::size_t(col.index);
+        X[(r - r0) * W + cc] = (bits_[d / 64] >> (d % 64)) & 1 ? 1.0 : -1.0;
+      }
+      break;
+    case StartColumn::unit:
+      for (long r = r0; r < r1; ++r) X[(r - r0) * W + cc] = r == col.index ? 1.0 : 0.0;
+      break;
+  }
+}
+
+std::vector<StartColumn> kpm_start_columns(const Packing& p, const DofMap& dofs, const KpmSpectrumOptions& o) {
+  if (o.k_stride < 1) throw std::invalid_argument("kpm_moments: k_stride must be >= 1");
+  std::vector<StartColumn> cols;
+  if (o.spectral_P)
+    for (int n = 0; n < p.nz; n += o.k_stride) cols.push_back({StartColumn::plane_P, n});
+  if (o.spectral_S)
+    for (int n = 0; n < p.nz; n += o.k_stride) cols.push_back({StartColumn::plane_S, n});
+  for (int v = 0; v < o.random_vectors; ++v) cols.push_back({StartColumn::random, v});
+  const int B = dofs.dofs_per_particle;
+  for (const std::uint32_t i : o.ldos_particles) {
+    if (i >= dofs.first_dof.size() || dofs.first_dof[i] < 0)
+      throw std::invalid_argument("kpm_moments: ldos particle " + std::to_string(i) + " has no DOFs");
+    for (int c = 0; c < B; ++c) cols.push_back({StartColumn::unit, long(dofs.first_dof[i]) + c});
+  }
+  return cols;
+}
+
+void kpm_collect(const Eigen::MatrixXd& mu, const Packing& p, const DofMap& dofs, const KpmSpectrumOptions& o,
+                 KpmSpectrumResult& r) {
+  const int nk = kpm_strided_count(p.nz, o.k_stride), B = dofs.dofs_per_particle;
+  const long M = mu.cols();
+  long row = 0;
+  if (o.spectral_P) r.spectral_P = mu.middleRows(std::exchange(row, row + nk), nk);
+  if (o.spectral_S) r.spectral_S = mu.middleRows(std::exchange(row, row + nk), nk);
+  if (o.random_vectors > 0) {
+    r.dos_moments = Eigen::VectorXd::Zero(M);
+    for (int v = 0; v < o.random_vectors; ++v) r.dos_moments += mu.row(row + v).transpose();
+    r.dos_moments /= double(o.random_vectors);
+    row += o.random_vectors;
+  }
+  r.ldos_particles = o.ldos_particles;
+  r.ldos_moments = Eigen::MatrixXd::Zero(long(o.ldos_particles.size()), M);
+  for (std::size_t i = 0; i < o.ldos_particles.size(); ++i) {
+    for (int c = 0; c < B; ++c) r.ldos_moments.row(long(i)) += mu.row(row++);
+    r.ldos_moments.row(long(i)) /= double(B);
+  }
+}
+
+namespace {
 
 /// The order in which the steps of a sweep (SweepSchedule) may visit the row
 /// chunks: need[I] is the last chunk whose previous step must be done before
@@ -245,19 +267,7 @@ KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, con
   const int B = dofs.dofs_per_particle;
   const BsrMatrix A = scaled_bsr(K, m, B, r.a, r.b);
 
-  if (o.k_stride < 1) throw std::invalid_argument("kpm_moments: k_stride must be >= 1");
-  std::vector<StartColumn> cols;
-  const int nk = kpm_strided_count(p.nz, o.k_stride);
-  if (o.spectral_P)
-    for (int n = 0; n < p.nz; n += o.k_stride) cols.push_back({StartColumn::plane_P, n});
-  if (o.spectral_S)
-    for (int n = 0; n < p.nz; n += o.k_stride) cols.push_back({StartColumn::plane_S, n});
-  for (int v = 0; v < o.random_vectors; ++v) cols.push_back({StartColumn::random, v});
-  for (const std::uint32_t i : o.ldos_particles) {
-    if (i >= dofs.first_dof.size() || dofs.first_dof[i] < 0)
-      throw std::invalid_argument("kpm_moments: ldos particle " + std::to_string(i) + " has no DOFs");
-    for (int c = 0; c < B; ++c) cols.push_back({StartColumn::unit, long(dofs.first_dof[i]) + c});
-  }
+  const std::vector<StartColumn> cols = kpm_start_columns(p, dofs, o);
   const StartVectors sv(p, dofs, m, o.random_vectors, o.seed);
   const int M = o.moments;
   Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(long(cols.size()), M);
@@ -281,21 +291,7 @@ KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, con
       panel_recursion(A, sv, cols, c0, W, M, mu, threads() > 1 ? nullptr : &need, step_done);
   tick.done();
 
-  long row = 0;
-  if (o.spectral_P) r.spectral_P = mu.middleRows(std::exchange(row, row + nk), nk);
-  if (o.spectral_S) r.spectral_S = mu.middleRows(std::exchange(row, row + nk), nk);
-  if (o.random_vectors > 0) {
-    r.dos_moments = Eigen::VectorXd::Zero(M);
-    for (int v = 0; v < o.random_vectors; ++v) r.dos_moments += mu.row(row + v).transpose();
-    r.dos_moments /= double(o.random_vectors);
-    row += o.random_vectors;
-  }
-  r.ldos_particles = o.ldos_particles;
-  r.ldos_moments = Eigen::MatrixXd::Zero(long(o.ldos_particles.size()), M);
-  for (std::size_t i = 0; i < o.ldos_particles.size(); ++i) {
-    for (int c = 0; c < B; ++c) r.ldos_moments.row(long(i)) += mu.row(row++);
-    r.ldos_moments.row(long(i)) /= double(B);
-  }
+  kpm_collect(mu, p, dofs, o, r);
   r.panel = W;
   r.vectors = long(cols.size());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

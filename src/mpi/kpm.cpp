@@ -1,154 +1,273 @@
 // The kernel polynomial method on the distributed K (modes/kpm.hpp has the
-// serial one and the definitions): the same start vectors (the same
-// Rademacher sequence and the P and S plane waves, each rank keeping its
-// rows), the same Chebyshev recursion on the whole block of vectors at once (one MatMatMult
-// of the MPIAIJ A~ by an MPIDENSE block per step, so one halo exchange per
-// step), and the moments' local sums added in rank order (MPI_Allgather,
-// then a fixed loop): one rank count gives one result, on every rank.
+// serial one and the definitions).  Each rank holds its rows of
+// A~ = (M^-1/2 K M^-1/2 - b I) / a in the block-sparse form of the serial
+// recursion (modes/bsr.hpp), over its own particles and the ghost particles
+// its rows reach, numbered in global order; the start vectors are the
+// serial ones (modes/kpm_start.hpp: the same columns, the same entries on
+// each row), processed in the same panels of W vectors.  Per Chebyshev step
+// of a panel: one halo exchange (a PETSc VecScatter of the ghost rows of
+// the interleaved panel), then the serial step kernel on the rank's rows,
+// its dot products summed per row chunk of the serial grid
+// (kpm_chunk_particles block rows from particle 0, cut at the slab
+// boundaries) and the chunks in order.  At the end of a panel one
+// MPI_Allgather of every step's local sums; each rank adds the ranks' sums
+// in rank order.  So one rank count gives one result, on every rank and for
+// any thread count; one rank gives the serial moments to the bit when K
+// holds the serial values.
 #include <mpi.h>
-#include <petscmat.h>
+#include <petscvec.h>
 
+#include <algorithm>
 #include <chrono>
-#include <random>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
-#include "grainwave/modes/spectrum.hpp"
+#include "grainwave/modes/bsr.hpp"
+#include "grainwave/modes/kpm_start.hpp"
 #include "grainwave/mpi/session.hpp"
 #include "grainwave/util/progress.hpp"
+#include "grainwave/util/threads.hpp"
 #include "system.hpp"
 
 namespace grainwave::mpi::detail {
 
 namespace {
 
-/// The rows of a block this rank holds, column-major like PETSc's dense blocks.
-using Local = Eigen::MatrixXd;
+/// A rank's rows of A~ with its ghost particles: block rows of the
+/// extended numbering (the ghost particles below the slab, the slab's own,
+/// the ghosts above, i.e. global order), of which only the slab's have
+/// blocks; the ghost rows are filled by the halo exchange.
+struct LocalOperator {
+  BsrMatrix A;
+  long below = 0, own = 0;             ///< ghost block rows before the slab; the slab's block rows
+  long first_block = 0;                ///< global block row of the slab's first
+  std::vector<PetscInt> ghost_rows;    ///< global DOF rows of the ghosts, increasing
+  std::vector<PetscInt> ghost_slots;   ///< their rows in the extended numbering
+};
 
-/// sum_i x_c(i) y_c(i) for every column: the local rows, then the ranks'
-/// partial sums in rank order.
-Eigen::VectorXd dots(const Local& x, const Local& y) {
-  const int q = int(x.cols());
-  const Eigen::VectorXd local = x.cwiseProduct(y).colwise().sum().transpose();
-  const int ranks = mpi::size();
-  Eigen::MatrixXd all(q, ranks);
-  MPI_Allgather(local.data(), q, MPI_DOUBLE, all.data(), q, MPI_DOUBLE, MPI_COMM_WORLD);
-  Eigen::VectorXd out = Eigen::VectorXd::Zero(q);
-  for (int r = 0; r < ranks; ++r) out += all.col(r);
-  return out;
-}
-
-/// The start block: the Rademacher vectors (nr columns, drawn row by row as
-/// the serial kpm_moments draws them), then nz plane waves of each of
-/// `pols`.  Each column's moments do not depend on the others (the product
-/// and the dots work column by column), so the columns' order and the
-/// block's width leave every column's bits as they are.
-Local start_vectors(const System& s, std::uint64_t seed, int nr, const std::vector<Polarisation>& pols) {
-  const int nk = s.p.nz, q = nr + nk * int(pols.size());
-  Local X0(s.hi - s.lo, q);
-  std::mt19937_64 gen(seed);
-  for (PetscInt i = 0; i < s.hi; ++i) {
-    const bool mine = i >= s.lo;
-    for (int c = 0; c < nr; ++c) {
-      const double v = (gen() & 1) ? 1.0 : -1.0;
-      if (mine) X0(i - s.lo, c) = v;
+LocalOperator local_operator(const System& s, double a, double b) {
+  const int B = s.dofs.dofs_per_particle;
+  if (s.lo % B != 0 || s.hi % B != 0) throw std::logic_error("KPM over MPI: a slab boundary splits a particle's DOFs");
+  LocalOperator L;
+  L.first_block = s.lo / B;
+  L.own = (s.hi - s.lo) / B;
+  const long last_block = L.first_block + L.own;
+  // the rows of K this rank holds (global columns, increasing)
+  std::vector<std::vector<PetscInt>> cols(std::size_t(s.hi - s.lo));
+  std::vector<std::vector<double>> vals(std::size_t(s.hi - s.lo));
+  std::vector<long> ghosts;
+  for (PetscInt i = s.lo; i < s.hi; ++i) {
+    PetscInt nc;
+    const PetscInt* c;
+    const PetscScalar* v;
+    check(MatGetRow(s.K, i, &nc, &c, &v), "MatGetRow");
+    cols[std::size_t(i - s.lo)].assign(c, c + nc);
+    vals[std::size_t(i - s.lo)].assign(v, v + nc);
+    check(MatRestoreRow(s.K, i, &nc, &c, &v), "MatRestoreRow");  // (sets nc to 0)
+    for (const PetscInt col : cols[std::size_t(i - s.lo)]) {
+      const long J = long(col) / B;
+      if (J < L.first_block || J >= last_block) ghosts.push_back(J);
     }
   }
-  for (std::size_t g = 0; g < pols.size(); ++g) {
-    const Eigen::MatrixXd pw = plane_waves(s.p, s.dofs, s.m, pols[g]);
-    X0.middleCols(nr + long(g) * nk, nk) = pw.middleRows(s.lo, s.hi - s.lo);
+  std::sort(ghosts.begin(), ghosts.end());
+  ghosts.erase(std::unique(ghosts.begin(), ghosts.end()), ghosts.end());
+  L.below = long(std::lower_bound(ghosts.begin(), ghosts.end(), L.first_block) - ghosts.begin());
+  const long ext = long(ghosts.size()) + L.own;
+  auto slot_of = [&](long J) {  // global block -> extended block
+    if (J >= L.first_block && J < last_block) return L.below + (J - L.first_block);
+    const long g = long(std::lower_bound(ghosts.begin(), ghosts.end(), J) - ghosts.begin());
+    return g < L.below ? g : g + L.own;
+  };
+  for (long G : ghosts)
+    for (int r = 0; r < B; ++r) {
+      L.ghost_rows.push_back(PetscInt(G * B + r));
+      L.ghost_slots.push_back(PetscInt(slot_of(G) * B + r));
+    }
+  // the blocks, with the entries of modes/bsr.cpp scaled_bsr: ((s_i K_ij) s_j - [i = j] b) / a
+  const Eigen::VectorXd sc = s.m.cwiseSqrt().cwiseInverse();
+  BsrMatrix& A = L.A;
+  A.block = B;
+  A.block_rows = ext;
+  A.ptr.assign(std::size_t(ext) + 1, 0);
+  std::vector<std::int64_t> slot(std::size_t(ext), -1);
+  for (long X = 0; X < ext; ++X) {
+    const long I = X - L.below;  // the slab's block row, or outside
+    if (I >= 0 && I < L.own) {
+      std::vector<std::int32_t> bc{std::int32_t(X)};
+      for (int r = 0; r < B; ++r)
+        for (PetscInt c : cols[std::size_t(I * B + r)]) bc.push_back(std::int32_t(slot_of(long(c) / B)));
+      std::sort(bc.begin(), bc.end());
+      bc.erase(std::unique(bc.begin(), bc.end()), bc.end());
+      for (std::int32_t J : bc) {
+        slot[std::size_t(J)] = std::int64_t(A.column.size());
+        A.column.push_back(J);
+      }
+      A.value.resize(A.column.size() * std::size_t(B * B), 0.0);
+      double* diag = A.value.data() + std::size_t(slot[std::size_t(X)]) * std::size_t(B * B);
+      for (int r = 0; r < B; ++r) {
+        const long i = s.lo + I * B + r;
+        const std::vector<PetscInt>& ci = cols[std::size_t(I * B + r)];
+        const std::vector<double>& vi = vals[std::size_t(I * B + r)];
+        bool stored = false;
+        for (std::size_t k = 0; k < ci.size(); ++k) {
+          const long j = ci[k];
+          double v = (sc[i] * vi[k]) * sc[j];
+          if (i == j) {
+            v -= b;
+            stored = true;
+          }
+          const std::size_t blk = std::size_t(slot[std::size_t(slot_of(j / B))]);
+          A.value[blk * std::size_t(B * B) + std::size_t(r * B + j % B)] = v / a;
+        }
+        if (!stored) diag[r * B + r] = -b / a;
+      }
+      for (std::size_t k = std::size_t(A.ptr[std::size_t(X)]); k < A.column.size(); ++k)
+        slot[std::size_t(A.column[k])] = -1;
+    }
+    A.ptr[std::size_t(X) + 1] = std::int64_t(A.column.size());
   }
-  return X0;
+  return L;
 }
 
-/// A~ = (M^-1/2 K M^-1/2 - b I) / a.
-Mat scaled_matrix(const System& s, double a, double b) {
-  Mat A;
-  check(MatDuplicate(s.K, MAT_COPY_VALUES, &A), "MatDuplicate");
-  Vec d;
-  check(MatCreateVecs(s.K, &d, nullptr), "MatCreateVecs");
-  for (PetscInt i = s.lo; i < s.hi; ++i) check(VecSetValue(d, i, 1.0 / std::sqrt(s.m[i]), INSERT_VALUES), "VecSetValue");
-  check(VecAssemblyBegin(d), "VecAssemblyBegin");
-  check(VecAssemblyEnd(d), "VecAssemblyEnd");
-  check(MatDiagonalScale(A, d, d), "MatDiagonalScale");
-  check(MatShift(A, -b), "MatShift");
-  check(MatScale(A, 1.0 / a), "MatScale");
-  VecDestroy(&d);
-  return A;
-}
-
-/// Y = A~ X for local blocks: X placed into the dense input, the product
-/// into the dense output P (made at the first call, refilled after).
-class BlockProduct {
+/// The halo exchange of a panel of W interleaved vectors in the extended
+/// numbering: the ghost rows from the ranks that own them.
+class Halo {
  public:
-  BlockProduct(Mat A, PetscInt rows, PetscInt n, int q) : A_(A) {
-    check(MatCreateDense(PETSC_COMM_WORLD, rows, PETSC_DECIDE, n, q, nullptr, &B_), "MatCreateDense");
+  Halo(const LocalOperator& L, PetscInt ndof, int W) : W_(W), own_offset_(std::size_t(L.below * L.A.block) * std::size_t(W)) {
+    if (std::int64_t(ndof) * W > std::int64_t(std::numeric_limits<PetscInt>::max()))
+      throw std::runtime_error("KPM over MPI: " + std::to_string(ndof) + " DOFs x a panel of " + std::to_string(W) +
+                               " vectors exceed PETSc's index range (use the 64-bit-index PETSc build)");
+    const PetscInt own = PetscInt(L.own * L.A.block), ext = PetscInt(L.A.rows());
+    check(VecCreateMPIWithArray(PETSC_COMM_WORLD, W, own * W, ndof * W, nullptr, &global_), "VecCreateMPIWithArray");
+    check(VecCreateSeqWithArray(PETSC_COMM_SELF, W, ext * W, nullptr, &local_), "VecCreateSeqWithArray");
+    IS from, to;
+    check(ISCreateBlock(PETSC_COMM_SELF, W, PetscInt(L.ghost_rows.size()), L.ghost_rows.data(), PETSC_COPY_VALUES, &from),
+          "ISCreateBlock");
+    check(ISCreateBlock(PETSC_COMM_SELF, W, PetscInt(L.ghost_slots.size()), L.ghost_slots.data(), PETSC_COPY_VALUES, &to),
+          "ISCreateBlock");
+    check(VecScatterCreate(global_, from, local_, to, &scatter_), "VecScatterCreate");
+    ISDestroy(&from);
+    ISDestroy(&to);
   }
-  ~BlockProduct() {
-    if (P_) MatDestroy(&P_);
-    MatDestroy(&B_);
+  ~Halo() {
+    VecScatterDestroy(&scatter_);
+    VecDestroy(&local_);
+    VecDestroy(&global_);
   }
-  BlockProduct(const BlockProduct&) = delete;
-  BlockProduct& operator=(const BlockProduct&) = delete;
-  void operator()(Local& X, Local& Y) {
-    check(MatDensePlaceArray(B_, X.data()), "MatDensePlaceArray");
-    check(MatMatMult(A_, B_, P_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &P_), "MatMatMult");
-    check(MatDenseResetArray(B_), "MatDenseResetArray");
-    const PetscScalar* p;
-    PetscInt lda;
-    check(MatDenseGetLDA(P_, &lda), "MatDenseGetLDA");
-    check(MatDenseGetArrayRead(P_, &p), "MatDenseGetArrayRead");
-    Y = Eigen::Map<const Local, 0, Eigen::OuterStride<>>(p, X.rows(), X.cols(), Eigen::OuterStride<>(lda));
-    MatDenseRestoreArrayRead(P_, &p);
+  Halo(const Halo&) = delete;
+  Halo& operator=(const Halo&) = delete;
+  /// The ghost rows of the extended panel X from the owners' rows (collective).
+  void operator()(double* X) {
+    check(VecPlaceArray(global_, X + own_offset_), "VecPlaceArray");
+    check(VecPlaceArray(local_, X), "VecPlaceArray");
+    check(VecScatterBegin(scatter_, global_, local_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+    check(VecScatterEnd(scatter_, global_, local_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+    check(VecResetArray(local_), "VecResetArray");
+    check(VecResetArray(global_), "VecResetArray");
   }
 
  private:
-  Mat A_, B_ = nullptr, P_ = nullptr;
+  int W_;
+  std::size_t own_offset_;
+  Vec global_ = nullptr, local_ = nullptr;
+  VecScatter scatter_ = nullptr;
 };
+
+/// The chunks of the serial grid (kpm_chunk_particles block rows from global
+/// block 0) cut at the slab's boundaries, as extended block rows [first, second).
+std::vector<std::pair<long, long>> local_chunks(const LocalOperator& L) {
+  std::vector<std::pair<long, long>> c;
+  const long g = kpm_chunk_particles, end = L.first_block + L.own;
+  for (long I = L.first_block; I < end;) {
+    const long next = std::min(end, (I / g + 1) * g);
+    c.emplace_back(L.below + (I - L.first_block), L.below + (next - L.first_block));
+    I = next;
+  }
+  return c;
+}
+
+/// out[k] = sum over the ranks, in rank order, of every rank's local[k].
+std::vector<double> rank_sums(const std::vector<double>& local) {
+  const int ranks = mpi::size();
+  const std::size_t n = local.size();
+  std::vector<double> all(n * std::size_t(ranks));
+  MPI_Allgather(local.data(), int(n), MPI_DOUBLE, all.data(), int(n), MPI_DOUBLE, MPI_COMM_WORLD);
+  std::vector<double> out(all.begin(), all.begin() + long(n));
+  for (int r = 1; r < ranks; ++r)
+    for (std::size_t k = 0; k < n; ++k) out[k] += all[std::size_t(r) * n + k];
+  return out;
+}
 
 }  // namespace
 
-KpmSpectrumResult run_kpm(System& s, const KpmOptions& o, double ab, const std::vector<Polarisation>& pols) {
+KpmSpectrumResult run_kpm(System& s, const KpmSpectrumOptions& o, double ab) {
   if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
-  if (o.dos && o.random_vectors < 1) throw std::invalid_argument("kpm_moments: random_vectors must be >= 1");
+  if (o.random_vectors < 0) throw std::invalid_argument("kpm_moments: random_vectors must be >= 0");
+  const int W = o.panel ? o.panel : kpm_default_panel;
+  if (!bsr_panel_supported(W)) throw std::invalid_argument("kpm_moments: panel must be 8, 16 or 32");
   const auto t0 = std::chrono::steady_clock::now();
   KpmSpectrumResult r;
   r.a = r.b = ab;
-  Mat A = scaled_matrix(s, r.a, r.b);
-  const int nk = s.p.nz, nr = o.dos ? o.random_vectors : 0, q = nr + nk * int(pols.size());
-  const int M = o.moments;
-  Local X0 = start_vectors(s, o.seed, nr, pols), X1, X2;
-  {
-    BlockProduct product(A, s.hi - s.lo, PetscInt(s.dofs.size()), q);
-    Eigen::MatrixXd mu(q, M);
-    product(X0, X1);
-    const Eigen::VectorXd mu0 = dots(X0, X0), mu1 = dots(X1, X0);
-    mu.col(0) = mu0;
-    if (M > 1) mu.col(1) = mu1;
-    const int steps = (M - 1) / 2;
-    ProgressThrottle tick(rank() == 0 ? o.progress : std::function<void(double)>());
-    // As the serial recursion: mu_{2j} = 2 <T_j, T_j> - mu_0, mu_{2j+1} = 2 <T_{j+1}, T_j> - mu_1.
-    for (int j = 1; 2 * j < M; ++j) {
-      mu.col(2 * j) = 2.0 * dots(X1, X1) - mu0;
-      if (2 * j + 1 >= M) break;
-      product(X1, X2);
-      X2 = 2.0 * X2 - X0;
-      mu.col(2 * j + 1) = 2.0 * dots(X2, X1) - mu1;
-      if (j < steps) tick(double(j) / steps);
-      X0.swap(X1);
-      X1.swap(X2);
+  const std::vector<StartColumn> cols = kpm_start_columns(s.p, s.dofs, o);
+  const StartVectors sv(s.p, s.dofs, s.m, o.random_vectors, o.seed);
+  const LocalOperator L = local_operator(s, r.a, r.b);
+  Halo halo(L, PetscInt(s.dofs.size()), W);
+  const std::vector<std::pair<long, long>> chunks = local_chunks(L);
+  const int B = L.A.block, M = o.moments;
+  const long ext_rows = L.A.rows();
+  const std::size_t own_offset = std::size_t(L.below * B) * std::size_t(W);
+  const int last = (M - 2) / 2;  // steps j = 1 .. last after the first
+  const long panels = (long(cols.size()) + W - 1) / W;
+  Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(long(cols.size()), M);
+  std::vector<double> Xb(std::size_t(ext_rows) * std::size_t(W)), Zb(Xb.size());
+  std::vector<double> part(chunks.size() * 3 * std::size_t(W));
+  std::vector<double> sums(std::size_t(last + 1) * 3 * std::size_t(W));  // per step: zx, zz, xx (first step)
+  ProgressThrottle tick(rank() == 0 ? o.progress : std::function<void(double)>());
+  for (long pnl = 0; pnl < panels; ++pnl) {
+    const long c0 = pnl * W;
+    const int used = int(std::min<long>(W, long(cols.size()) - c0));
+    std::fill(Xb.begin(), Xb.end(), 0.0);
+    std::fill(Zb.begin(), Zb.end(), 0.0);
+    for (int cc = 0; cc < used; ++cc) sv.fill(cols[std::size_t(c0 + cc)], Xb.data() + own_offset, W, cc, s.lo, s.hi);
+    double* X = Xb.data();
+    double* Z = Zb.data();
+    for (int t = 0; t <= last; ++t) {
+      const bool first = t == 0;
+      halo(X);
+      parallel_chunks(long(chunks.size()), 1, [&](long k0, long) {
+        double* q = part.data() + std::size_t(k0) * 3 * std::size_t(W);
+        chebyshev_step(L.A, chunks[std::size_t(k0)].first, chunks[std::size_t(k0)].second, X, Z, W, first, q, q + W,
+                       first ? q + 2 * W : nullptr);
+      });
+      double* st = sums.data() + std::size_t(t) * 3 * std::size_t(W);
+      std::fill(st, st + 3 * W, 0.0);
+      for (std::size_t k = 0; k < chunks.size(); ++k)
+        for (int j = 0; j < (first ? 3 : 2) * W; ++j) st[j] += part[k * 3 * std::size_t(W) + std::size_t(j)];
+      std::swap(X, Z);
+      tick(double(pnl * (last + 1) + t + 1) / double(panels * (last + 1)));
     }
-    tick.done();
-    if (nr) {  // the mean over the vectors with the memory layout of the P-then-random block it had (Eigen's
-               // sums of a column start at its first aligned entry): the same bits
-      Eigen::MatrixXd laid(nk + nr, M);
-      laid.bottomRows(nr) = mu.topRows(nr);
-      r.dos_moments = laid.bottomRows(nr).colwise().mean().transpose();
+    // the moments of the panel's columns, as modes/kpm.cpp panel_recursion forms them
+    const std::vector<double> g = rank_sums(sums);
+    for (int c = 0; c < used; ++c) {
+      const double mu0 = g[std::size_t(2 * W + c)], mu1 = g[std::size_t(c)];
+      mu(c0 + c, 0) = mu0;
+      if (M > 1) mu(c0 + c, 1) = mu1;
+      if (M > 2) mu(c0 + c, 2) = 2.0 * g[std::size_t(W + c)] - mu0;
+      for (int j = 1; j <= last; ++j) {
+        const double* st = g.data() + std::size_t(j) * 3 * std::size_t(W);
+        mu(c0 + c, 2 * j + 1) = 2.0 * st[c] - mu1;
+        if (2 * j + 2 < M) mu(c0 + c, 2 * j + 2) = 2.0 * st[W + c] - mu0;
+      }
     }
-    for (std::size_t g = 0; g < pols.size(); ++g)
-      (pols[g] == Polarisation::P ? r.spectral_P : r.spectral_S) = mu.middleRows(nr + long(g) * nk, nk);
   }
-  MatDestroy(&A);
-  r.vectors = q;
+  tick.done();
+  kpm_collect(mu, s.p, s.dofs, o, r);
+  r.panel = W;
+  r.vectors = long(cols.size());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

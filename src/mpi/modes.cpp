@@ -18,10 +18,9 @@ namespace {
 
 /// The numbers of a KPM or window command (the callbacks stay on rank 0).
 struct KpmParameters {
-  int moments, random_vectors;
+  int moments, random_vectors, k_stride, panel, ldos_particles;
   std::uint64_t seed;
-  bool dos, spectral, both;  ///< both: P and S plane waves in one recursion
-  int polarisation;
+  bool spectral_P, spectral_S;
   double ab;
 };
 struct WindowParameters {
@@ -38,19 +37,21 @@ void broadcast_value(T& x) {
   MPI_Bcast(&x, int(sizeof(T)), MPI_BYTE, 0, MPI_COMM_WORLD);
 }
 
-/// The DOS and the spectral moments of o.polarisation (both false) or of
-/// P and S (both true) in one recursion.
-KpmSpectrumResult kpm_command(KpmOptions o, double ab, bool both) {
-  KpmParameters k{o.moments, o.random_vectors, o.seed, o.dos, o.spectral, both, int(o.polarisation), ab};
+/// Every start vector of o in one recursion (the progress callback stays on rank 0).
+KpmSpectrumResult kpm_command(KpmSpectrumOptions o, double ab) {
+  KpmParameters k{o.moments,         o.random_vectors, o.k_stride,   o.panel, int(o.ldos_particles.size()),
+                  o.seed,            o.spectral_P,     o.spectral_S, ab};
   broadcast_value(k);
   o.moments = k.moments;
   o.random_vectors = k.random_vectors;
+  o.k_stride = k.k_stride;
+  o.panel = k.panel;
   o.seed = k.seed;
-  o.dos = k.dos;
-  std::vector<Polarisation> pols;
-  if (k.spectral && k.both) pols = {Polarisation::P, Polarisation::S};
-  else if (k.spectral) pols = {Polarisation(k.polarisation)};
-  return detail::run_kpm(detail::shared_system(), o, k.ab, pols);
+  o.spectral_P = k.spectral_P;
+  o.spectral_S = k.spectral_S;
+  o.ldos_particles.resize(std::size_t(k.ldos_particles));
+  MPI_Bcast(o.ldos_particles.data(), k.ldos_particles, MPI_UINT32_T, 0, MPI_COMM_WORLD);
+  return detail::run_kpm(detail::shared_system(), o, k.ab);
 }
 
 Modes window_command(ModeRequest r, double sigma) {
@@ -96,14 +97,9 @@ void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pai
   detail::share(s);
 }
 
-KpmResult kpm_moments(const KpmOptions& options, double ab) {
+KpmSpectrumResult kpm_spectrum_moments(const KpmSpectrumOptions& options, double ab) {
   detail::send(Command::kpm);
-  return kpm_command(options, ab, false).polarisation(options.polarisation);
-}
-
-KpmSpectrumResult kpm_spectrum_moments(const KpmOptions& options, double ab) {
-  detail::send(Command::kpm);
-  return kpm_command(options, ab, true);
+  return kpm_command(options, ab);
 }
 
 Modes window(const ModeRequest& request, double sigma) {
@@ -132,7 +128,7 @@ int serve(const ContactLaw& law) {
     MPI_Bcast(&c, 1, MPI_INT, 0, MPI_COMM_WORLD);
     switch (Command(c)) {
       case Command::share: detail::share(s); break;
-      case Command::kpm: kpm_command({}, 0.0, false); break;
+      case Command::kpm: kpm_command({}, 0.0); break;
       case Command::window: window_command({}, 0.0); break;
       case Command::slices: slices_command({}); break;
       case Command::stop: s.release(); return 0;

@@ -53,9 +53,9 @@ System& shared_system();
 void share(System& s);
 
 /// The command bodies, the same on every rank; results on rank 0.
-/// KPM: the DOS (o.dos) and the spectral moments of each of `pols` in one
-/// block recursion (o.spectral and o.polarisation are not read).
-KpmSpectrumResult run_kpm(System& s, const KpmOptions& o, double ab, const std::vector<Polarisation>& pols);
+/// KPM: every start vector of `o` (the DOS, the P and S plane waves, the
+/// local DOS) in one block recursion, scaled by a = b = ab (src/mpi/kpm.cpp).
+KpmSpectrumResult run_kpm(System& s, const KpmSpectrumOptions& o, double ab);
 /// residuals: Modes::residual filled on every rank (|K x - w^2 M x| / |K x|,
 /// distributed); otherwise left empty.
 Modes run_window(System& s, const ModeRequest& r, double sigma, bool residuals = false);

@@ -369,13 +369,9 @@ void read_modes(const toml::table& root, Case& c) {
   m.typical_dos_sites = int(md.integer("typical_dos_sites", m.typical_dos_sites, 0, 100000));
   if (m.typical_dos_sites > 0 && m.spectrum != "kpm")
     md.fail("typical_dos_sites", "the typical DOS is computed by the kernel polynomial method: needs spectrum = \"kpm\"");
-  if (m.typical_dos_sites > 0 && m.solver == "slepc")
-    md.fail("typical_dos_sites", "the distributed route (solver = \"slepc\") has no local DOS yet: set 0 or use a serial solver");
   m.kpm_k_stride = int(md.integer("kpm_k_stride", m.kpm_k_stride, 1, 100000));
   if (m.kpm_k_stride > 1 && m.spectrum != "kpm")
     md.fail("kpm_k_stride", "a full spectrum projects on every plane wave at no extra cost: the stride needs spectrum = \"kpm\"");
-  if (m.kpm_k_stride > 1 && m.solver == "slepc")
-    md.fail("kpm_k_stride", "the distributed route (solver = \"slepc\") computes S(k, f) at every k: set 1 or use a serial solver");
   m.gap_threshold = md.number("gap_threshold", m.gap_threshold, 0.0, 1.0, "in [0, 1]");
   m.vtk_modes = read_vtk_modes(md, m.nev);
   m.write_matrices = md.boolean("write_matrices", m.write_matrices);

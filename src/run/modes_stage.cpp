@@ -184,14 +184,9 @@ Densities kpm_spectrum(const ModesConfig& mc, const ModesSystem& sys, ModesSumma
   ko.progress = line.callback();
   KpmSpectrumResult r;
   if (mc.solver == "slepc") {
-    // The same moments on the distributed K (src/mpi), a = b as kpm_moments
-    // sets them: the DOS, P and S in one recursion (case.cpp refuses typical_dos_sites here).
-    KpmOptions o;
-    o.moments = ko.moments;
-    o.random_vectors = ko.random_vectors;
-    o.seed = ko.seed;
-    o.progress = ko.progress;
-    r = distributed().kpm(o, 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m));
+    // The same moments on the distributed K (src/mpi), a = b as
+    // kpm_spectrum_moments sets them.
+    r = distributed().kpm(ko, 0.5 * (1.0 + 1e-3) * gershgorin_bound(sys.K, sys.m));
   } else {
     r = kpm_spectrum_moments(sys.p, sys.dofs, sys.K, sys.m, ko);
   }

@@ -270,12 +270,11 @@ TEST_CASE("kpm k_stride: the plane waves n = 1, 1 + s, ... with the bits of the 
   CHECK_THROWS_AS(kpm_spectrum_moments(s.p, s.dofs, s.K, s.m, o), std::invalid_argument);
 }
 
-TEST_CASE("[modes] kpm_k_stride: default 1, range and route checked", "[kpm][unit]") {
+TEST_CASE("[modes] kpm_k_stride: default 1, range and spectrum checked", "[kpm][unit]") {
   CHECK(parse_case("", "x.toml").modes.kpm_k_stride == 1);
   CHECK(parse_case("[modes]\nkpm_k_stride = 5\n", "x.toml").modes.kpm_k_stride == 5);
   CHECK(test::case_error_of("[modes]\nkpm_k_stride = 0\n").find("kpm_k_stride") != std::string::npos);
   CHECK(test::case_error_of("[modes]\nspectrum = \"full\"\nkpm_k_stride = 2\n").find("spectrum = \"kpm\"") != std::string::npos);
-  CHECK(test::case_error_of("[modes]\nsolver = \"slepc\"\nkpm_k_stride = 2\n").find("kpm_k_stride") != std::string::npos);
 }
 
 TEST_CASE("[modes] typical_dos_sites: default off, range and route checked", "[kpm][unit]") {

@@ -83,6 +83,48 @@ TEST_CASE("mpirun -np 2 modes with solver = slepc: the serial block window and t
   fs::remove_all(dir);
 }
 
+TEST_CASE("KPM over MPI with a k stride and the typical DOS: the serial moments, to the bit on one rank", "[mpi][physics]") {
+  GRAINWAVE_SKIP_WITHOUT_MPI();
+  const fs::path dir = test::fresh_test_dir("mpi-kpm");
+  const std::string kpm = "\"\nnev = 0\nkpm_moments = 64\nkpm_vectors = 3\nkpm_k_stride = 3\ntypical_dos_sites = 7\n";
+  write(dir / "block.toml", test::mpi_case("mpi_kpm", "spectrum = \"kpm\"\nsolver = \"block" + kpm));
+  write(dir / "slepc.toml", test::mpi_case("mpi_kpm", "spectrum = \"kpm\"\nsolver = \"slepc" + kpm));
+  const test::CliResult serial = test::run_cli("-q modes " + (dir / "block.toml").string() + " -o " +
+                                                   (dir / "serial").string(), dir);
+  REQUIRE(serial.exit_code == 0);
+  const H5File a = H5File::open((dir / "serial" / "modes.h5").string());
+  REQUIRE(a.read_doubles("spectral/k").size() == 17);  // n = 1, 4, ..., 49 of nz = 50
+  for (const int np : {1, 2}) {
+    INFO(np << " ranks");
+    const fs::path out = dir / ("mpi" + std::to_string(np));
+    fs::create_directories(out);
+    fs::copy_file(dir / "serial" / "packing.h5", out / "packing.h5");
+    const ProgramResult r =
+        run_program({test::mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", std::to_string(np), GRAINWAVE_CLI,
+                     "--threads", "1", "-q", "modes", (dir / "slepc.toml").string(), "-o", out.string()},
+                    {}, dir / "mpirun.log");
+    INFO(test::read_text(dir / "mpirun.log"));
+    REQUIRE(r.ok());
+    const H5File b = H5File::open((out / "modes.h5").string());
+    CHECK(b.read_doubles("spectral/k") == a.read_doubles("spectral/k"));
+    CHECK(b.read_ints("typical_dos/particles") == a.read_ints("typical_dos/particles"));
+    for (const char* name : {"dos", "spectral/S_P", "spectral/S_S", "typical_dos/typical", "typical_dos/mean"}) {
+      INFO(name);
+      const std::vector<double> x = a.read_doubles(name), y = b.read_doubles(name);
+      REQUIRE(x.size() == y.size());
+      REQUIRE(max_abs(x) > 0.0);
+      if (np == 1) {
+        CHECK(x == y);  // the serial rows, chunks and panels: the same sums in the same order
+      } else {
+        double diff = 0.0;
+        for (std::size_t i = 0; i < x.size(); ++i) diff = std::max(diff, std::abs(x[i] - y[i]));
+        CHECK(diff <= 1e-10 * max_abs(x));
+      }
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("mpirun -np 2 modes with bad input: one message, exit code 2, nothing written", "[mpi][cli]") {
   GRAINWAVE_SKIP_WITHOUT_MPI();
   const fs::path dir = test::fresh_test_dir("mpi-bad");

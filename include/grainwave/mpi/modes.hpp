@@ -3,7 +3,8 @@
 // K and M as PETSc MPIAIJ matrices, each rank assembling the contacts of its
 // slab of layers from the blocks of contact/stiffness.hpp (ContactBlocks);
 // the window of modes by SLEPc's Krylov-Schur with shift-invert on a MUMPS
-// factorisation; the kernel polynomial method by PETSc products.
+// factorisation; the kernel polynomial method by the serial block kernels
+// on each rank's rows, the halos exchanged by PETSc.
 //
 // Rank 0 drives (run/modes_stage.cpp, through the route the CLI installs):
 // each call below is one command broadcast to the other ranks, which wait in
@@ -27,18 +28,14 @@ namespace grainwave::mpi {
 void share_system(const Packing& p, const ContactLaw& law, const std::vector<Pair>& pairs, const std::vector<std::uint8_t>& exclude,
                   bool rotations, bool prestress);
 
-/// Rank 0: KPM moments of the distributed K and M (as modes/kpm.hpp kpm_moments,
-/// with the scaling a = b = ab given, 0.5 (1 + 1e-3) lambda_G); the local
-/// sums of each rank are added in rank order.  The progress callback runs on
-/// rank 0.
-KpmResult kpm_moments(const KpmOptions& options, double ab);
-
-/// Rank 0: as kpm_moments, the DOS (options.dos) and the P and S spectral
-/// moments (options.spectral; options.polarisation not read) in one block
-/// recursion (the Rademacher vectors, the P, then the S plane waves): each
-/// vector's moments are the bits kpm_moments gives it (as the serial
-/// kpm_spectrum_moments against kpm_moments); no local DOS.
-KpmSpectrumResult kpm_spectrum_moments(const KpmOptions& options, double ab);
+/// Rank 0: the moments of modes/kpm.hpp kpm_spectrum_moments on the
+/// distributed K and M (the DOS, the P and S plane waves of every k_stride-th
+/// k, the local DOS of options.ldos_particles, in the serial panels), with
+/// the scaling a = b = ab given (0.5 (1 + 1e-3) lambda_G of the serial K);
+/// each rank's sums over its rows are added in rank order, so one rank gives
+/// the serial bits and N ranks differ from them in the last bits
+/// (docs/scaling.md).  The progress callback runs on rank 0.
+KpmSpectrumResult kpm_spectrum_moments(const KpmSpectrumOptions& options, double ab);
 
 /// Rank 0: the window of `request` (nev, tolerance, max_iterations, ncv) at
 /// the shift sigma [rad^2/s^2] (the serial solvers' shift: (2 pi target)^2,

@@ -34,7 +34,7 @@ struct DistributedModesRoute {
   std::function<void(const Packing&, const ContactLaw&, const std::vector<Pair>&, const std::vector<std::uint8_t>&,
                      bool rotations, bool prestress)>
       share;
-  std::function<KpmSpectrumResult(const KpmOptions&, double ab)> kpm;  ///< DOS, P and S in one recursion
+  std::function<KpmSpectrumResult(const KpmSpectrumOptions&, double ab)> kpm;  ///< every start vector in one recursion
   std::function<Modes(const ModeRequest&, double sigma)> window;
   std::function<ParticipationBins(const SliceOptions&)> slices;  ///< [modes] participation = "slices"
 };
