@@ -195,7 +195,8 @@ Interval sample_bin(System& s, const SliceOptions& o, double lo, double hi, long
                    [&](long x, long y) { return std::abs(md.omega2[x] - mid) < std::abs(md.omega2[y] - mid); });
   if (long(inside.size()) < want) {
     failure << "the window of " << rq.nev << " modes nearest the midpoint of a sampled bin found " << inside.size()
-            << " inside it, " << want << " wanted";
+            << " inside it, " << want << " wanted (this route does not retry: change participation_modes_per_bin "
+            << "(0: every mode of the bins) or participation_bins)";
     return out;
   }
   inside.resize(std::size_t(want));
@@ -206,7 +207,8 @@ Interval sample_bin(System& s, const SliceOptions& o, double lo, double hi, long
   const long above = modes_below(s, mid + r), below = modes_below(s, mid - r);
   if (above < 0 || below < 0 || above - below != want) {
     failure << "the " << want << " modes found nearest the midpoint of a sampled bin are not the nearest: the inertia "
-            << "counts " << above - below << " as close";
+            << "counts " << above - below << " as close (this route does not retry: change participation_modes_per_bin "
+            << "(0: every mode of the bins) or participation_bins)";
     return out;
   }
   Eigen::MatrixXd v;
@@ -289,7 +291,8 @@ ParticipationBins run_slicing(System& s, const SliceOptions& o) {
     if (!p.sampled && long(r.omega2.size()) != want)
       failure << "the inertia counts " << want << " modes in [" << out.edges_hz[std::size_t(p.first)] << ", "
               << out.edges_hz[std::size_t(p.last)] << ") Hz, SLEPc's slicing found " << r.omega2.size()
-              << "; tighten the tolerance or change participation_modes_per_slice";
+              << "; tighten SLEPc's tolerance (PETSC_OPTIONS=\"-slice_eps_tol 1e-13\") or change "
+              << "participation_modes_per_slice";
     if (failure.tellp() != 0) break;
     omega2.insert(omega2.end(), r.omega2.begin(), r.omega2.end());
     pr.insert(pr.end(), r.pr.begin(), r.pr.end());
