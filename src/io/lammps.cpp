@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "grainwave/io/atomic_file.hpp"
+#include "number_text.hpp"
 
 namespace grainwave {
 
@@ -36,12 +37,19 @@ void write_lammps_data(const std::string& path, const Packing& p) {
       std::snprintf(line, sizeof line, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n\n", 0.0,
                     p.box.lx, 0.0, p.box.ly, zmin, zmax);
       out << line << "Atoms # sphere\n\n";
+      std::string atoms;  // per atom "%zu %d %.17g %.17g %.17g %.17g %.17g\n" (io_text: the same characters)
+      atoms.reserve(p.size() * 120);
       for (std::size_t i = 0; i < p.size(); ++i) {
         const Vec3 r = p.position(i);
-        std::snprintf(line, sizeof line, "%zu %d %.17g %.17g %.17g %.17g %.17g\n", i + 1, p.fixed[i] ? 2 : 1,
-                      2.0 * p.radius[i], p.density, r.x(), r.y(), r.z());
-        out << line;
+        io_text::append_integer(atoms, i + 1);
+        atoms += p.fixed[i] ? " 2" : " 1";
+        for (const double x : {2.0 * p.radius[i], p.density, r.x(), r.y(), r.z()}) {
+          atoms.push_back(' ');
+          io_text::append_general(atoms, x, 17);
+        }
+        atoms.push_back('\n');
       }
+      out.write(atoms.data(), std::streamsize(atoms.size()));
     });
   } catch (const std::runtime_error& e) {
     throw InputError("LAMMPS data " + path + ": " + e.what());

@@ -3,8 +3,10 @@
 #include <cmath>
 #include <cstdio>
 #include <ostream>
+#include <string>
 
 #include "grainwave/io/atomic_file.hpp"
+#include "number_text.hpp"
 
 namespace grainwave {
 
@@ -31,9 +33,18 @@ void data_array(std::ostream& out, const std::string& type, const std::string& n
   out << " NumberOfComponents=\"" << components << "\" format=\"ascii\">\n";
 }
 
+/// The values, per_line to a line, as `out << v[k]` writes them with the
+/// stream's precision (%.{precision}g; the writers set no other format flag).
 void write_values(std::ostream& out, const std::vector<double>& v, int per_line) {
-  for (std::size_t k = 0; k < v.size(); ++k) out << v[k] << ((k + 1) % std::size_t(per_line) ? " " : "\n");
-  if (v.size() % std::size_t(per_line)) out << "\n";
+  std::string text;
+  text.reserve(v.size() * 20 + 1);
+  const int precision = int(out.precision());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    io_text::append_general(text, v[k], precision);
+    text.push_back((k + 1) % std::size_t(per_line) ? ' ' : '\n');
+  }
+  if (v.size() % std::size_t(per_line)) text.push_back('\n');
+  out.write(text.data(), std::streamsize(text.size()));
 }
 
 void field_arrays(std::ostream& out, const std::vector<VtkField>& fields) {
@@ -207,9 +218,19 @@ void write_contacts_vtp(const std::filesystem::path& path, const Packing& p, con
     out << "</CellData>\n";
     points_array(out, points);
     out << "<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-    for (const auto& [a, b] : lines) out << a << " " << b << "\n";
-    out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-    for (std::size_t c = 0; c < lines.size(); ++c) out << 2 * (c + 1) << "\n";
+    std::string text;
+    for (const auto& [a, b] : lines) {
+      io_text::append_integer(text, a);
+      text.push_back(' ');
+      io_text::append_integer(text, b);
+      text.push_back('\n');
+    }
+    text += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+    for (std::size_t c = 0; c < lines.size(); ++c) {
+      io_text::append_integer(text, 2 * (c + 1));
+      text.push_back('\n');
+    }
+    out.write(text.data(), std::streamsize(text.size()));
     out << "</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
   });
 }

@@ -2,11 +2,16 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <unistd.h>
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
 
 #include "grainwave/io/lammps.hpp"
 #include "grainwave/io/packing_file.hpp"
+#include "grainwave/io/vtk.hpp"
 #include "grainwave/statics/relax.hpp"
 #include "grainwave/util/process.hpp"
 
@@ -63,6 +68,60 @@ TEST_CASE("LAMMPS export then import gives back the same packing bit for bit", "
     CHECK(e.path().filename().string().rfind(file.filename().string() + ".tmp", 0) == std::string::npos);
   fs::remove(file);
   fs::remove(file2);
+}
+
+TEST_CASE("LAMMPS export: every atom line is printf's %.17g of its numbers", "[unit][io]") {
+  // The writer formats with std::to_chars; the characters must be printf's
+  // (the format the file has always had), for every kind of value.
+  ContactList cl;
+  Packing p = relaxed_packing(cl);
+  p.radius[0] = 1e-300;  // subnormal-range products and exponents
+  p.radius[1] = 5e-324 * 0.5 + 1e-17;
+  p.density = 2000.0;
+  const fs::path file = fs::temp_directory_path() / ("grainwave-test3.data-" + std::to_string(::getpid()));
+  write_lammps_data(file.string(), p);
+  std::ifstream in(file);
+  std::string text;
+  std::vector<std::string> atoms;
+  bool body = false;
+  while (std::getline(in, text)) {
+    if (text == "Atoms # sphere") body = true;
+    else if (body && !text.empty()) atoms.push_back(text);
+  }
+  REQUIRE(atoms.size() == p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 r = p.position(i);
+    char line[256];
+    std::snprintf(line, sizeof line, "%zu %d %.17g %.17g %.17g %.17g %.17g", i + 1, p.fixed[i] ? 2 : 1,
+                  2.0 * p.radius[i], p.density, r.x(), r.y(), r.z());
+    INFO(i);
+    CHECK(atoms[i] == line);
+  }
+  fs::remove(file);
+}
+
+TEST_CASE("VTK ASCII arrays: each value as std::ostream writes it at precision 12", "[unit][io]") {
+  // write_vtu formats with std::to_chars; the text must be the stream's.
+  const std::vector<double> values{0.0, -0.0, 1.0, -2.5, 1.0 / 3.0, 1e-300, 4.9e-324, 1.7976931348623157e308,
+                                   123456789012345.0, 1e12, 1e-5, 0.1, -7.000000000004e-7};
+  std::vector<Vec3> points;
+  for (std::size_t k = 0; k < values.size(); ++k) points.emplace_back(values[k], -values[k], 0.5 * values[k]);
+  const fs::path file = fs::temp_directory_path() / ("grainwave-test.vtu-" + std::to_string(::getpid()));
+  write_vtu(file, points, {{"v", 1, values}});
+  std::ifstream in(file);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::ostringstream expected_v, expected_p;
+  expected_v.precision(12);
+  expected_p.precision(12);
+  for (double v : values) expected_v << v << "\n";  // one component: one value per line
+  for (const Vec3& x : points) expected_p << x.x() << " " << x.y() << " " << x.z() << "\n";
+  const std::string ev = expected_v.str();
+  const std::size_t at = text.find("Name=\"v\" NumberOfComponents=\"1\" format=\"ascii\">\n");
+  REQUIRE(at != std::string::npos);
+  const std::size_t start = text.find('\n', at) + 1;
+  CHECK(text.substr(start, ev.size()) == ev);
+  CHECK(text.find(expected_p.str()) != std::string::npos);
+  fs::remove(file);
 }
 
 TEST_CASE("LAMMPS itself reads the export; its write_data comes back as the same packing", "[unit][io][lammps]") {
