@@ -87,49 +87,23 @@ LocalOperator local_operator(const System& s, double a, double b) {
       L.ghost_rows.push_back(PetscInt(G * B + r));
       L.ghost_slots.push_back(PetscInt(slot_of(G) * B + r));
     }
-  // the blocks, with the entries of modes/bsr.cpp scaled_bsr: ((s_i K_ij) s_j - [i = j] b) / a
+  // the blocks, with the entries of modes/bsr.hpp scaled_bsr, in the extended numbering
   const Eigen::VectorXd sc = s.m.cwiseSqrt().cwiseInverse();
-  BsrMatrix& A = L.A;
-  A.block = B;
-  A.block_rows = ext;
-  A.ptr.assign(std::size_t(ext) + 1, 0);
-  std::vector<std::int64_t> slot(std::size_t(ext), -1);
+  Eigen::VectorXd se(ext * B);
   for (long X = 0; X < ext; ++X) {
-    const long I = X - L.below;  // the slab's block row, or outside
-    if (I >= 0 && I < L.own) {
-      std::vector<std::int32_t> bc{std::int32_t(X)};
-      for (int r = 0; r < B; ++r)
-        for (PetscInt c : cols[std::size_t(I * B + r)]) bc.push_back(std::int32_t(slot_of(long(c) / B)));
-      std::sort(bc.begin(), bc.end());
-      bc.erase(std::unique(bc.begin(), bc.end()), bc.end());
-      for (std::int32_t J : bc) {
-        slot[std::size_t(J)] = std::int64_t(A.column.size());
-        A.column.push_back(J);
-      }
-      A.value.resize(A.column.size() * std::size_t(B * B), 0.0);
-      double* diag = A.value.data() + std::size_t(slot[std::size_t(X)]) * std::size_t(B * B);
-      for (int r = 0; r < B; ++r) {
-        const long i = s.lo + I * B + r;
-        const std::vector<PetscInt>& ci = cols[std::size_t(I * B + r)];
-        const std::vector<double>& vi = vals[std::size_t(I * B + r)];
-        bool stored = false;
-        for (std::size_t k = 0; k < ci.size(); ++k) {
-          const long j = ci[k];
-          double v = (sc[i] * vi[k]) * sc[j];
-          if (i == j) {
-            v -= b;
-            stored = true;
-          }
-          const std::size_t blk = std::size_t(slot[std::size_t(slot_of(j / B))]);
-          A.value[blk * std::size_t(B * B) + std::size_t(r * B + j % B)] = v / a;
-        }
-        if (!stored) diag[r * B + r] = -b / a;
-      }
-      for (std::size_t k = std::size_t(A.ptr[std::size_t(X)]); k < A.column.size(); ++k)
-        slot[std::size_t(A.column[k])] = -1;
-    }
-    A.ptr[std::size_t(X) + 1] = std::int64_t(A.column.size());
+    const long G = X < L.below ? ghosts[std::size_t(X)]
+                   : X < L.below + L.own ? L.first_block + (X - L.below)
+                                         : ghosts[std::size_t(X - L.own)];
+    for (int r = 0; r < B; ++r) se[X * B + r] = sc[G * B + r];
   }
+  L.A = scaled_bsr_rows(
+      ext, B, se, a, b, [&](long X) { return X >= L.below && X < L.below + L.own; },
+      [&](long e, std::vector<long>& c, std::vector<double>& v) {
+        const std::size_t i = std::size_t(e - L.below * B);  // the rank's row
+        c.clear();
+        for (const PetscInt j : cols[i]) c.push_back(slot_of(long(j) / B) * B + long(j) % B);
+        v = vals[i];
+      });
   return L;
 }
 

@@ -13,6 +13,7 @@
 // Eigen's row-major sparse x dense product forms it.
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "grainwave/contact/stiffness.hpp"
@@ -34,6 +35,16 @@ struct BsrMatrix {
 /// From K (symmetric, DOF map order) and the DOF masses m; `block` must
 /// divide K.rows() (3 or 6).
 BsrMatrix scaled_bsr(const SparseMatrix& K, const Eigen::VectorXd& m, int block, double a, double b);
+
+/// The same construction from rows handed over one at a time, in the
+/// matrix's own numbering of block_rows x B rows and columns: block row I
+/// has blocks when present(I) (its own diagonal block always), none
+/// otherwise; row(i, cols, vals) gives row i of K (columns increasing);
+/// s = m^-1/2 in that numbering.  (src/mpi/kpm.cpp: a rank's rows, its
+/// ghost particles' rows empty.)
+BsrMatrix scaled_bsr_rows(long block_rows, int block, const Eigen::VectorXd& s, double a, double b,
+                          const std::function<bool(long)>& present,
+                          const std::function<void(long, std::vector<long>&, std::vector<double>&)>& row);
 
 /// Panel widths the kernels are compiled for.
 bool bsr_panel_supported(int width);

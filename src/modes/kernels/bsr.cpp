@@ -11,6 +11,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <functional>
 #include <stdexcept>
 
 #include "grainwave/util/simd.hpp"
@@ -23,49 +24,70 @@
 
 namespace grainwave {
 
+BsrMatrix scaled_bsr_rows(long block_rows, int B, const Eigen::VectorXd& s, double a, double b,
+                          const std::function<bool(long)>& present,
+                          const std::function<void(long, std::vector<long>&, std::vector<double>&)>& row) {
+  if (B < 1 || s.size() != block_rows * B) throw std::invalid_argument("scaled_bsr_rows: s must have block_rows x B entries");
+  BsrMatrix A;
+  A.block = B;
+  A.block_rows = block_rows;
+  A.ptr.assign(std::size_t(block_rows) + 1, 0);
+  std::vector<std::int64_t> slot(std::size_t(block_rows), -1);  // block of column J in the current row
+  std::vector<std::vector<long>> cols(static_cast<std::size_t>(B));
+  std::vector<std::vector<double>> vals(static_cast<std::size_t>(B));
+  for (long I = 0; I < block_rows; ++I) {
+    const std::size_t first = A.column.size();
+    if (present(I)) {
+      for (int r = 0; r < B; ++r) row(I * B + r, cols[std::size_t(r)], vals[std::size_t(r)]);
+      // The block columns of the row, increasing (the rows' columns are sorted).
+      std::vector<std::int32_t> bc{std::int32_t(I)};
+      for (int r = 0; r < B; ++r)
+        for (const long c : cols[std::size_t(r)]) bc.push_back(std::int32_t(c / B));
+      std::sort(bc.begin(), bc.end());
+      bc.erase(std::unique(bc.begin(), bc.end()), bc.end());
+      for (std::int32_t J : bc) {
+        slot[std::size_t(J)] = std::int64_t(A.column.size());
+        A.column.push_back(J);
+      }
+      A.value.resize(A.column.size() * std::size_t(B * B), 0.0);
+      double* diag = A.value.data() + std::size_t(slot[std::size_t(I)]) * std::size_t(B * B);
+      for (int r = 0; r < B; ++r) {
+        const long i = I * B + r;
+        const std::vector<long>& ci = cols[std::size_t(r)];
+        const std::vector<double>& vi = vals[std::size_t(r)];
+        bool stored = false;  // K_ii stored: ((s_i K_ii) s_i - b) / a, else (0 - b) / a
+        for (std::size_t k = 0; k < ci.size(); ++k) {
+          const long j = ci[k];
+          double v = (s[i] * vi[k]) * s[j];
+          if (i == j) {
+            v -= b;
+            stored = true;
+          }
+          A.value[std::size_t(slot[std::size_t(j / B)]) * std::size_t(B * B) + std::size_t(r * B + j % B)] = v / a;
+        }
+        if (!stored) diag[r * B + r] = -b / a;
+      }
+      for (std::size_t k = first; k < A.column.size(); ++k) slot[std::size_t(A.column[k])] = -1;
+    }
+    A.ptr[std::size_t(I) + 1] = std::int64_t(A.column.size());
+  }
+  return A;
+}
+
 BsrMatrix scaled_bsr(const SparseMatrix& K, const Eigen::VectorXd& m, int B, double a, double b) {
   if (B < 1 || K.rows() != K.cols() || K.rows() != m.size() || K.rows() % B != 0)
     throw std::invalid_argument("scaled_bsr: K must be square, of the size of m, in blocks of B rows");
   const Eigen::SparseMatrix<double, Eigen::RowMajor, int> Kr = K;
-  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
-  BsrMatrix A;
-  A.block = B;
-  A.block_rows = K.rows() / B;
-  A.ptr.assign(std::size_t(A.block_rows) + 1, 0);
-  std::vector<std::int64_t> slot(std::size_t(A.block_rows), -1);  // block of column J in the current row
-  for (long I = 0; I < A.block_rows; ++I) {
-    const std::size_t first = A.column.size();
-    // The block columns of the row, increasing (the rows' columns are sorted).
-    std::vector<std::int32_t> cols{std::int32_t(I)};
-    for (int r = 0; r < B; ++r)
-      for (Eigen::SparseMatrix<double, Eigen::RowMajor, int>::InnerIterator it(Kr, I * B + r); it; ++it)
-        cols.push_back(std::int32_t(it.col() / B));
-    std::sort(cols.begin(), cols.end());
-    cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
-    for (std::int32_t J : cols) {
-      slot[std::size_t(J)] = std::int64_t(A.column.size());
-      A.column.push_back(J);
-    }
-    A.value.resize(A.column.size() * std::size_t(B * B), 0.0);
-    double* diag = A.value.data() + std::size_t(slot[std::size_t(I)]) * std::size_t(B * B);
-    for (int r = 0; r < B; ++r) {
-      const long i = I * B + r;
-      bool stored = false;  // K_ii stored: ((s_i K_ii) s_i - b) / a, else (0 - b) / a
-      for (Eigen::SparseMatrix<double, Eigen::RowMajor, int>::InnerIterator it(Kr, i); it; ++it) {
-        const long j = it.col();
-        double v = (s[i] * it.value()) * s[j];
-        if (i == j) {
-          v -= b;
-          stored = true;
+  return scaled_bsr_rows(
+      K.rows() / B, B, m.cwiseSqrt().cwiseInverse(), a, b, [](long) { return true; },
+      [&](long i, std::vector<long>& cols, std::vector<double>& vals) {
+        cols.clear();
+        vals.clear();
+        for (Eigen::SparseMatrix<double, Eigen::RowMajor, int>::InnerIterator it(Kr, i); it; ++it) {
+          cols.push_back(long(it.col()));
+          vals.push_back(it.value());
         }
-        A.value[std::size_t(slot[std::size_t(j / B)]) * std::size_t(B * B) + std::size_t(r * B + j % B)] = v / a;
-      }
-      if (!stored) diag[r * B + r] = -b / a;
-    }
-    for (std::size_t k = first; k < A.column.size(); ++k) slot[std::size_t(A.column[k])] = -1;
-    A.ptr[std::size_t(I) + 1] = std::int64_t(A.column.size());
-  }
-  return A;
+      });
 }
 
 namespace {
