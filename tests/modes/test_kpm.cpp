@@ -115,6 +115,36 @@ TEST_CASE("BSR multiply equals Eigen's sparse product to the bit", "[kpm][unit]"
   }
 }
 
+TEST_CASE("scaled_bsr_rows from K's rows is scaled_bsr from its columns, block for block", "[kpm][unit]") {
+  // The two constructions of A~ (the serial one from the compressed
+  // columns, the distributed one from rows, src/mpi/kpm.cpp) must agree to
+  // the bit; with a row left out (a ghost row) it has no blocks.
+  for (const bool rot : {false, true}) {
+    const Sys s = make(3, 6, 2e-6, rot);
+    const int B = s.dofs.dofs_per_particle;
+    const double a = 0.5 * (1.0 + 1e-3) * gershgorin_bound(s.K, s.m), b = 0.7 * a;
+    const BsrMatrix A = scaled_bsr(s.K, s.m, B, a, b);
+    const Eigen::SparseMatrix<double, Eigen::RowMajor> Kr = s.K;
+    auto row = [&](long i, std::vector<long>& c, std::vector<double>& v) {
+      c.clear();
+      v.clear();
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(Kr, i); it; ++it) {
+        c.push_back(long(it.col()));
+        v.push_back(it.value());
+      }
+    };
+    const BsrMatrix R = scaled_bsr_rows(A.block_rows, B, s.m.cwiseSqrt().cwiseInverse(), a, b,
+                                        [](long) { return true; }, row);
+    CHECK(R.ptr == A.ptr);
+    CHECK(R.column == A.column);
+    CHECK(R.value == A.value);
+    const BsrMatrix G = scaled_bsr_rows(A.block_rows, B, s.m.cwiseSqrt().cwiseInverse(), a, b,
+                                        [](long I) { return I != 2; }, row);
+    CHECK(G.ptr[3] == G.ptr[2]);
+    CHECK(G.blocks() + (A.ptr[3] - A.ptr[2]) == A.blocks());
+  }
+}
+
 TEST_CASE("block KPM moments equal the eigenpair moments to round-off", "[kpm][physics]") {
   for (const bool rot : {false, true}) {
     const Sys s = make(3, 10, 2e-6, rot);

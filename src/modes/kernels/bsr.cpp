@@ -77,17 +77,62 @@ BsrMatrix scaled_bsr_rows(long block_rows, int B, const Eigen::VectorXd& s, doub
 BsrMatrix scaled_bsr(const SparseMatrix& K, const Eigen::VectorXd& m, int B, double a, double b) {
   if (B < 1 || K.rows() != K.cols() || K.rows() != m.size() || K.rows() % B != 0)
     throw std::invalid_argument("scaled_bsr: K must be square, of the size of m, in blocks of B rows");
-  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> Kr = K;
-  return scaled_bsr_rows(
-      K.rows() / B, B, m.cwiseSqrt().cwiseInverse(), a, b, [](long) { return true; },
-      [&](long i, std::vector<long>& cols, std::vector<double>& vals) {
-        cols.clear();
-        vals.clear();
-        for (Eigen::SparseMatrix<double, Eigen::RowMajor, int>::InnerIterator it(Kr, i); it; ++it) {
-          cols.push_back(long(it.col()));
-          vals.push_back(it.value());
+  // Straight from K's compressed columns, block column by block column (no
+  // row-major copy of K): pass 1 counts the blocks of each block row, pass 2
+  // appends block column J to the rows it reaches (J increasing, so each
+  // row's block columns come out in order) and writes the entries.
+  const Eigen::VectorXd s = m.cwiseSqrt().cwiseInverse();
+  const long nb = K.rows() / B;
+  BsrMatrix A;
+  A.block = B;
+  A.block_rows = nb;
+  A.ptr.assign(std::size_t(nb) + 1, 0);
+  std::vector<long> mark(std::size_t(nb), -1);
+  // the block rows of block column J: I = J (always), then those of its entries
+  auto for_each_block = [&](long J, auto&& visit) {
+    mark[std::size_t(J)] = J;
+    visit(J);
+    for (long c = J * B; c < (J + 1) * B; ++c)
+      for (SparseMatrix::InnerIterator it(K, c); it; ++it) {
+        const long I = long(it.row()) / B;
+        if (mark[std::size_t(I)] != J) {
+          mark[std::size_t(I)] = J;
+          visit(I);
         }
-      });
+      }
+  };
+  for (long J = 0; J < nb; ++J) for_each_block(J, [&](long I) { ++A.ptr[std::size_t(I) + 1]; });
+  for (long I = 0; I < nb; ++I) A.ptr[std::size_t(I) + 1] += A.ptr[std::size_t(I)];
+  A.column.resize(std::size_t(A.ptr.back()));
+  A.value.assign(A.column.size() * std::size_t(B * B), 0.0);
+  std::vector<std::int64_t> fill(A.ptr.begin(), A.ptr.end() - 1), slot(std::size_t(nb), -1);
+  std::fill(mark.begin(), mark.end(), -1);
+  std::vector<std::uint8_t> stored(std::size_t(K.rows()), 0);
+  for (long J = 0; J < nb; ++J) {
+    for_each_block(J, [&](long I) {
+      slot[std::size_t(I)] = fill[std::size_t(I)]++;
+      A.column[std::size_t(slot[std::size_t(I)])] = std::int32_t(J);
+    });
+    for (long j = J * B; j < (J + 1) * B; ++j)
+      for (SparseMatrix::InnerIterator it(K, j); it; ++it) {
+        const long i = long(it.row());
+        double v = (s[i] * it.value()) * s[j];  // ((s_i K_ij) s_j - [i = j] b) / a
+        if (i == j) {
+          v -= b;
+          stored[std::size_t(i)] = 1;
+        }
+        A.value[std::size_t(slot[std::size_t(i / B)]) * std::size_t(B * B) + std::size_t((i % B) * B + j % B)] = v / a;
+      }
+  }
+  // K_ii not stored: (0 - b) / a on the diagonal block, found in its row
+  for (long i = 0; i < K.rows(); ++i) {
+    if (stored[std::size_t(i)]) continue;
+    const long I = i / B;
+    const auto first = A.column.begin() + A.ptr[std::size_t(I)], last = A.column.begin() + A.ptr[std::size_t(I) + 1];
+    const std::size_t k = std::size_t(std::lower_bound(first, last, std::int32_t(I)) - A.column.begin());
+    A.value[k * std::size_t(B * B) + std::size_t((i % B) * B + i % B)] = -b / a;
+  }
+  return A;
 }
 
 namespace {
