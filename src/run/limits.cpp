@@ -58,7 +58,10 @@ double half_bandwidth(const Case& c, int per_particle) {
 // machine (2-core AMD EPYC, 2 threads), and bench/full_spectrum.cpp (one core).
 constexpr double kRelaxSeconds = 0.63;         // Newton relaxation, 3232 particles (4 x 4 per layer)
 constexpr double kPulseStepsPerSecond = 3.0e7; // particle-steps/s of the pulse
-constexpr double kKpmSecondsPerFlop = 5e-11;  // 20 GFLOP/s: bench_kpm 16 200 1 (docs/performance.md)
+// 50 GFLOP/s per thread by the count below (2 moments x entries of K x
+// vectors): measured with 2 threads on 16 x 16 x 200 (1.59e11 in 1.55 s,
+// 32 moments) and 32 x 32 x 1000 (5.01e13 in 413 s), docs/performance.md.
+constexpr double kKpmSecondsPerFlop = 2e-11;
 constexpr double kWindowSecondsPerUnit = 2.4e-9;  // 0.21 s for 100 modes: ndof x bandwidth^2 = 8.9e7
 constexpr double kFiguresSeconds = 3.0;        // gnuplot, the default case's nine figures
 
@@ -160,8 +163,8 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
     StageEstimate e{"modes: kpm", held + k * 2.0 + panels + q * double(mc.kpm_moments) * kDouble + grid,
                     2.0 * double(mc.kpm_moments) * stiffness_entries(dofs, per_particle) * q, "flops",
                     "[modes] kpm_moments, kpm_vectors, typical_dos_sites, kpm_k_stride, bins"};
-    e.seconds = e.work * kKpmSecondsPerFlop;
-    e.basis = "20 GFLOP/s, block KPM on one core (bench_kpm: 40 GFLOP/s while K fits the cache, 20 beyond)";
+    e.seconds = e.work * kKpmSecondsPerFlop / double(std::max(1, threads()));
+    e.basis = "50 GFLOP/s per thread, block KPM with 2 threads on 16 x 16 x 200 and 32 x 32 x 1000";
     out.push_back(e);
   }
   if (mc.nev > 0) {
