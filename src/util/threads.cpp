@@ -4,6 +4,13 @@
 #include <sched.h>
 
 extern "C" void openblas_set_num_threads(int);
+// OpenBLAS (pthreads build) starts its server threads when the library is
+// loaded, before main, and each spins in sched_yield for ~0.1-0.2 s before
+// it sleeps: CPU time taken from the other cores by every process, even
+// with one library thread.  blas_thread_shutdown_ ends them (OpenBLAS calls
+// it itself around fork; a later threaded BLAS call would start them again).
+// Weak: absent from other BLAS builds, then not called.
+extern "C" int blas_thread_shutdown_(void) __attribute__((weak));
 
 namespace grainwave {
 namespace {
@@ -16,6 +23,11 @@ void set_library_threads(int n) {
   current_library_threads = n;
   openblas_set_num_threads(n);
   omp_set_num_threads(n);
+  // At the first call only (the command line's count): a process that runs
+  // with one library thread never needs the server.
+  static bool first = true;
+  if (first && n == 1 && blas_thread_shutdown_) blas_thread_shutdown_();
+  first = false;
 }
 
 int library_threads() { return current_library_threads; }
