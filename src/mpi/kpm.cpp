@@ -111,7 +111,7 @@ LocalOperator local_operator(const System& s, double a, double b) {
 /// numbering: the ghost rows from the ranks that own them.
 class Halo {
  public:
-  Halo(const LocalOperator& L, PetscInt ndof, int W) : W_(W), own_offset_(std::size_t(L.below * L.A.block) * std::size_t(W)) {
+  Halo(const LocalOperator& L, PetscInt ndof, int W) : own_offset_(std::size_t(L.below * L.A.block) * std::size_t(W)) {
     if (std::int64_t(ndof) * W > std::int64_t(std::numeric_limits<PetscInt>::max()))
       throw std::runtime_error("KPM over MPI: " + std::to_string(ndof) + " DOFs x a panel of " + std::to_string(W) +
                                " vectors exceed PETSc's index range (use the 64-bit-index PETSc build)");
@@ -145,8 +145,7 @@ class Halo {
   }
 
  private:
-  int W_;
-  std::size_t own_offset_;
+  std::size_t own_offset_;  // the slab's first row in the extended panel
   Vec global_ = nullptr, local_ = nullptr;
   VecScatter scatter_ = nullptr;
 };
