@@ -86,6 +86,14 @@ void StartVectors::fill(const StartColumn& col, double* X, int W, int cc, long r
   }
 }
 
+int kpm_panel_width(const KpmSpectrumOptions& o) {
+  if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
+  if (o.random_vectors < 0) throw std::invalid_argument("kpm_moments: random_vectors must be >= 0");
+  const int W = o.panel ? o.panel : kpm_default_panel;
+  if (!bsr_panel_supported(W)) throw std::invalid_argument("kpm_moments: panel must be 8, 16 or 32");
+  return W;
+}
+
 std::vector<StartColumn> kpm_start_columns(const Packing& p, const DofMap& dofs, const KpmSpectrumOptions& o) {
   if (o.k_stride < 1) throw std::invalid_argument("kpm_moments: k_stride must be >= 1");
   std::vector<StartColumn> cols;
@@ -227,14 +235,8 @@ void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vect
   run_steps(1, true);
   step_done();
   sum_step(0, true);
-  Eigen::VectorXd mu0(used), mu1(used);
-  for (int c = 0; c < used; ++c) {
-    mu0[c] = sums[std::size_t(2 * W + c)];
-    mu1[c] = sums[std::size_t(c)];
-    mu(c0 + c, 0) = mu0[c];
-    if (M > 1) mu(c0 + c, 1) = mu1[c];
-    if (M > 2) mu(c0 + c, 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
-  }
+  for (int c = 0; c < used; ++c)
+    kpm_step_moments(mu, c0 + c, 0, sums[std::size_t(c)], sums[std::size_t(W + c)], sums[std::size_t(2 * W + c)]);
   // the steps j = 1 .. last (2 j + 1 < M), in batches of `depth`
   const int last = (M - 2) / 2;
   for (int j = 1; j <= last;) {
@@ -243,10 +245,7 @@ void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vect
     for (int t = 0; t < steps; ++t, ++j) {
       step_done();
       sum_step(t, false);
-      for (int c = 0; c < used; ++c) {
-        mu(c0 + c, 2 * j + 1) = 2.0 * sums[std::size_t(c)] - mu1[c];
-        if (2 * j + 2 < M) mu(c0 + c, 2 * j + 2) = 2.0 * sums[std::size_t(W + c)] - mu0[c];
-      }
+      for (int c = 0; c < used; ++c) kpm_step_moments(mu, c0 + c, j, sums[std::size_t(c)], sums[std::size_t(W + c)], 0.0);
     }
   }
 }
@@ -255,12 +254,9 @@ void panel_recursion(const BsrMatrix& A, const StartVectors& sv, const std::vect
 
 KpmSpectrumResult kpm_spectrum_moments(const Packing& p, const DofMap& dofs, const SparseMatrix& K,
                                        const Eigen::VectorXd& m, const KpmSpectrumOptions& o) {
-  if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
-  if (o.random_vectors < 0) throw std::invalid_argument("kpm_moments: random_vectors must be >= 0");
+  const int W = kpm_panel_width(o);
   if (K.rows() != m.size() || long(dofs.size()) != m.size())
     throw std::invalid_argument("kpm_moments: K, m and dofs must have the same size");
-  const int W = o.panel ? o.panel : kpm_default_panel;
-  if (!bsr_panel_supported(W)) throw std::invalid_argument("kpm_moments: panel must be 8, 16 or 32");
   const auto t0 = std::chrono::steady_clock::now();
   KpmSpectrumResult r;
   r.a = r.b = 0.5 * (1.0 + 1e-3) * gershgorin_bound(K, m);

@@ -47,6 +47,8 @@ struct LocalOperator {
   long first_block = 0;                ///< global block row of the slab's first
   std::vector<PetscInt> ghost_rows;    ///< global DOF rows of the ghosts, increasing
   std::vector<PetscInt> ghost_slots;   ///< their rows in the extended numbering
+  /// Where the slab's rows start in an extended panel of W interleaved vectors.
+  std::size_t own_offset(int W) const { return std::size_t(below * A.block) * std::size_t(W); }
 };
 
 LocalOperator local_operator(const System& s, double a, double b) {
@@ -111,7 +113,7 @@ LocalOperator local_operator(const System& s, double a, double b) {
 /// numbering: the ghost rows from the ranks that own them.
 class Halo {
  public:
-  Halo(const LocalOperator& L, PetscInt ndof, int W) : own_offset_(std::size_t(L.below * L.A.block) * std::size_t(W)) {
+  Halo(const LocalOperator& L, PetscInt ndof, int W) : own_offset_(L.own_offset(W)) {
     if (std::int64_t(ndof) * W > std::int64_t(std::numeric_limits<PetscInt>::max()))
       throw std::runtime_error("KPM over MPI: " + std::to_string(ndof) + " DOFs x a panel of " + std::to_string(W) +
                                " vectors exceed PETSc's index range (use the 64-bit-index PETSc build)");
@@ -178,10 +180,7 @@ std::vector<double> rank_sums(const std::vector<double>& local) {
 }  // namespace
 
 KpmSpectrumResult run_kpm(System& s, const KpmSpectrumOptions& o, double ab) {
-  if (o.moments < 2) throw std::invalid_argument("kpm_moments: moments must be >= 2");
-  if (o.random_vectors < 0) throw std::invalid_argument("kpm_moments: random_vectors must be >= 0");
-  const int W = o.panel ? o.panel : kpm_default_panel;
-  if (!bsr_panel_supported(W)) throw std::invalid_argument("kpm_moments: panel must be 8, 16 or 32");
+  const int W = kpm_panel_width(o);
   const auto t0 = std::chrono::steady_clock::now();
   KpmSpectrumResult r;
   r.a = r.b = ab;
@@ -190,9 +189,9 @@ KpmSpectrumResult run_kpm(System& s, const KpmSpectrumOptions& o, double ab) {
   const LocalOperator L = local_operator(s, r.a, r.b);
   Halo halo(L, PetscInt(s.dofs.size()), W);
   const std::vector<std::pair<long, long>> chunks = local_chunks(L);
-  const int B = L.A.block, M = o.moments;
+  const int M = o.moments;
   const long ext_rows = L.A.rows();
-  const std::size_t own_offset = std::size_t(L.below * B) * std::size_t(W);
+  const std::size_t own_offset = L.own_offset(W);
   const int last = (M - 2) / 2;  // steps j = 1 .. last after the first
   const long panels = (long(cols.size()) + W - 1) / W;
   Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(long(cols.size()), M);
@@ -223,18 +222,11 @@ KpmSpectrumResult run_kpm(System& s, const KpmSpectrumOptions& o, double ab) {
       std::swap(X, Z);
       tick(double(pnl * (last + 1) + t + 1) / double(panels * (last + 1)));
     }
-    // the moments of the panel's columns, as modes/kpm.cpp panel_recursion forms them
+    // the moments of the panel's columns, step by step as the serial recursion
     const std::vector<double> g = rank_sums(sums);
-    for (int c = 0; c < used; ++c) {
-      const double mu0 = g[std::size_t(2 * W + c)], mu1 = g[std::size_t(c)];
-      mu(c0 + c, 0) = mu0;
-      if (M > 1) mu(c0 + c, 1) = mu1;
-      if (M > 2) mu(c0 + c, 2) = 2.0 * g[std::size_t(W + c)] - mu0;
-      for (int j = 1; j <= last; ++j) {
-        const double* st = g.data() + std::size_t(j) * 3 * std::size_t(W);
-        mu(c0 + c, 2 * j + 1) = 2.0 * st[c] - mu1;
-        if (2 * j + 2 < M) mu(c0 + c, 2 * j + 2) = 2.0 * st[W + c] - mu0;
-      }
+    for (int j = 0; j <= last; ++j) {
+      const double* st = g.data() + std::size_t(j) * 3 * std::size_t(W);
+      for (int c = 0; c < used; ++c) kpm_step_moments(mu, c0 + c, j, st[c], st[W + c], st[2 * W + c]);
     }
   }
   tick.done();

@@ -39,6 +39,28 @@ class StartVectors {
   std::vector<std::uint64_t> bits_;
 };
 
+/// The checks of the options every route makes before any work (moments
+/// >= 2, random_vectors >= 0, a panel of 8, 16 or 32 vectors; throws
+/// std::invalid_argument); returns the panel width (kpm_default_panel for 0).
+int kpm_panel_width(const KpmSpectrumOptions& o);
+
+/// The moments of start column `row` from the column sums of Chebyshev step
+/// j of its panel (docs/theory.md section 8): j = 0 (T_1 = A~ T_0) gives
+/// mu_0 = <T_0, T_0> (xx), mu_1 = <T_1, T_0> (zx), mu_2 = 2 <T_1, T_1> - mu_0
+/// (zz); step j >= 1 (T_(j+1)) gives mu_(2j+1) = 2 <T_(j+1), T_j> - mu_1 and
+/// mu_(2j+2) = 2 <T_(j+1), T_(j+1)> - mu_0, those below mu.cols().
+inline void kpm_step_moments(Eigen::MatrixXd& mu, long row, int j, double zx, double zz, double xx) {
+  const long M = mu.cols();
+  if (j == 0) {
+    mu(row, 0) = xx;
+    if (M > 1) mu(row, 1) = zx;
+    if (M > 2) mu(row, 2) = 2.0 * zz - xx;
+    return;
+  }
+  mu(row, 2 * j + 1) = 2.0 * zx - mu(row, 1);
+  if (2 * j + 2 < M) mu(row, 2 * j + 2) = 2.0 * zz - mu(row, 0);
+}
+
 /// The columns of the recursion in result order: the P plane waves, the S
 /// plane waves (n = 1, 1 + k_stride, ...), the Rademacher vectors, the unit
 /// vectors of each DOF of the local-DOS particles.  Throws
