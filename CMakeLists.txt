@@ -104,16 +104,32 @@ target_link_libraries(grainwave_core
           PkgConfig::FFTW3 PkgConfig::GRAINWAVE_HDF5 LAPACK::LAPACK BLAS::BLAS)
 
 add_executable(grainwave src/cli/main.cpp)
-target_link_libraries(grainwave PRIVATE grainwave_core grainwave_warnings CLI11::CLI11)
-if(GRAINWAVE_MPI)
-  # src/mpi: its own static library (not installed: libgrainwave.a stays
-  # free of MPI), linked into the CLI and the tests; GRAINWAVE_MPI=1 for them.
+target_link_libraries(grainwave PRIVATE grainwave_warnings CLI11::CLI11)
+if(NOT GRAINWAVE_MPI)
+  target_link_libraries(grainwave PRIVATE grainwave_core)
+else()
+  # src/mpi: the module grainwave-mpi.so (grainwave/mpi/module.hpp), the one
+  # binary that links MPI, PETSc and SLEPc; the CLI opens it only under
+  # mpirun or for solver = "slepc", so that every other command starts
+  # without them.  The module does not link grainwave_core: its references
+  # resolve to the CLI's copy (the whole library, its symbols exported), so
+  # that there is one copy of every setting.  Beside the executable in the
+  # build tree; installed in LIBDIR/grainwave (cmake/GrainwaveInstall.cmake).
   file(GLOB_RECURSE GRAINWAVE_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/mpi/*.cpp)
-  add_library(grainwave_mpi STATIC ${GRAINWAVE_MPI_SOURCES})
-  target_link_libraries(grainwave_mpi PUBLIC grainwave_core PRIVATE grainwave_warnings PkgConfig::GRAINWAVE_SLEPC
+  add_library(grainwave_mpi MODULE ${GRAINWAVE_MPI_SOURCES})
+  set_target_properties(grainwave_mpi PROPERTIES PREFIX "" OUTPUT_NAME grainwave-mpi
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  target_include_directories(grainwave_mpi PRIVATE $<TARGET_PROPERTY:grainwave_core,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(grainwave_mpi PRIVATE grainwave_options grainwave_warnings Eigen3::Eigen
+                        nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX PkgConfig::GRAINWAVE_SLEPC
                         PkgConfig::GRAINWAVE_PETSC MPI::MPI_CXX)
-  target_compile_definitions(grainwave_mpi INTERFACE GRAINWAVE_MPI=1)
-  target_link_libraries(grainwave PRIVATE grainwave_mpi)
+  target_sources(grainwave PRIVATE src/cli/mpi_module.cpp)
+  target_link_libraries(grainwave PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,grainwave_core>" ${CMAKE_DL_LIBS})
+  set_target_properties(grainwave PROPERTIES ENABLE_EXPORTS ON)
+  add_dependencies(grainwave grainwave_mpi)
+  include(GNUInstallDirs)
+  file(RELATIVE_PATH GRAINWAVE_MODULE_DIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/grainwave)
+  target_compile_definitions(grainwave PRIVATE GRAINWAVE_MPI=1 GRAINWAVE_MODULE_DIR="${GRAINWAVE_MODULE_DIR}")
   target_compile_definitions(grainwave_core PRIVATE GRAINWAVE_MPI=1)  # case.cpp accepts solver = "slepc"
 endif()
 

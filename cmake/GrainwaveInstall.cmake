@@ -14,6 +14,10 @@ install(TARGETS grainwave_core EXPORT grainwaveTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS grainwave RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(GRAINWAVE_MPI)
+  # the distributed route's module, found by the CLI relative to itself
+  install(TARGETS grainwave_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/grainwave)
+endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/grainwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
   FILES_MATCHING PATTERN "*.hpp")
 install(FILES ${PROJECT_BINARY_DIR}/generated/grainwave/version.hpp

@@ -27,9 +27,8 @@
 #include "grainwave/util/timer.hpp"
 #include "grainwave/version.hpp"
 #ifdef GRAINWAVE_MPI
-#include "grainwave/mpi/modes.hpp"
-#include "grainwave/mpi/session.hpp"
 #include "grainwave/run/modes_stage.hpp"
+#include "mpi_module.hpp"
 #endif
 
 namespace fs = std::filesystem;
@@ -146,19 +145,31 @@ int cmd_pulse(const std::string& case_path, const fs::path& out, bool quiet) {
 
 #ifdef GRAINWAVE_MPI
 /// Under mpirun: rank 0 tells the other ranks to stop when the verb ends (or throws).
-struct StopWorkers {
-  ~StopWorkers() { mpi::stop(); }
+class StopWorkers {
+ public:
+  explicit StopWorkers(const mpi::Module& module) : module_(module) {}
+  ~StopWorkers() { module_.stop(); }
+  StopWorkers(const StopWorkers&) = delete;
+  StopWorkers& operator=(const StopWorkers&) = delete;
+
+ private:
+  const mpi::Module& module_;
 };
 #endif
 
 int cmd_modes(const std::string& case_path, const fs::path& out, bool quiet) {
   const Case c = load_single_case(case_path, "modes");  // every rank reads and validates the case
 #ifdef GRAINWAVE_MPI
-  // solver = "slepc": rank 0 runs the stage and writes; the others answer its commands (src/mpi).
-  if (mpi::rank() > 0) return c.modes.solver == "slepc" ? mpi::serve(c.contact) : 0;
+  // solver = "slepc": rank 0 runs the stage and writes; the others answer its
+  // commands (src/mpi, the module opened now if mpirun did not start us).
   const bool distributed = c.modes.solver == "slepc";
+  const mpi::Module* module = distributed ? &cli::open_mpi_module() : cli::opened_mpi_module();
+  if (cli::mpi_rank() > 0) return distributed ? module->serve(c.contact) : 0;
   std::optional<StopWorkers> stop_workers;
-  if (distributed) stop_workers.emplace();
+  if (distributed) {
+    set_distributed_modes_route({module->share, module->kpm, module->modes_window, module->slices});
+    stop_workers.emplace(*module);
+  }
 #endif
   StartedRun run = start_run(c, out, options(quiet));
   const ModesSummary& m = *(run.summary.modes = run_modes_stage(c, run.prep, out, !quiet));
@@ -341,12 +352,17 @@ int unknown_verb(const CLI::App& app) {
 
 int main(int argc, char** argv) {
 #ifdef GRAINWAVE_MPI
-  mpi::Session mpi_session(&argc, &argv);
-  set_distributed_modes_route({mpi::share_system, mpi::kpm_spectrum_moments, mpi::window, mpi::participation_by_slices});
+  // MPI, PETSc and SLEPc live in a module opened only when needed
+  // (grainwave/mpi/module.hpp): now under mpirun, else for solver = "slepc".
+  const cli::MpiModuleSession mpi_session(&argc, &argv);
+  if (!mpi_session.error().empty()) {
+    if (mpi::launcher_rank() == 0) std::fprintf(stderr, "grainwave: failed: %s\n", mpi_session.error().c_str());
+    return 1;
+  }
   // Output from rank 0 only: the other ranks print nothing (not even errors:
   // they read the same case and fail alike).
-  if (mpi::rank() > 0) discard_standard_output();
-  const bool speaks = mpi::rank() == 0;
+  if (cli::mpi_rank() > 0) discard_standard_output();
+  const bool speaks = cli::mpi_rank() == 0;
 #else
   const bool speaks = true;
 #endif
@@ -427,7 +443,7 @@ int main(int argc, char** argv) {
   try {
     if (quiet) discard_standard_output();
 #ifdef GRAINWAVE_MPI
-    if (mpi::rank() > 0 && !*modes) return 0;  // under mpirun only `modes` is distributed
+    if (cli::mpi_rank() > 0 && !*modes) return 0;  // under mpirun only `modes` is distributed
 #endif
     if (*check) return cmd_check(case_path);
     if (*pack) return cmd_pack(case_path, out, quiet);

@@ -5,19 +5,14 @@
 
 #include <cstdlib>
 
+#include "grainwave/mpi/module.hpp"
+
 namespace grainwave::mpi {
 
 namespace {
 bool started = false;
 int* saved_argc = nullptr;
 char*** saved_argv = nullptr;
-
-/// Started by mpirun / mpiexec / srun (Open MPI, MPICH, PMIx, Slurm's PMI).
-bool launched() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
-    if (std::getenv(v)) return true;
-  return false;
-}
 }  // namespace
 
 void start() {
@@ -34,7 +29,7 @@ void start() {
 Session::Session(int* argc, char*** argv) {
   saved_argc = argc;
   saved_argv = argv;
-  if (launched()) start();
+  if (launched_by_mpi()) start();
 }
 
 Session::~Session() {

@@ -156,3 +156,31 @@ TEST_CASE("solver = slepc without spectrum = kpm is refused", "[mpi][unit]") {
   else CHECK(r.err.find("this grainwave was built without MPI (-DGRAINWAVE_MPI=ON)") != std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST_CASE("The MPI module is opened only for the distributed route, and its absence is said before any work",
+          "[mpi][unit]") {
+  GRAINWAVE_SKIP_WITHOUT_MPI();
+  // A copy of the CLI in a folder without grainwave-mpi.so: the serial verbs
+  // run (they never open the module); solver = "slepc" fails with the paths
+  // tried, exit code 1, before the packing is built.
+  const fs::path dir = test::fresh_test_dir("mpi-module");
+  const fs::path cli = dir / "bin" / "grainwave";
+  fs::create_directories(cli.parent_path());
+  fs::copy_file(GRAINWAVE_CLI, cli);
+  write(dir / "serial.toml", small_case("block"));
+  write(dir / "slepc.toml", small_case("slepc"));
+  const ProgramResult check = run_program({cli.string(), "-q", "check", (dir / "serial.toml").string()}, dir,
+                                          dir / "check.log");
+  CHECK(check.ok());
+  const ProgramResult r = run_program({cli.string(), "-q", "--threads", "1", "modes", (dir / "slepc.toml").string(),
+                                       "-o", (dir / "out").string()},
+                                      dir, dir / "slepc.log");
+  CHECK(r.exit_code == 1);
+  std::ifstream in(dir / "slepc.log");
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  INFO(log);
+  CHECK(log.find("needs the module grainwave-mpi.so") != std::string::npos);
+  CHECK(log.find((dir / "bin" / "grainwave-mpi.so").string()) != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}

@@ -1,7 +1,8 @@
 #pragma once
-// MPI, PETSc and SLEPc for the lifetime of the program (the CLI of an MPI
-// build, -DGRAINWAVE_MPI=ON): initialised once in main, finalised when the
-// Session goes.  Only src/mpi includes PETSc's headers; this one does not.
+// MPI, PETSc and SLEPc for the lifetime of the program (the module of an MPI
+// build, -DGRAINWAVE_MPI=ON, grainwave/mpi/module.hpp): made when the CLI
+// opens the module, finalised when the CLI ends it.  Only src/mpi includes
+// PETSc's headers; this one does not.
 namespace grainwave::mpi {
 
 /// MPI_Init + SlepcInitialize (PETSc options from the environment variable
