@@ -71,6 +71,10 @@ int cmd_check(const std::string& case_path) {
   print_stage_settings(c);
   print_estimates(c);
   check_resources(c);
+#ifdef GRAINWAVE_MPI
+  // solver = "slepc": the module must open (it is not needed for anything else)
+  if (c.modes.solver == "slepc") cli::open_mpi_module();
+#endif
   // Build (not relax) the packing: catches problems of the geometry too.
   Packing p = make_packing(c, c.packing.seeds.front());
   std::printf("  %zu particles (%zu mobile); case is valid\n", p.size(), p.mobile_count());

@@ -161,7 +161,7 @@ TEST_CASE("The MPI module is opened only for the distributed route, and its abse
           "[mpi][unit]") {
   GRAINWAVE_SKIP_WITHOUT_MPI();
   // A copy of the CLI in a folder without grainwave-mpi.so: the serial verbs
-  // run (they never open the module); solver = "slepc" fails with the paths
+  // run (they never open the module); solver = "slepc" (modes, check) fails with the paths
   // tried, exit code 1, before the packing is built.
   const fs::path dir = test::fresh_test_dir("mpi-module");
   const fs::path cli = dir / "bin" / "grainwave";
@@ -182,5 +182,9 @@ TEST_CASE("The MPI module is opened only for the distributed route, and its abse
   CHECK(log.find("needs the module grainwave-mpi.so") != std::string::npos);
   CHECK(log.find((dir / "bin" / "grainwave-mpi.so").string()) != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
+  // `check` says it too
+  const ProgramResult check_slepc =
+      run_program({cli.string(), "-q", "check", (dir / "slepc.toml").string()}, dir, dir / "check-slepc.log");
+  CHECK(check_slepc.exit_code == 1);
   fs::remove_all(dir);
 }
