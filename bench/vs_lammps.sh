@@ -7,12 +7,14 @@
 # For each contact law: `grainwave pack` writes the relaxed packing
 # (packing.data) of bench/lammps/p_LAW.toml; then, alternately,
 #   grainwave --threads 1 pulse p_LAW.toml -o DIR     (build and relax, pulse, analyses, pulse.h5)
-#   grainwave --threads 1 pulse p_LAW-data.toml -o DIR  (the same, the packing read from packing.data)
+#   grainwave --threads 1 pulse p_LAW-data.toml -o DIR  (the same, started from packing.data as it is)
 #   lmp -in bench/lammps/pulse.lmp -var data packing.data ...  (the same pulse, from packing.data)
 # each under /usr/bin/time -f "%e %U %S" (wall, user, system seconds).
-# p_LAW-data.toml is p_LAW.toml with [packing] lammps_data = packing.data:
-# like LAMMPS it starts from the relaxed packing (its relaxation stage
-# finds it converged).  Prints every run and the ratio of the best wall and
+# p_LAW-data.toml is p_LAW.toml with [packing] lammps_data = packing.data
+# and [relax] method = "none": like LAMMPS it starts from the relaxed packing
+# as it is (without "none" the relaxation would take it up again: the
+# crystal's residual, ~1e-10 of the mean contact force, is the round-off of
+# its positions).  Prints every run and the ratio of the best wall and
 # the best user+system times of each grainwave run to LAMMPS's.  LMP
 # (default lmp) names the LAMMPS binary.
 set -euo pipefail
@@ -43,6 +45,8 @@ for law in "${laws[@]}"; do
   h=$(sed -n 's/.* h=\([0-9.eE+-]*\) .*/\1/p' "$data" | head -n 1)
   sed "s|^seed = 1\$|seed = 1\nlammps_data = \"$data\"|" "$case_file" >"$work/p_$law-data.toml"
   grep -q '^lammps_data' "$work/p_$law-data.toml" || { echo "vs_lammps.sh: no 'seed = 1' line in $case_file" >&2; exit 1; }
+  grep -q '^\[relax\]' "$case_file" && { echo "vs_lammps.sh: $case_file has a [relax] table" >&2; exit 1; }
+  printf '\n[relax]\nmethod = "none"\n' >>"$work/p_$law-data.toml"
   friction=0
   [ "$law" = friction ] && friction=1
   lmp_args=(-in "$here/lammps/pulse.lmp" -screen none

@@ -85,9 +85,11 @@ void print_packing(std::uint64_t seed, const PreparedPacking& r) {
   std::printf("seed %llu: %s; max force %.3e N (%.2e of mean %.4g N); C = %.4f, rattlers %zu; "
               "sigma_zz0(layer 1) = %.2f Pa\n",
               (unsigned long long)seed,
-              r.reused ? "reused packing.h5 (same parameters)"
-                       : ("relaxed by " + r.relax.method + " in " + std::to_string(r.relax.steps) + " steps, " +
-                          std::to_string(r.relax.seconds) + " s").c_str(),
+              r.reused                  ? "reused packing.h5 (same parameters)"
+              : r.relax.method == "none" ? "not relaxed ([relax] method = \"none\")"
+                                         : ("relaxed by " + r.relax.method + " in " + std::to_string(r.relax.steps) +
+                                            " steps, " + std::to_string(r.relax.seconds) + " s")
+                                               .c_str(),
               r.structure.max_force, r.structure.max_force / r.structure.mean_contact_force,
               r.structure.mean_contact_force, r.structure.coordination, r.structure.rattlers, r.structure.sigma_zz[1]);
 }

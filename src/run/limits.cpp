@@ -89,6 +89,13 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
     e.seconds = 136.0 * n / 206848.0;
     e.basis = "Newton with crystal-preconditioned CG, 136 s CPU for 32 x 32 x 200 (206,848 particles), x particles";
   }
+  if (c.relax.method == RelaxMethod::none) {  // one force evaluation: the packing and its contact list
+    e.bytes = n * kParticleBytes + n * kPairsPerParticle * kPairBytes;
+    e.work = n;
+    e.work_unit = "particles (one force evaluation)";
+    e.seconds = kRelaxSeconds * (n / 3232.0) / 100.0;
+    e.basis = "one force evaluation ([relax] method = \"none\")";
+  }
   return e;
 }
 

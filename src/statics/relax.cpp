@@ -19,6 +19,7 @@ std::string to_string(RelaxMethod m) {
   switch (m) {
     case RelaxMethod::newton: return "newton";
     case RelaxMethod::fire: return "fire";
+    case RelaxMethod::none: return "none";
     default: return "auto";
   }
 }
@@ -27,7 +28,8 @@ RelaxMethod relax_method_from_string(const std::string& s) {
   if (s == "auto") return RelaxMethod::automatic;
   if (s == "newton") return RelaxMethod::newton;
   if (s == "fire") return RelaxMethod::fire;
-  throw std::invalid_argument("unknown relaxation method '" + s + "' (allowed: auto, newton, fire)");
+  if (s == "none") return RelaxMethod::none;
+  throw std::invalid_argument("unknown relaxation method '" + s + "' (allowed: auto, newton, fire, none)");
 }
 
 std::string to_string(NewtonSolver s) {
@@ -476,7 +478,16 @@ RelaxReport relax(Packing& p, const ContactLaw& law, ContactList& cl, const Rela
   RelaxMethod m = o.method;
   if (m == RelaxMethod::automatic) m = law.tangential ? RelaxMethod::fire : RelaxMethod::newton;
   RelaxReport rep;
-  if (m == RelaxMethod::newton) {
+  if (m == RelaxMethod::none) {
+    // the packing as it is: its forces once, for the report
+    rep.method = "none";
+    ForceField f;
+    cl.update(p);
+    compute_forces(p, law, cl, f);
+    rep.force_evaluations = 1;
+    fill_report(rep, residual(p, f), f);
+    rep.converged = true;  // nothing asked of it
+  } else if (m == RelaxMethod::newton) {
     rep = relax_newton(p, law, cl, o);
     if (!rep.converged) {
       // Newton can stall where contacts keep opening and closing; finish with FIRE.

@@ -128,3 +128,29 @@ TEST_CASE("an unconverged relaxation says why and what to change", "[unit][packi
     CHECK(rep.diagnosis(1e-10, 100).empty());
   }
 }
+
+TEST_CASE("method = none takes the packing as it is and reports its forces", "[unit][packing]") {
+  FccSpec spec;
+  spec.nz = 20;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 5);  // far from equilibrium
+  const std::vector<Vec3> before = p.u;
+  const ContactLaw law;
+  ContactList cl(5e-5);
+  cl.build(p);
+  RelaxOptions o;
+  o.method = RelaxMethod::none;
+  const RelaxReport rep = relax(p, law, cl, o);
+  CHECK(rep.method == "none");
+  CHECK(rep.converged);  // nothing is asked of it
+  CHECK(rep.steps == 0);
+  CHECK(rep.force_evaluations == 1);
+  for (std::size_t i = 0; i < p.size(); ++i) CHECK(p.u[i] == before[i]);
+  // the residual is the structure's of the unchanged packing: large here
+  const Structure s = analyse_structure(p, law, cl);
+  CHECK(rep.max_force == s.max_force);
+  CHECK(rep.mean_contact_force == s.mean_contact_force);
+  CHECK(rep.relative_residual > 1e-3);
+  CHECK(relax_method_from_string("none") == RelaxMethod::none);
+  CHECK(to_string(RelaxMethod::none) == "none");
+}

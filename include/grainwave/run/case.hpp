@@ -34,8 +34,10 @@ struct EnumNames<NormalModel> {
 };
 template <>
 struct EnumNames<RelaxMethod> {
-  static constexpr std::array<EnumName<RelaxMethod>, 3> table{
-      {{RelaxMethod::automatic, "auto"}, {RelaxMethod::newton, "newton"}, {RelaxMethod::fire, "fire"}}};
+  static constexpr std::array<EnumName<RelaxMethod>, 4> table{{{RelaxMethod::automatic, "auto"},
+                                                                {RelaxMethod::newton, "newton"},
+                                                                {RelaxMethod::fire, "fire"},
+                                                                {RelaxMethod::none, "none"}}};
 };
 template <>
 struct EnumNames<NewtonSolver> {

@@ -14,7 +14,9 @@
 
 namespace grainwave {
 
-enum class RelaxMethod { automatic, newton, fire };
+/// none: the packing as it is (one force evaluation, its residual reported; e.g.
+/// a LAMMPS packing already in equilibrium, started from as LAMMPS does).
+enum class RelaxMethod { automatic, newton, fire, none };
 std::string to_string(RelaxMethod m);
 RelaxMethod relax_method_from_string(const std::string& s);
 
@@ -38,7 +40,7 @@ struct RelaxOptions {
 };
 
 struct RelaxReport {
-  std::string method;          ///< "newton" or "fire"
+  std::string method;          ///< "newton", "fire", "newton+fire" or "none"
   bool converged = false;
   long steps = 0;              ///< Newton iterations or FIRE steps
   long force_evaluations = 0;
