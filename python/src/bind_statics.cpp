@@ -55,7 +55,7 @@ void bind_contacts(py::module_& m) {
 
 void bind_relax(py::module_& m) {
   py::class_<RelaxReport>(m, "RelaxReport", "What the relaxation did.")
-      .def_readonly("method", &RelaxReport::method, "'newton' or 'fire'")
+      .def_readonly("method", &RelaxReport::method, "'newton', 'fire', 'newton+fire' or 'none'")
       .def_readonly("converged", &RelaxReport::converged)
       .def_readonly("steps", &RelaxReport::steps)
       .def_readonly("force_evaluations", &RelaxReport::force_evaluations)
@@ -78,7 +78,7 @@ void bind_relax(py::module_& m) {
       py::arg("packing"), py::arg("law"), py::arg("contacts"), py::arg("method") = "auto",
       py::arg("force_tolerance") = 1e-10, py::arg("max_steps") = 2'000'000,
       "Relax `packing` in place at fixed volume (Newton if frictionless, else FIRE; method 'auto', 'newton', "
-      "'fire'); `contacts` must be built on it. Returns RelaxReport (check .converged). Releases the GIL.");
+      "'fire', or 'none': its forces only); `contacts` must be built on it. Returns RelaxReport (check .converged). Releases the GIL.");
 
   py::class_<Structure>(m, "Structure", "Contacts, coordination, rattlers and static layer stress.")
       .def_property_readonly("contacts_per_particle",
