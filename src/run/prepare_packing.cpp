@@ -1,4 +1,5 @@
 // The packing stage: made once per parameter set, then reused from DIR/packing.h5.
+#include <cstdio>
 #include <stdexcept>
 
 #include "grainwave/io/atomic_file.hpp"
@@ -71,6 +72,11 @@ PreparedPacking prepare_packing(const Case& c, std::uint64_t seed, const fs::pat
     if (!r.relax.converged)
       throw std::runtime_error("relaxation (" + r.relax.method + ") did not converge: " +
                                r.relax.diagnosis(o.force_tolerance, o.max_steps));
+    if (c.relax.method == RelaxMethod::none && r.relax.relative_residual > o.force_tolerance)
+      std::fprintf(stderr,
+                   "note: [relax] method = \"none\": the packing is taken as it is, max force %.2e of the mean "
+                   "contact force (force_tolerance %.2e); \"auto\" relaxes it\n",
+                   r.relax.relative_residual, o.force_tolerance);
     fs::create_directories(dir);
     const ContactNetwork network = contact_network(r.packing, c.contact, r.contacts);
     save_packing(file.string(), r.packing, r.contacts, params, seed, &network);
