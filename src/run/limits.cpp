@@ -92,9 +92,9 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
   if (c.relax.method == RelaxMethod::none) {  // one force evaluation: the packing and its contact list
     e.bytes = n * kParticleBytes + n * kPairsPerParticle * kPairBytes;
     e.work = n;
-    e.work_unit = "particles (one force evaluation)";
-    e.seconds = kRelaxSeconds * (n / 3232.0) / 100.0;
-    e.basis = "one force evaluation ([relax] method = \"none\")";
+    e.work_unit = "particles";
+    e.seconds = 5e-4 * n / 3232.0;
+    e.basis = "one force evaluation ([relax] method = \"none\"), 0.5 ms for 3232 particles, x particles";
   }
   return e;
 }
