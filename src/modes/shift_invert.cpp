@@ -18,6 +18,39 @@
 
 namespace grainwave {
 
+FactorFill symbolic_fill(const SparseMatrix& K, Ordering ordering) {
+  if (K.rows() != K.cols()) throw std::invalid_argument("symbolic_fill: K must be square");
+  SparseMatrix low = K.triangularView<Eigen::Lower>();
+  low.makeCompressed();
+  cholmod_common c;
+  cholmod_start(&c);
+  c.supernodal = CHOLMOD_SIMPLICIAL;
+  c.nmethods = ordering == Ordering::best ? 0 : 1;
+  c.method[0].ordering = ordering == Ordering::natural ? CHOLMOD_NATURAL
+                         : ordering == Ordering::metis ? CHOLMOD_METIS
+                                                       : CHOLMOD_AMD;
+  cholmod_sparse cs{};
+  cs.nrow = cs.ncol = std::size_t(low.rows());
+  cs.nzmax = std::size_t(low.nonZeros());
+  cs.p = low.outerIndexPtr();
+  cs.i = low.innerIndexPtr();
+  cs.stype = -1;
+  cs.itype = CHOLMOD_INT;
+  cs.xtype = CHOLMOD_PATTERN;
+  cs.dtype = CHOLMOD_DOUBLE;
+  cs.sorted = 1;
+  cs.packed = 1;
+  cholmod_factor* L = cholmod_analyze(&cs, &c);
+  const FactorFill f{c.lnz, c.fl};
+  const int status = c.status;
+  const bool analysed = L != nullptr;
+  if (L) cholmod_free_factor(&L, &c);
+  cholmod_finish(&c);
+  if (!analysed)
+    throw std::runtime_error("symbolic_fill: CHOLMOD analysis failed (status " + std::to_string(status) + ")");
+  return f;
+}
+
 struct CholmodShiftInvert::Impl {
   cholmod_common c;
   cholmod_factor* L = nullptr;

@@ -63,7 +63,17 @@ constexpr double kPulseStepsPerSecond = 3.0e7; // particle-steps/s of the pulse
 // 32 moments) and 32 x 32 x 1000 (5.01e13 in 413 s), docs/performance.md.
 constexpr double kKpmSecondsPerFlop = 2e-11;
 constexpr double kWindowSecondsPerUnit = 2.4e-9;  // 0.21 s for 100 modes: ndof x bandwidth^2 = 8.9e7
-constexpr double kFiguresSeconds = 3.0;        // gnuplot, the default case's nine figures
+constexpr double kFiguresSeconds = 3.0;
+// Nested-dissection factors (solver = "slepc"), see shift_factor.
+constexpr double kNdFill = 19.0;    // entries per q^2 P sqrt(nx ny), above the measured 8.8-18.1
+constexpr double kNdFlops = 34.0;  // flops per q^3 P (nx ny)^1.5, above the measured 29-33
+// The MUMPS window of 16 x 16 x 200 (153,600 DOFs) at 20 kHz, one process
+// (docs/performance.md, "Sparse direct factors of wide columns"): 9.8 s for
+// 1 mode, 79.1 s for 100: the factorisation by the flops of the model above,
+// the rest per mode and factor entry (SLEPc's solves, each streaming the
+// factor twice).  On 32 x 32 x 200 they give 850 s for the 593 s measured.
+constexpr double kMumpsSecondsPerFlop = 4.7e-11;
+constexpr double kMumpsSecondsPerModeEntry = 5.0e-9;        // gnuplot, the default case's nine figures
 
 StageEstimate relax_stage(const Case& c, double n, double dofs) {
   // Newton: K (values + indices), its sparse Cholesky factor (fill within the band).
@@ -142,6 +152,114 @@ StageEstimate full_spectrum_estimate(const std::string& stage, double dofs, doub
   return e;
 }
 
+/// The factor of K - sigma M that a window and the spectrum slicing are
+/// solved on, and what one factorisation and one solve through it cost.
+struct ShiftFactorEstimate {
+  double bytes = 0.0;          ///< the factor
+  double work = 0.0;           ///< its dominant operation count
+  std::string work_unit;
+  double count_seconds = 0.0;  ///< one factorisation (an inertia count)
+  std::string basis;
+  /// A window of nev modes: its factorisation and the Krylov solves.
+  std::function<double(double)> window_seconds;
+};
+
+/// Serial route (solver auto, block): the layer factor of modes/layer_factor.cpp,
+/// within the band.  solver = "slepc": MUMPS's multifrontal LDL^T in a
+/// nested-dissection ordering, whose fill grows as q^2 P sqrt(nx ny) (q DOFs
+/// per particle, P mobile particles: the column is cut into cubes, each of
+/// fill ~ its side^4), not as the band: bench/factor_fill.cpp measured
+/// CHOLMOD's METIS analysis of these columns (docs/performance.md, "Sparse
+/// direct factors of wide columns"): 8.8 (4 x 4), 15.7 (16 x 16), 16.8
+/// (32 x 32 x 200) and 18.1 (32 x 32 x 1000) q^2 P sqrt(nx ny) entries, and
+/// 29-33 q^3 P (nx ny)^1.5 flops; the time from the MUMPS window of
+/// 32 x 32 x 200 on this machine (kMumps* below).
+double nested_dissection_entries(const Case& c, double dofs, int per_particle) {
+  const double q = double(per_particle), particles = dofs / q;
+  const double section = double(c.packing.fcc.nx) * double(c.packing.fcc.ny);
+  return kNdFill * q * q * particles * std::sqrt(section);
+}
+
+ShiftFactorEstimate shift_factor(const Case& c, double dofs, int per_particle) {
+  ShiftFactorEstimate f;
+  if (c.modes.solver == "slepc") {
+    const double q = double(per_particle), particles = dofs / q;
+    const double section = double(c.packing.fcc.nx) * double(c.packing.fcc.ny);
+    const double entries = nested_dissection_entries(c, dofs, per_particle);
+    f.bytes = entries * kDouble;
+    f.work = kNdFlops * q * q * q * particles * std::pow(section, 1.5);
+    f.work_unit = "flops (factor)";
+    f.count_seconds = f.work * kMumpsSecondsPerFlop;
+    const double factorise = f.count_seconds, per_mode = entries * kMumpsSecondsPerModeEntry;
+    f.window_seconds = [factorise, per_mode](double nev) { return factorise + nev * per_mode; };
+    f.basis = "MUMPS LDL^T in nested dissection: fill of bench_factor_fill, time of the 16 x 16 x 200 window";
+    return f;
+  }
+  const double band = half_bandwidth(c, per_particle);
+  f.bytes = dofs * band * 12.0;
+  f.work = dofs * band * band;
+  f.work_unit = "flops (factor)";
+  // The calibration is of a whole window of 40 modes, its factorisation and
+  // solves; an inertia count (a factorisation alone) is taken as one.
+  const double one = f.work * kWindowSecondsPerUnit;
+  f.count_seconds = one;
+  f.window_seconds = [one](double nev) { return one * std::max(1.0, nev / 40.0); };
+  f.basis = "the window of cases/default.toml (0.21 s for 9600 DOFs, 40 modes), x DOFs x bandwidth^2 x nev/40";
+  return f;
+}
+
+/// What a refusal of a window or of the slicing suggests: the factor does
+/// not shrink with nev or the bins, but with the cross-section, or (MPI
+/// builds) with the nested-dissection factor of solver = "slepc".
+std::string factor_keys(const Case& c, double dofs, int per_particle, const std::string& first) {
+  std::string keys = first + ", or [packing] nx, ny (the factor of K - sigma M";
+#ifdef GRAINWAVE_MPI
+  if (c.modes.solver != "slepc")
+    keys += "; [modes] solver = \"slepc\" factors it by nested dissection in about " +
+            format_bytes(nested_dissection_entries(c, dofs, per_particle) * kDouble);
+#else
+  (void)c;
+  (void)dofs;
+  (void)per_particle;
+#endif
+  return keys + ")";
+}
+
+/// The participation ratio per bin by spectrum slicing (modes/slicing.hpp,
+/// src/mpi/slicing.cpp): an inertia count (one factorisation) at every bin
+/// edge, then per sliced bin either one window of N + max(4, N / 8) modes
+/// and its inertia check (sampled: participation_modes_per_bin = N) or the
+/// bin's modes in windows of participation_modes_per_slice, each found by a
+/// bisection (one more count).  The modes per bin are not known before K:
+/// an equal share of the DOFs per bin of the band, the band taken as the
+/// whole spectrum unless both of its ends are given (an upper bound).
+StageEstimate slices_stage(const Case& c, double dofs, int per_particle, double held) {
+  const ModesConfig& mc = c.modes;
+  const ShiftFactorEstimate f = shift_factor(c, dofs, per_particle);
+  const double bins = double(mc.participation_bins);
+  const double sliced = std::ceil(bins / double(std::max(1, mc.participation_bin_stride)));
+  double share = 1.0;
+  const double top = mc.participation_f_max_hz > 0.0 ? mc.participation_f_max_hz : mc.f_max_hz;
+  if (top > 0.0) share = std::min(1.0, (top - mc.participation_f_min_hz) / top);
+  const double per_bin = dofs * share / bins;
+  const double sample = double(mc.participation_modes_per_bin);
+  const bool sampled = sample > 0.0 && per_bin > sample;
+  const double window = sampled ? sample + std::max(4.0, std::floor(sample / 8.0))
+                                : std::min(double(mc.participation_modes_per_slice), dofs / 4.0);
+  const double windows = sampled ? sliced : sliced * std::max(1.0, std::ceil(per_bin / window));
+  // the edges' counts, one more count per window (bisection or check), the windows
+  const double factorisations = (bins + 1.0) + windows * 2.0;
+  StageEstimate e{"modes: participation (slices)", held + f.bytes + (3.0 * window + 64.0) * dofs * kDouble,
+                  factorisations * f.work, "flops (factors)",
+                  factor_keys(c, dofs, per_particle,
+                              "[modes] participation = \"none\" (typical_dos_sites measures localisation without a "
+                              "factor)")};
+  e.seconds = (bins + 1.0 + windows) * f.count_seconds + windows * f.window_seconds(window);
+  e.basis = f.basis + "; " + std::to_string(long(factorisations)) + " factorisations, " +
+            std::to_string(long(windows)) + " windows of " + std::to_string(long(window)) + " modes";
+  return e;
+}
+
 void modes_stages(const Case& c, double dofs, int per_particle, std::vector<StageEstimate>& out) {
   const ModesConfig& mc = c.modes;
   const double k = stiffness_entries(dofs, per_particle) * 12.0;
@@ -175,16 +293,16 @@ void modes_stages(const Case& c, double dofs, int per_particle, std::vector<Stag
     out.push_back(e);
   }
   if (mc.nev > 0) {
-    // Shift-invert: the factor within the band, a Krylov basis of ~3 nev + block vectors.
-    const double factor = dofs * half_bandwidth(c, per_particle) * 12.0;
+    // Shift-invert: the factor, a Krylov basis of ~3 nev + block vectors.
+    const ShiftFactorEstimate f = shift_factor(c, dofs, per_particle);
     const double basis = (3.0 * mc.nev + 64.0) * dofs * kDouble;
-    StageEstimate e{"modes: window", held + k + factor + basis,
-                    dofs * half_bandwidth(c, per_particle) * half_bandwidth(c, per_particle), "flops (factor)",
-                    "[modes] nev"};
-    e.seconds = e.work * kWindowSecondsPerUnit * std::max(1.0, mc.nev / 40.0);
-    e.basis = "the window of cases/default.toml (0.21 s for 9600 DOFs, 40 modes), x DOFs x bandwidth^2 x nev/40";
+    StageEstimate e{"modes: window", held + k + f.bytes + basis, f.work, f.work_unit,
+                    factor_keys(c, dofs, per_particle, "[modes] nev (0: no window)")};
+    e.seconds = f.window_seconds(double(mc.nev));
+    e.basis = f.basis;
     out.push_back(e);
   }
+  if (mc.participation == "slices") out.push_back(slices_stage(c, dofs, per_particle, held + k));
 }
 
 /// Dispersion (Bloch matrices of the crystal's cell), the cross-check's tables and
@@ -267,6 +385,13 @@ ResourceEstimate estimate_resources(const Case& given, bool dense_crosscheck) {
   modes_stages(c, e.dofs, per_particle, e.stages);
   other_stages(c, e.dofs, double(c.packing.fcc.nz), dense_crosscheck, e.stages);
   return e;
+}
+
+double nested_dissection_factor_entries(const Case& given) {
+  const Case c = sized_case(given);
+  const int per_particle = c.contact.tangential ? 6 : 3;
+  const double mobile = double(c.packing.fcc.nx) * double(c.packing.fcc.ny) * double(c.packing.fcc.nz);
+  return nested_dissection_entries(c, mobile * per_particle, per_particle);
 }
 
 double memory_limit_bytes() {

@@ -10,6 +10,7 @@
 #include "grainwave/util/process.hpp"
 #include "grainwave/run/case.hpp"
 #include "support/case_error.hpp"
+#include "support/cli.hpp"
 
 using namespace grainwave;
 namespace fs = std::filesystem;
@@ -94,7 +95,16 @@ TEST_CASE("every case in cases/ is valid", "[unit][case]") {
   for (auto& e : fs::recursive_directory_iterator(fs::path(GRAINWAVE_SOURCE_DIR) / "cases")) {
     if (e.path().extension() != ".toml") continue;
     INFO(e.path());
+#ifdef GRAINWAVE_MPIEXEC
     CHECK_NOTHROW(load_case(e.path().string()));
+#else
+    // Without MPI a case of the distributed route is refused, and says why.
+    const std::string text = test::read_text(e.path());
+    if (text.rfind("solver = \"slepc\"", 0) == 0 || text.find("\nsolver = \"slepc\"") != std::string::npos)
+      CHECK_THROWS_WITH(load_case(e.path().string()), Catch::Contains("built without MPI"));
+    else
+      CHECK_NOTHROW(load_case(e.path().string()));
+#endif
     ++n;
   }
   CHECK(n >= 8);

@@ -3,12 +3,18 @@
 
 #include <cstdlib>
 
+#include "grainwave/contact/list.hpp"
+#include "grainwave/contact/stiffness.hpp"
+#include "grainwave/core/packing.hpp"
+#include "grainwave/modes/shift_invert.hpp"
 #include "grainwave/run/limits.hpp"
 #include "support/cli.hpp"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 using namespace grainwave;
 
@@ -130,4 +136,59 @@ TEST_CASE("a full spectrum beyond the memory is refused by the estimate, with wh
   small.packing.fcc.nz = 100;
   CHECK_NOTHROW(check_resources(small));
   CHECK_THROWS_WITH(check_resources(small, true), Catch::Contains("crosscheck"));
+}
+
+TEST_CASE("the nested-dissection factor estimate bounds CHOLMOD's METIS fill of the column", "[unit][limits][solvers]") {
+  // The unrelaxed column (its pattern is the contact network, which the
+  // relaxation changes only by the few contacts that open), 3 DOFs per
+  // particle; the estimate must bound the fill of METIS's ordering from
+  // above and stay within 3x of it (it is fitted on 16 x 16 and 32 x 32).
+  for (const auto& [nxy, nz] : std::vector<std::pair<int, int>>{{4, 40}, {8, 40}, {12, 12}, {16, 20}}) {
+    FccSpec spec;
+    spec.nx = spec.ny = nxy;
+    spec.nz = nz;
+    Packing p = make_fcc(spec);
+    randomise_radii(p, 2e-6, 1);
+    ContactList cl(0.05e-3);
+    cl.build(p);
+    const DofMap dofs = make_dof_map(p, false);
+    const SparseMatrix K = assemble_stiffness(p, ContactLaw{}, cl, dofs);
+    const FactorFill fill = symbolic_fill(K, Ordering::metis);
+    Case c = small_case();
+    c.packing.fcc = spec;
+    const double estimate = nested_dissection_factor_entries(c);
+    INFO(nxy << " x " << nxy << " x " << nz << ": estimate " << estimate << ", METIS fill " << fill.entries);
+    CHECK(fill.entries > double(K.rows()));  // at least the diagonal
+    CHECK(estimate >= fill.entries);
+    CHECK(estimate <= 3.0 * fill.entries);
+  }
+}
+
+TEST_CASE("the spectrum slicing is sized by its factor and refused before any work", "[unit][limits][safety]") {
+  // 32 x 32 x 1000: the layer factor of the serial route alone is ~226 GB.
+  Case c = parse_case("[packing]\nnx = 32\nny = 32\nnz = 1000\n[modes]\nnev = 0\nparticipation = \"slices\"\n"
+                      "participation_modes_per_bin = 32\nparticipation_bin_stride = 2\n",
+                      "wide.toml");
+  const ResourceEstimate e = estimate_resources(c);
+  const StageEstimate* slices = nullptr;
+  for (const StageEstimate& s : e.stages) {
+    CHECK(s.stage != "modes: window");  // nev = 0
+    if (s.stage == "modes: participation (slices)") slices = &s;
+  }
+  REQUIRE(slices != nullptr);
+  const double band = 6.0 * 32 * 32;  // half bandwidth in particle order, 3 DOFs per particle
+  CHECK(slices->bytes >= e.dofs * band * 12.0);
+  CHECK(slices->seconds > 0.0);
+  try {
+    check_resources(c);
+    FAIL("not refused");
+  } catch (const CaseError& err) {
+    const std::string m = err.what();
+    CHECK_THAT(m, Catch::Contains("wide.toml") && Catch::Contains("modes: participation (slices)") &&
+                      Catch::Contains("participation = \"none\"") && Catch::Contains("nx, ny"));
+  }
+  // Without the slicing there is no such stage, and the case fits.
+  Case none = c;
+  none.modes.participation = "none";
+  for (const StageEstimate& s : estimate_resources(none).stages) CHECK(s.stage != "modes: participation (slices)");
 }

@@ -11,6 +11,19 @@ namespace grainwave {
 /// Fill-reducing ordering for the CHOLMOD factorisation.
 enum class Ordering { natural, amd, metis, best };
 
+/// The fill of a sparse direct factor of a symmetric matrix with K's
+/// pattern (K - sigma M has it for every sigma): the entries of its
+/// simplicial L (diagonal included) and the flops of its factorisation, from
+/// CHOLMOD's symbolic analysis alone (no numerical factorisation), in the
+/// given ordering.  What `grainwave check` sizes factors by is checked
+/// against it (tests/run/test_limits.cpp) and bench/factor_fill.cpp reports
+/// it for wide columns.
+struct FactorFill {
+  double entries = 0.0;
+  double flops = 0.0;
+};
+FactorFill symbolic_fill(const SparseMatrix& K, Ordering ordering);
+
 /// Shift-invert operator in the concept Spectra expects (rows, cols,
 /// set_shift, perform_op): y = (A - sigma I)^(-1) x with A = M^(-1/2) K
 /// M^(-1/2), through a CHOLMOD simplicial LDL^T factorisation.  perform_op

@@ -49,6 +49,14 @@ struct ResourceEstimate {
 /// memory limit too (it is listed, unchecked, otherwise).
 ResourceEstimate estimate_resources(const Case& c, bool dense_crosscheck = false);
 
+/// Entries of a nested-dissection factor of K - sigma M for the case's
+/// column (q DOFs per particle, P mobile particles, nx ny per layer):
+/// 19 q^2 P sqrt(nx ny), by which the window and the spectrum slicing of
+/// solver = "slepc" (MUMPS) are sized; an upper bound of CHOLMOD's METIS
+/// analysis of such columns (modes/shift_invert.hpp symbolic_fill,
+/// bench/factor_fill.cpp).
+double nested_dissection_factor_entries(const Case& c);
+
 /// Memory grainwave may use [bytes]: GRAINWAVE_MEMORY_BYTES when set, else the
 /// smaller of the physical memory and the cgroup limit, times 0.8.
 double memory_limit_bytes();
