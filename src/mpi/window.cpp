@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -35,6 +36,52 @@ void configure(EPS eps, const System& s, const ModeRequest& r, double sigma) {
   check(KSPGetPC(ksp, &pc), "KSPGetPC");
   mumps_cholesky(pc);
   check(EPSSetFromOptions(eps), "EPSSetFromOptions");
+}
+
+/// The window's progress on rank 0 (the callback is empty elsewhere),
+/// never decreasing: up to 0.9 for the solves of the first Krylov basis
+/// (ncv of them, after the factorisation; counted by the KSP's post-solve
+/// hook, which runs for KSPPREONLY too), then the share of the nev modes
+/// converged at each Krylov-Schur restart (SLEPc's monitor).
+struct WindowMonitor {
+  const std::function<void(double)>* progress;
+  int nev = 1, ncv = 1;
+  long solves = 0;
+  double shown = 0.0;
+  void report(double x) {
+    if (!*progress || !(x > shown)) return;
+    shown = x;
+    (*progress)(std::min(0.99, x));
+  }
+};
+
+PetscErrorCode monitor_restart(EPS, PetscInt, PetscInt nconv, PetscScalar*, PetscScalar*, PetscReal*, PetscInt,
+                               void* context) {
+  auto* m = static_cast<WindowMonitor*>(context);
+  m->report(double(nconv) / double(std::max(1, m->nev)));
+  return 0;
+}
+
+PetscErrorCode count_solve(KSP, Vec, Vec, void* context) {
+  auto* m = static_cast<WindowMonitor*>(context);
+  ++m->solves;
+  m->report(0.9 * std::min(1.0, double(m->solves) / double(std::max(1, m->ncv))));
+  return 0;
+}
+
+/// Installs m on eps after its setup (which fixes ncv); m must outlive EPSSolve.
+void monitor(EPS eps, WindowMonitor& m) {
+  check(EPSSetUp(eps), "EPSSetUp");
+  PetscInt nev = 0, ncv = 0, mpd = 0;
+  check(EPSGetDimensions(eps, &nev, &ncv, &mpd), "EPSGetDimensions");
+  m.nev = int(nev);
+  m.ncv = int(ncv);
+  check(EPSMonitorSet(eps, monitor_restart, &m, nullptr), "EPSMonitorSet");
+  ST st;
+  check(EPSGetST(eps, &st), "EPSGetST");
+  KSP ksp;
+  check(STGetKSP(st, &ksp), "STGetKSP");
+  check(KSPSetPostSolve(ksp, count_solve, &m), "KSPSetPostSolve");
 }
 
 }  // namespace
@@ -70,6 +117,8 @@ Modes run_window(System& s, const ModeRequest& r, double sigma, bool residuals) 
   EPS eps;
   check(EPSCreate(PETSC_COMM_WORLD, &eps), "EPSCreate");
   configure(eps, s, r, sigma);
+  WindowMonitor progress{&r.progress};
+  monitor(eps, progress);
   check(EPSSolve(eps), "EPSSolve");
   PetscInt nconv = 0, its = 0;
   check(EPSGetConverged(eps, &nconv), "EPSGetConverged");
