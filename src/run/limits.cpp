@@ -62,7 +62,23 @@ constexpr double kPulseStepsPerSecond = 3.0e7; // particle-steps/s of the pulse
 // vectors): measured with 2 threads on 16 x 16 x 200 (1.59e11 in 1.55 s,
 // 32 moments) and 32 x 32 x 1000 (5.01e13 in 413 s), docs/performance.md.
 constexpr double kKpmSecondsPerFlop = 2e-11;
-constexpr double kWindowSecondsPerUnit = 2.4e-9;  // 0.21 s for 100 modes: ndof x bandwidth^2 = 8.9e7
+// The serial window on the layer factor (shift_factor): the windows of
+// 100 modes at 20 kHz of cases/scale, 4 x 4, 8 x 8, 16 x 16 and 32 x 32 x 200
+// (0.31, 1.40, 17.5, 479 s; 16 x 16 with nev = 1: 14.5 s; 32 x 32: ~360 s
+// before the first solve), docs/performance.md.  dgetrf + dgetri on one
+// library thread run at 8e-11 s per flop for layers of b = 768 DOFs and
+// 3.1e-11 for 3072 (larger BLAS-3 blocks), log-linear between.
+double layer_seconds_per_flop(double b) {
+  const double x = std::clamp(std::log(b / 768.0) / std::log(4.0), 0.0, 1.0);
+  return 8e-11 * std::pow(3.1e-11 / 8e-11, x);
+}
+constexpr double kLayerSecondsPerModeEntry = 8e-10;    // the solves, per mode and stored entry
+// The slicing's windows cost more than a window of as many modes: bins of
+// unequal counts cut into more windows, and ~6 solves per mode. The whole
+// band of 4 x 4 x 200 (50 bins, windows of <= 64 modes): 107 s CPU measured
+// (bench_slicing, docs/performance.md) against 25 s by the window model.
+constexpr double kSlicingSolves = 4.3;
+constexpr double kLayerSecondsPerDofVector2 = 2.3e-10; // orthogonalisation, per DOF x basis^2
 constexpr double kFiguresSeconds = 3.0;
 // Nested-dissection factors (solver = "slepc"), see shift_factor.
 constexpr double kNdFill = 19.0;    // entries per q^2 P sqrt(nx ny), above the measured 8.8-18.1
@@ -165,7 +181,7 @@ struct ShiftFactorEstimate {
 };
 
 /// Serial route (solver auto, block): the layer factor of modes/layer_factor.cpp,
-/// within the band.  solver = "slepc": MUMPS's multifrontal LDL^T in a
+/// ~q nx ny / 2 entries per DOF.  solver = "slepc": MUMPS's multifrontal LDL^T in a
 /// nested-dissection ordering, whose fill grows as q^2 P sqrt(nx ny) (q DOFs
 /// per particle, P mobile particles: the column is cut into cubes, each of
 /// fill ~ its side^4), not as the band: bench/factor_fill.cpp measured
@@ -195,16 +211,22 @@ ShiftFactorEstimate shift_factor(const Case& c, double dofs, int per_particle) {
     f.basis = "MUMPS LDL^T in nested dissection: fill of bench_factor_fill, time of the 16 x 16 x 200 window";
     return f;
   }
-  const double band = half_bandwidth(c, per_particle);
-  f.bytes = dofs * band * 12.0;
-  f.work = dofs * band * band;
+  // The layer factor (modes/layer_factor.cpp): per mobile layer the packed
+  // lower triangle of its inverted Schur complement, b (b + 1) / 2 doubles
+  // for b = q nx ny DOFs per layer, beside a few full b x b scratch blocks;
+  // dgetrf + dgetri of each, ~2 b^3 flops per layer.
+  const double b = double(per_particle) * double(c.packing.fcc.nx) * double(c.packing.fcc.ny);
+  const double layers = dofs / b, entries = layers * b * (b + 1.0) / 2.0;
+  f.bytes = entries * kDouble + 3.0 * b * b * kDouble;
+  f.work = 2.0 * b * b * b * layers;
   f.work_unit = "flops (factor)";
-  // The calibration is of a whole window of 40 modes, its factorisation and
-  // solves; an inertia count (a factorisation alone) is taken as one.
-  const double one = f.work * kWindowSecondsPerUnit;
-  f.count_seconds = one;
-  f.window_seconds = [one](double nev) { return one * std::max(1.0, nev / 40.0); };
-  f.basis = "the window of cases/default.toml (0.21 s for 9600 DOFs, 40 modes), x DOFs x bandwidth^2 x nev/40";
+  f.count_seconds = f.work * layer_seconds_per_flop(b);
+  const double factorise = f.count_seconds, per_mode = entries * kLayerSecondsPerModeEntry;
+  f.window_seconds = [factorise, per_mode, dofs](double nev) {
+    const double basis = 3.0 * nev + 64.0;  // the block Krylov basis, orthogonalised against itself
+    return factorise + nev * per_mode + kLayerSecondsPerDofVector2 * dofs * basis * basis;
+  };
+  f.basis = "layer factor: the block windows of 4 x 4 to 32 x 32 x 200 at 20 kHz (docs/performance.md)";
   return f;
 }
 
@@ -214,9 +236,9 @@ ShiftFactorEstimate shift_factor(const Case& c, double dofs, int per_particle) {
 std::string factor_keys(const Case& c, double dofs, int per_particle, const std::string& first) {
   std::string keys = first + ", or [packing] nx, ny (the factor of K - sigma M";
 #ifdef GRAINWAVE_MPI
-  if (c.modes.solver != "slepc")
-    keys += "; [modes] solver = \"slepc\" factors it by nested dissection in about " +
-            format_bytes(nested_dissection_entries(c, dofs, per_particle) * kDouble);
+  const double nested = nested_dissection_entries(c, dofs, per_particle) * kDouble;
+  if (c.modes.solver != "slepc" && nested < shift_factor(c, dofs, per_particle).bytes)
+    keys += "; [modes] solver = \"slepc\" factors it by nested dissection in about " + format_bytes(nested);
 #else
   (void)c;
   (void)dofs;
@@ -254,7 +276,10 @@ StageEstimate slices_stage(const Case& c, double dofs, int per_particle, double 
                   factor_keys(c, dofs, per_particle,
                               "[modes] participation = \"none\" (typical_dos_sites measures localisation without a "
                               "factor)")};
-  e.seconds = (bins + 1.0 + windows) * f.count_seconds + windows * f.window_seconds(window);
+  // Every factorisation, then the windows' solves and orthogonalisation:
+  // kSlicingSolves x those of a window of the same size.
+  e.seconds = factorisations * f.count_seconds +
+              kSlicingSolves * windows * (f.window_seconds(window) - f.count_seconds);
   e.basis = f.basis + "; " + std::to_string(long(factorisations)) + " factorisations, " +
             std::to_string(long(windows)) + " windows of " + std::to_string(long(window)) + " modes";
   return e;

@@ -165,7 +165,8 @@ TEST_CASE("the nested-dissection factor estimate bounds CHOLMOD's METIS fill of 
 }
 
 TEST_CASE("the spectrum slicing is sized by its factor and refused before any work", "[unit][limits][safety]") {
-  // 32 x 32 x 1000: the layer factor of the serial route alone is ~226 GB.
+  // 32 x 32 x 1000: the layer factor of the serial route alone, the packed
+  // lower triangle of every layer's inverse (3072 DOFs per layer), is ~38 GB.
   Case c = parse_case("[packing]\nnx = 32\nny = 32\nnz = 1000\n[modes]\nnev = 0\nparticipation = \"slices\"\n"
                       "participation_modes_per_bin = 32\nparticipation_bin_stride = 2\n",
                       "wide.toml");
@@ -176,17 +177,20 @@ TEST_CASE("the spectrum slicing is sized by its factor and refused before any wo
     if (s.stage == "modes: participation (slices)") slices = &s;
   }
   REQUIRE(slices != nullptr);
-  const double band = 6.0 * 32 * 32;  // half bandwidth in particle order, 3 DOFs per particle
-  CHECK(slices->bytes >= e.dofs * band * 12.0);
+  const double b = 3.0 * 32 * 32;
+  CHECK(slices->bytes >= 1000 * b * (b + 1) / 2 * 8.0);
   CHECK(slices->seconds > 0.0);
+  ::setenv("GRAINWAVE_MEMORY_BYTES", "2e10", 1);  // this machine's 24 GB, whatever the one running the test has
   try {
     check_resources(c);
+    ::unsetenv("GRAINWAVE_MEMORY_BYTES");
     FAIL("not refused");
   } catch (const CaseError& err) {
     const std::string m = err.what();
     CHECK_THAT(m, Catch::Contains("wide.toml") && Catch::Contains("modes: participation (slices)") &&
                       Catch::Contains("participation = \"none\"") && Catch::Contains("nx, ny"));
   }
+  ::unsetenv("GRAINWAVE_MEMORY_BYTES");
   // Without the slicing there is no such stage, and the case fits.
   Case none = c;
   none.modes.participation = "none";
