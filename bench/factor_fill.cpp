@@ -3,10 +3,12 @@
 // numerical factorisation), for FCC columns of nx x ny x nz mobile layers
 // (Da = 2 delta_bar, seed 1, unrelaxed: the pattern is the contact network,
 // which relaxation changes only by the few contacts that open; 3 DOFs per
-// particle, frictionless).  Beside it the band estimate by which `grainwave
-// check` sizes the serial route's layer factor (src/run/limits.cpp: DOFs x
-// half bandwidth 6 nx ny x 12 bytes) and its nested-dissection estimate for
-// solver = "slepc" (nested_dissection_factor_entries).  Orderings: METIS
+// particle, frictionless).  Beside it what the serial route's layer factor
+// stores (modes/layer_factor.cpp: the packed lower triangle of every
+// layer's inverse, b (b + 1) / 2 doubles for b = 3 nx ny), the band
+// estimate `grainwave check` used for it before (DOFs x half bandwidth
+// 6 nx ny x 12 bytes) and check's nested-dissection estimate for solver =
+// "slepc" (nested_dissection_factor_entries).  Orderings: METIS
 // nested dissection and AMD; the entries of L (diagonal included) as an
 // LDL^T with 8-byte values and 4-byte row indices, and the flops of the
 // factorisation.
@@ -36,8 +38,11 @@ void run(int nx, int ny, int nz) {
   const double band = 6.0 * nx * ny;  // half bandwidth of K in particle order (run/limits.cpp)
   std::printf("%d x %d x %d: %zu particles, %.0f DOFs, %ld entries of K (built in %.1f s)\n", nx, ny, nz,
               sys.p.size(), n, long(sys.K.nonZeros()), build.seconds());
-  std::printf("  band estimate of grainwave check (half bandwidth %.0f): %.3g entries, %.2f GiB\n", band, n * band,
-              gib(12.0 * n * band));
+  const double b = 3.0 * nx * ny, layer = nz * b * (b + 1.0) / 2.0;
+  std::printf("  layer factor (packed inverses of %d layers of %.0f DOFs): %.3g entries, %.2f GiB\n", nz, b, layer,
+              gib(8.0 * layer));
+  std::printf("  band estimate (half bandwidth %.0f, grainwave check before): %.3g entries, %.2f GiB\n", band,
+              n * band, gib(12.0 * n * band));
   Case c = parse_case("", "column.toml");
   c.packing.fcc.nx = nx;
   c.packing.fcc.ny = ny;

@@ -62,6 +62,7 @@ constexpr double kPulseStepsPerSecond = 3.0e7; // particle-steps/s of the pulse
 // vectors): measured with 2 threads on 16 x 16 x 200 (1.59e11 in 1.55 s,
 // 32 moments) and 32 x 32 x 1000 (5.01e13 in 413 s), docs/performance.md.
 constexpr double kKpmSecondsPerFlop = 2e-11;
+constexpr double kFiguresSeconds = 3.0;        // gnuplot, the default case's nine figures
 // The serial window on the layer factor (shift_factor): the windows of
 // 100 modes at 20 kHz of cases/scale, 4 x 4, 8 x 8, 16 x 16 and 32 x 32 x 200
 // (0.31, 1.40, 17.5, 479 s; 16 x 16 with nev = 1: 14.5 s; 32 x 32: ~360 s
@@ -73,23 +74,22 @@ double layer_seconds_per_flop(double b) {
   return 8e-11 * std::pow(3.1e-11 / 8e-11, x);
 }
 constexpr double kLayerSecondsPerModeEntry = 8e-10;    // the solves, per mode and stored entry
+constexpr double kLayerSecondsPerDofVector2 = 2.3e-10; // orthogonalisation, per DOF x basis^2
 // The slicing's windows cost more than a window of as many modes: bins of
 // unequal counts cut into more windows, and ~6 solves per mode. The whole
 // band of 4 x 4 x 200 (50 bins, windows of <= 64 modes): 107 s CPU measured
 // (bench_slicing, docs/performance.md) against 25 s by the window model.
 constexpr double kSlicingSolves = 4.3;
-constexpr double kLayerSecondsPerDofVector2 = 2.3e-10; // orthogonalisation, per DOF x basis^2
-constexpr double kFiguresSeconds = 3.0;
 // Nested-dissection factors (solver = "slepc"), see shift_factor.
-constexpr double kNdFill = 19.0;    // entries per q^2 P sqrt(nx ny), above the measured 8.8-18.1
+constexpr double kNdFill = 19.0;   // entries per q^2 P sqrt(nx ny), above the measured 8.8-18.1
 constexpr double kNdFlops = 34.0;  // flops per q^3 P (nx ny)^1.5, above the measured 29-33
 // The MUMPS window of 16 x 16 x 200 (153,600 DOFs) at 20 kHz, one process
 // (docs/performance.md, "Sparse direct factors of wide columns"): 9.8 s for
 // 1 mode, 79.1 s for 100: the factorisation by the flops of the model above,
 // the rest per mode and factor entry (SLEPc's solves, each streaming the
-// factor twice).  On 32 x 32 x 200 they give 850 s for the 593 s measured.
+// factor twice).  On 32 x 32 x 200 they give 850 s for the 759 s measured.
 constexpr double kMumpsSecondsPerFlop = 4.7e-11;
-constexpr double kMumpsSecondsPerModeEntry = 5.0e-9;        // gnuplot, the default case's nine figures
+constexpr double kMumpsSecondsPerModeEntry = 5.0e-9;
 
 StageEstimate relax_stage(const Case& c, double n, double dofs) {
   // Newton: K (values + indices), its sparse Cholesky factor (fill within the band).
@@ -188,8 +188,8 @@ struct ShiftFactorEstimate {
 /// CHOLMOD's METIS analysis of these columns (docs/performance.md, "Sparse
 /// direct factors of wide columns"): 8.8 (4 x 4), 15.7 (16 x 16), 16.8
 /// (32 x 32 x 200) and 18.1 (32 x 32 x 1000) q^2 P sqrt(nx ny) entries, and
-/// 29-33 q^3 P (nx ny)^1.5 flops; the time from the MUMPS window of
-/// 32 x 32 x 200 on this machine (kMumps* below).
+/// 29-33 q^3 P (nx ny)^1.5 flops; the time from the MUMPS windows of
+/// 16 x 16 x 200 on this machine (kMumps* above).
 double nested_dissection_entries(const Case& c, double dofs, int per_particle) {
   const double q = double(per_particle), particles = dofs / q;
   const double section = double(c.packing.fcc.nx) * double(c.packing.fcc.ny);
