@@ -18,6 +18,28 @@
 
 namespace grainwave {
 
+namespace {
+
+/// CHOLMOD's view of the lower triangle `low` (compressed columns, sorted):
+/// its values, or its pattern alone.
+cholmod_sparse lower_triangle_view(SparseMatrix& low, bool values) {
+  cholmod_sparse cs{};
+  cs.nrow = cs.ncol = std::size_t(low.rows());
+  cs.nzmax = std::size_t(low.nonZeros());
+  cs.p = low.outerIndexPtr();
+  cs.i = low.innerIndexPtr();
+  cs.x = values ? low.valuePtr() : nullptr;
+  cs.stype = -1;
+  cs.itype = CHOLMOD_INT;
+  cs.xtype = values ? CHOLMOD_REAL : CHOLMOD_PATTERN;
+  cs.dtype = CHOLMOD_DOUBLE;
+  cs.sorted = 1;
+  cs.packed = 1;
+  return cs;
+}
+
+}  // namespace
+
 FactorFill symbolic_fill(const SparseMatrix& K, Ordering ordering) {
   if (K.rows() != K.cols()) throw std::invalid_argument("symbolic_fill: K must be square");
   SparseMatrix low = K.triangularView<Eigen::Lower>();
@@ -29,17 +51,7 @@ FactorFill symbolic_fill(const SparseMatrix& K, Ordering ordering) {
   c.method[0].ordering = ordering == Ordering::natural ? CHOLMOD_NATURAL
                          : ordering == Ordering::metis ? CHOLMOD_METIS
                                                        : CHOLMOD_AMD;
-  cholmod_sparse cs{};
-  cs.nrow = cs.ncol = std::size_t(low.rows());
-  cs.nzmax = std::size_t(low.nonZeros());
-  cs.p = low.outerIndexPtr();
-  cs.i = low.innerIndexPtr();
-  cs.stype = -1;
-  cs.itype = CHOLMOD_INT;
-  cs.xtype = CHOLMOD_PATTERN;
-  cs.dtype = CHOLMOD_DOUBLE;
-  cs.sorted = 1;
-  cs.packed = 1;
+  cholmod_sparse cs = lower_triangle_view(low, false);
   cholmod_factor* L = cholmod_analyze(&cs, &c);
   const FactorFill f{c.lnz, c.fl};
   const int status = c.status;
@@ -112,18 +124,7 @@ CholmodShiftInvert::~CholmodShiftInvert() {
 void CholmodShiftInvert::set_shift(double sigma) {
   SparseMatrix& A = impl_->A;
   for (Eigen::Index i = 0; i < n_; ++i) A.valuePtr()[impl_->diag_pos[i]] = impl_->diag0[i] - sigma;
-  cholmod_sparse cs{};
-  cs.nrow = cs.ncol = std::size_t(n_);
-  cs.nzmax = std::size_t(A.nonZeros());
-  cs.p = A.outerIndexPtr();
-  cs.i = A.innerIndexPtr();
-  cs.x = A.valuePtr();
-  cs.stype = -1;
-  cs.itype = CHOLMOD_INT;
-  cs.xtype = CHOLMOD_REAL;
-  cs.dtype = CHOLMOD_DOUBLE;
-  cs.sorted = 1;
-  cs.packed = 1;
+  cholmod_sparse cs = lower_triangle_view(A, true);
   if (!impl_->L) {
     impl_->L = cholmod_analyze(&cs, &impl_->c);
     if (!impl_->L) throw std::runtime_error("CHOLMOD analyse failed (status " + std::to_string(impl_->c.status) + ")");
