@@ -45,14 +45,18 @@ struct PairTable {
   std::vector<std::uint32_t> jstart, jlist;  // pairs jlist[jstart[p] .. jstart[p+1]) have j = p
 };
 
-/// Per pair results of the frictional loop (forces/tangential.cpp), one array
-/// per component: the force on j, the torques on i and on j, and the virial
-/// terms 1/2 f_z r_z, 1/2 f_x r_z of the pair (zero for pairs not touching).
+/// One 32-byte row of the per pair results of the frictional loop.
+struct alignas(32) PairRow {
+  double x, y, z, w;
+};
+
+/// Per pair results of the frictional loop (forces/tangential.cpp), three
+/// rows per pair, so that the sum per particle loads two rows per pair:
+/// as j g and tj, as i g and ti.  Zero for pairs not touching.
 struct FrictionPairs {
-  std::vector<double> gx, gy, gz;        // force on j [N]
-  std::vector<double> tix, tiy, tiz;     // torque on i [N m]
-  std::vector<double> tjx, tjy, tjz;     // torque on j [N m]
-  std::vector<double> wzz, wxz;          // [N m]
+  std::vector<PairRow> g;   // force on j [N], 1/2 f_z r_z [N m]
+  std::vector<PairRow> tj;  // torque on j [N m], 1/2 f_x r_z [N m]
+  std::vector<PairRow> ti;  // torque on i [N m], 1/2 f_x r_z [N m]
 };
 
 /// Touching state of the pairs and the clapping counters.

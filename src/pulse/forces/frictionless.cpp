@@ -130,6 +130,7 @@ void particle_pass(const ParticlePass& a) {
 #pragma GCC push_options
 #pragma GCC target("avx2")
 namespace avx2 {
+#include "rows_avx2.hpp"
 #include "lanes_avx2.hpp"
 #include "pair_pass.inc"
 
@@ -171,6 +172,7 @@ void particle_pass(const ParticlePass& a) {
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 namespace avx512 {
+#include "rows_avx512.hpp"
 #include "lanes_avx512.hpp"
 #include "pair_pass.inc"
 }  // namespace avx512

@@ -5,14 +5,16 @@
 // overlap, normal force, the spring rotated with the contact, advanced by the
 // relative velocity of the contact point and capped (Coulomb), stored in its
 // pair slot; the force on j, the torques on i and on j and the virial terms
-// into per pair arrays (FrictionPairs), no store to a particle.  Pass 2, over
-// the particles: the force, torque and virial of q are the sum over the pairs
-// with j = q (in increasing pair index) plus the sum over those with i = q,
-// which are the additions of the earlier one-pass loop (f_j += f, f_i -= f in
-// pair order) in the same order; with kick != 0 also the second half kick.
+// into three rows per pair (FrictionPairs), no store to a particle.  Pass 2,
+// over the particles (friction_gather, generic / AVX2): the force, torque and
+// virial of q are the sum over the pairs with j = q (in increasing pair
+// index) plus the sum over those with i = q, which are the additions of the
+// earlier one-pass loop (f_j += f, f_i -= f in pair order) in the same order;
+// with kick != 0 also the second half kick.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -48,17 +50,9 @@ struct FrictionPass {
   double* __restrict xix;
   double* __restrict xiy;
   double* __restrict xiz;
-  double* __restrict gx;
-  double* __restrict gy;
-  double* __restrict gz;
-  double* __restrict tix;
-  double* __restrict tiy;
-  double* __restrict tiz;
-  double* __restrict tjx;
-  double* __restrict tjy;
-  double* __restrict tjz;
-  double* __restrict wzz;
-  double* __restrict wxz;
+  double* __restrict g;   // rows (force on j, w_zz) per pair, FrictionPairs
+  double* __restrict tj;  // rows (torque on j, w_xz)
+  double* __restrict ti;  // rows (torque on i, w_xz)
   double* __restrict now;
   std::size_t begin, end;  // the pairs [begin, end)
   double k, ek;            // normal law: f_n = k delta (linear, bonded), k delta^(3/2) (Hertz); U with ek
@@ -68,97 +62,132 @@ struct FrictionPass {
   const double* __restrict u4;  // rows (x, y, z, 0) per particle of u, v, w, 32-byte aligned (wide versions)
   const double* __restrict v4;
   const double* __restrict w4;
-  double* __restrict rows;  // scratch [9][end - begin]: d_x, d_y, d_z, dv_x, dv_y, dv_z, s_x, s_y, s_z
+  double* __restrict scratch;  // the block's columns (friction_pass.inc), kColumns x stride
+  std::size_t stride;
 };
-
-// The scratch rows of the pairs [b, e) of the block, one pair at a time.
-inline void pair_rows_scalar(const FrictionPass& a, std::size_t b, std::size_t e) {
-  const std::size_t len = a.end - a.begin;
-  double* __restrict r = a.rows;
-  for (std::size_t c = b; c < e; ++c) {
-    const std::uint32_t i = a.pi[c], j = a.pj[c];
-    const std::size_t k = c - a.begin;
-    r[k] = a.d0x[c] + (a.ux[j] - a.ux[i]);
-    r[len + k] = a.d0y[c] + (a.uy[j] - a.uy[i]);
-    r[2 * len + k] = a.d0z[c] + (a.uz[j] - a.uz[i]);
-    r[3 * len + k] = a.vx[j] - a.vx[i];
-    r[4 * len + k] = a.vy[j] - a.vy[i];
-    r[5 * len + k] = a.vz[j] - a.vz[i];
-    r[6 * len + k] = a.ai[c] * a.wx[i] + a.aj[c] * a.wx[j];
-    r[7 * len + k] = a.ai[c] * a.wy[i] + a.aj[c] * a.wy[j];
-    r[8 * len + k] = a.ai[c] * a.wz[i] + a.aj[c] * a.wz[j];
-  }
-}
 
 // The selects of pass 1 compute both sides (a division or square root of
 // the side not taken may be of 0 or negative and is discarded): without
 // trapping math the compiler may do so, and if-converts and vectorises the
-// loop.  The results of every operation are the IEEE ones either way.
+// generic loop.  The results of every operation are the IEEE ones either way.
 #pragma GCC push_options
 #pragma GCC optimize("no-trapping-math")
+// What pass 1 reads of the particles, for pair c: the separation
+// d0 + (u_j - u_i), v_j - v_i and a_i w_i + a_j w_j.
+__attribute__((always_inline)) inline void pair_inputs(const FrictionPass& a, std::size_t c, double& dx, double& dy,
+                                                       double& dz, double& vx, double& vy, double& vz, double& sx,
+                                                       double& sy, double& sz) {
+  const std::uint32_t i = a.pi[c], j = a.pj[c];
+  dx = a.d0x[c] + (a.ux[j] - a.ux[i]);
+  dy = a.d0y[c] + (a.uy[j] - a.uy[i]);
+  dz = a.d0z[c] + (a.uz[j] - a.uz[i]);
+  vx = a.vx[j] - a.vx[i];
+  vy = a.vy[j] - a.vy[i];
+  vz = a.vz[j] - a.vz[i];
+  sx = a.ai[c] * a.wx[i] + a.aj[c] * a.wx[j];
+  sy = a.ai[c] * a.wy[i] + a.aj[c] * a.wy[j];
+  sz = a.ai[c] * a.wz[i] + a.aj[c] * a.wz[j];
+}
+inline double load(const double* p, double) { return *p; }
+inline void store(double* p, double x) { *p = x; }
+inline void store_rows(double* o, double x, double y, double z, double w) {
+  o[0] = x;
+  o[1] = y;
+  o[2] = z;
+  o[3] = w;
+}
+inline double vsqrt(double x) { return std::sqrt(x); }
+inline double lane_sum(double x) { return x; }
+
 namespace generic {
-inline void pair_rows(const FrictionPass& a) { pair_rows_scalar(a, a.begin, a.end); }
+using Wide = double;
+constexpr std::size_t kWide = 1;
 #include "friction_pass.inc"
 }  // namespace generic
 
 #if defined(__x86_64__)
+// The wide versions: the particle rows (x, y, z, 0) of the pairs' particles
+// loaded and transposed in registers, the results transposed into rows, the
+// arithmetic of the stages (friction_pass.inc) on GCC vectors of four or
+// eight doubles.
 #pragma GCC push_options
 #pragma GCC target("avx2")
 namespace avx2 {
-// Four rows (x, y, z, 0) transposed into x, y, z of four lanes.
-__attribute__((always_inline)) inline void transpose(__m256d u0, __m256d u1, __m256d u2, __m256d u3, __m256d& x,
-                                                     __m256d& y, __m256d& z) {
-  const __m256d t0 = _mm256_unpacklo_pd(u0, u1), t1 = _mm256_unpackhi_pd(u0, u1);  // (x0 x1 z0 z1), (y0 y1 0 0)
-  const __m256d t2 = _mm256_unpacklo_pd(u2, u3), t3 = _mm256_unpackhi_pd(u2, u3);
-  x = _mm256_permute2f128_pd(t0, t2, 0x20);
-  y = _mm256_permute2f128_pd(t1, t3, 0x20);
-  z = _mm256_permute2f128_pd(t0, t2, 0x31);
-}
-__attribute__((always_inline)) inline __m256d row(const double* rows, std::uint32_t p) {
-  return _mm256_load_pd(rows + 4 * std::size_t(p));
-}
-// The scratch rows, four pairs at a time; the same operations as
-// pair_rows_scalar (a difference of rows is the difference of their entries).
-inline void pair_rows(const FrictionPass& a) {
-  const std::size_t len = a.end - a.begin;
-  double* __restrict r = a.rows;
-  std::size_t c = a.begin;
-  for (; c + 4 <= a.end; c += 4) {
-    const std::uint32_t* I = a.pi + c;
-    const std::uint32_t* J = a.pj + c;
-    const std::size_t k = c - a.begin;
-    __m256d x, y, z;
-    transpose(_mm256_sub_pd(row(a.u4, J[0]), row(a.u4, I[0])), _mm256_sub_pd(row(a.u4, J[1]), row(a.u4, I[1])),
-              _mm256_sub_pd(row(a.u4, J[2]), row(a.u4, I[2])), _mm256_sub_pd(row(a.u4, J[3]), row(a.u4, I[3])), x, y, z);
-    _mm256_storeu_pd(r + k, _mm256_add_pd(_mm256_loadu_pd(a.d0x + c), x));
-    _mm256_storeu_pd(r + len + k, _mm256_add_pd(_mm256_loadu_pd(a.d0y + c), y));
-    _mm256_storeu_pd(r + 2 * len + k, _mm256_add_pd(_mm256_loadu_pd(a.d0z + c), z));
-    transpose(_mm256_sub_pd(row(a.v4, J[0]), row(a.v4, I[0])), _mm256_sub_pd(row(a.v4, J[1]), row(a.v4, I[1])),
-              _mm256_sub_pd(row(a.v4, J[2]), row(a.v4, I[2])), _mm256_sub_pd(row(a.v4, J[3]), row(a.v4, I[3])), x, y, z);
-    _mm256_storeu_pd(r + 3 * len + k, x);
-    _mm256_storeu_pd(r + 4 * len + k, y);
-    _mm256_storeu_pd(r + 5 * len + k, z);
-    __m256d xi, yi, zi, xj, yj, zj;
-    transpose(row(a.w4, I[0]), row(a.w4, I[1]), row(a.w4, I[2]), row(a.w4, I[3]), xi, yi, zi);
-    transpose(row(a.w4, J[0]), row(a.w4, J[1]), row(a.w4, J[2]), row(a.w4, J[3]), xj, yj, zj);
-    const __m256d ai = _mm256_loadu_pd(a.ai + c), aj = _mm256_loadu_pd(a.aj + c);
-    _mm256_storeu_pd(r + 6 * len + k, _mm256_add_pd(_mm256_mul_pd(ai, xi), _mm256_mul_pd(aj, xj)));
-    _mm256_storeu_pd(r + 7 * len + k, _mm256_add_pd(_mm256_mul_pd(ai, yi), _mm256_mul_pd(aj, yj)));
-    _mm256_storeu_pd(r + 8 * len + k, _mm256_add_pd(_mm256_mul_pd(ai, zi), _mm256_mul_pd(aj, zj)));
-  }
-  pair_rows_scalar(a, c, a.end);
+#include "rows_avx2.hpp"
+using grainwave::load, grainwave::store, grainwave::store_rows, grainwave::vsqrt, grainwave::lane_sum,
+    grainwave::pair_inputs;  // the scalar versions, for the last pairs of a block
+using Wide = double __attribute__((vector_size(32)));  // __m256d without its attributes
+constexpr std::size_t kWide = 4;
+inline Wide load(const double* p, Wide) { return _mm256_loadu_pd(p); }
+inline void store(double* p, Wide x) { _mm256_storeu_pd(p, x); }
+inline Wide vsqrt(Wide x) { return _mm256_sqrt_pd(x); }
+inline double lane_sum(Wide x) { return ((x[0] + x[1]) + x[2]) + x[3]; }
+__attribute__((always_inline)) inline void pair_inputs(const FrictionPass& a, std::size_t c, Wide& dx, Wide& dy,
+                                                       Wide& dz, Wide& vx, Wide& vy, Wide& vz, Wide& sx, Wide& sy,
+                                                       Wide& sz) {
+  const std::uint32_t* I = a.pi + c;
+  const std::uint32_t* J = a.pj + c;
+  const auto diff = [&](const double* r4, int k) { return _mm256_sub_pd(row(r4, J[k]), row(r4, I[k])); };
+  transpose3(diff(a.u4, 0), diff(a.u4, 1), diff(a.u4, 2), diff(a.u4, 3), dx, dy, dz);
+  dx = load(a.d0x + c, dx) + dx;
+  dy = load(a.d0y + c, dy) + dy;
+  dz = load(a.d0z + c, dz) + dz;
+  transpose3(diff(a.v4, 0), diff(a.v4, 1), diff(a.v4, 2), diff(a.v4, 3), vx, vy, vz);
+  Wide xi, yi, zi, xj, yj, zj;
+  transpose3(row(a.w4, I[0]), row(a.w4, I[1]), row(a.w4, I[2]), row(a.w4, I[3]), xi, yi, zi);
+  transpose3(row(a.w4, J[0]), row(a.w4, J[1]), row(a.w4, J[2]), row(a.w4, J[3]), xj, yj, zj);
+  const Wide ai = load(a.ai + c, xi), aj = load(a.aj + c, xi);
+  sx = ai * xi + aj * xj;
+  sy = ai * yi + aj * yj;
+  sz = ai * zi + aj * zj;
 }
 #include "friction_pass.inc"
 }  // namespace avx2
 #pragma GCC pop_options
 
+// GCC 12 warns about the undefined upper half in its own AVX-512 intrinsics
+// (_mm512_undefined_pd in broadcast and insert): a false positive.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 namespace avx512 {
-inline void pair_rows(const FrictionPass& a) { avx2::pair_rows(a); }  // the AVX2 transposes
+#include "rows_avx512.hpp"
+using grainwave::load, grainwave::store, grainwave::store_rows, grainwave::vsqrt, grainwave::lane_sum,
+    grainwave::pair_inputs;  // the scalar versions, for the last pairs of a block
+using Wide = double __attribute__((vector_size(64)));  // __m512d without its attributes
+constexpr std::size_t kWide = 8;
+inline Wide load(const double* p, Wide) { return _mm512_loadu_pd(p); }
+inline void store(double* p, Wide x) { _mm512_storeu_pd(p, x); }
+inline Wide vsqrt(Wide x) { return _mm512_sqrt_pd(x); }
+inline double lane_sum(Wide x) {
+  double s = 0.0;
+  for (int l = 0; l < 8; ++l) s += x[l];
+  return s;
+}
+__attribute__((always_inline)) inline void pair_inputs(const FrictionPass& a, std::size_t c, Wide& dx, Wide& dy,
+                                                       Wide& dz, Wide& vx, Wide& vy, Wide& vz, Wide& sx, Wide& sy,
+                                                       Wide& sz) {
+  const std::uint32_t* I = a.pi + c;
+  const std::uint32_t* J = a.pj + c;
+  gather_row_differences(a.u4, I, J, dx, dy, dz);
+  dx = load(a.d0x + c, dx) + dx;
+  dy = load(a.d0y + c, dy) + dy;
+  dz = load(a.d0z + c, dz) + dz;
+  gather_row_differences(a.v4, I, J, vx, vy, vz);
+  Wide xi, yi, zi, xj, yj, zj;
+  gather_rows(a.w4, I, xi, yi, zi);
+  gather_rows(a.w4, J, xj, yj, zj);
+  const Wide ai = load(a.ai + c, xi), aj = load(a.aj + c, xi);
+  sx = ai * xi + aj * xj;
+  sy = ai * yi + aj * yj;
+  sz = ai * zi + aj * zj;
+}
 #include "friction_pass.inc"
 }  // namespace avx512
 #pragma GCC pop_options
+#pragma GCC diagnostic pop
 #endif
 #pragma GCC pop_options
 
@@ -185,61 +214,104 @@ struct FrictionGather {
   double kick;
 };
 
+// The force, torque and virials of particle q from its sums as j (first
+// three lanes: force, torque; fourth: the virial terms) and as i, and the
+// second half kick.
+template <bool Rec>
+__attribute__((always_inline)) inline void finish_particle(const FrictionGather& a, std::size_t q, const double* f,
+                                                           const double* t) {
+  Dem::Impl& s = a.s;
+  s.fx[q] = f[0]; s.fy[q] = f[1]; s.fz[q] = f[2];
+  s.tx[q] = t[0]; s.ty[q] = t[1]; s.tz[q] = t[2];
+  if constexpr (Rec) {
+    s.virial_zz[q] = f[3];
+    s.virial_xz[q] = t[3];
+  }
+  if (a.kick != 0.0) {  // the second half kick of the step
+    s.vx[q] += f[0] * s.inv_m[q] * a.kick;
+    s.vy[q] += f[1] * s.inv_m[q] * a.kick;
+    s.vz[q] += f[2] * s.inv_m[q] * a.kick;
+    s.wx[q] += t[0] * s.inv_I[q] * a.kick;
+    s.wy[q] += t[1] * s.inv_I[q] * a.kick;
+    s.wz[q] += t[2] * s.inv_I[q] * a.kick;
+  }
+}
+
+namespace generic {
+// As j: f_j += f, t_j += t^(j), the virial terms, in pair order; as i: f_i -=
+// f, t_i += t^(i), the virial terms, over the run of q; then the two sums
+// added once.
 template <bool Rec>
 void friction_gather(const FrictionGather& a, std::size_t q0, std::size_t q1) {
   const std::uint32_t* __restrict IS = a.is;
   const std::uint32_t* __restrict JS = a.js;
   const std::uint32_t* __restrict JL = a.jl;
-  const double* __restrict Gx = a.o.gx.data();
-  const double* __restrict Gy = a.o.gy.data();
-  const double* __restrict Gz = a.o.gz.data();
-  const double* __restrict Tix = a.o.tix.data();
-  const double* __restrict Tiy = a.o.tiy.data();
-  const double* __restrict Tiz = a.o.tiz.data();
-  const double* __restrict Tjx = a.o.tjx.data();
-  const double* __restrict Tjy = a.o.tjy.data();
-  const double* __restrict Tjz = a.o.tjz.data();
-  const double* __restrict Wzz = a.o.wzz.data();
-  const double* __restrict Wxz = a.o.wxz.data();
-  Dem::Impl& s = a.s;
+  const PairRow* __restrict G = a.o.g.data();
+  const PairRow* __restrict Tj = a.o.tj.data();
+  const PairRow* __restrict Ti = a.o.ti.data();
   for (std::size_t q = q0; q < q1; ++q) {
-    // as j: f_j += f, t_j += t^(j) in pair order
-    double jx = 0.0, jy = 0.0, jz = 0.0, ax = 0.0, ay = 0.0, az = 0.0, vzz = 0.0, vxz = 0.0;
+    double jx = 0.0, jy = 0.0, jz = 0.0, vzz = 0.0, ax = 0.0, ay = 0.0, az = 0.0, vxz = 0.0;
     for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
       const std::uint32_t c = JL[k];
-      jx += Gx[c]; jy += Gy[c]; jz += Gz[c];
-      ax += Tjx[c]; ay += Tjy[c]; az += Tjz[c];
-      if constexpr (Rec) {
-        vzz += Wzz[c];
-        vxz += Wxz[c];
-      }
+      jx += G[c].x; jy += G[c].y; jz += G[c].z; vzz += G[c].w;
+      ax += Tj[c].x; ay += Tj[c].y; az += Tj[c].z; vxz += Tj[c].w;
     }
-    // as i: the sums over the run of q, added once
-    double ix = 0.0, iy = 0.0, iz = 0.0, bx = 0.0, by = 0.0, bz = 0.0, uzz = 0.0, uxz = 0.0;
+    double ix = 0.0, iy = 0.0, iz = 0.0, uzz = 0.0, bx = 0.0, by = 0.0, bz = 0.0, uxz = 0.0;
     for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
-      ix -= Gx[c]; iy -= Gy[c]; iz -= Gz[c];
-      bx += Tix[c]; by += Tiy[c]; bz += Tiz[c];
-      if constexpr (Rec) {
-        uzz += Wzz[c];
-        uxz += Wxz[c];
-      }
+      ix -= G[c].x; iy -= G[c].y; iz -= G[c].z; uzz += G[c].w;
+      bx += Ti[c].x; by += Ti[c].y; bz += Ti[c].z; uxz += Ti[c].w;
     }
-    const double fx = jx + ix, fy = jy + iy, fz = jz + iz, tx = ax + bx, ty = ay + by, tz = az + bz;
-    s.fx[q] = fx; s.fy[q] = fy; s.fz[q] = fz;
-    s.tx[q] = tx; s.ty[q] = ty; s.tz[q] = tz;
-    if constexpr (Rec) {
-      s.virial_zz[q] = vzz + uzz;
-      s.virial_xz[q] = vxz + uxz;
-    }
-    if (a.kick != 0.0) {  // the second half kick of the step
-      s.vx[q] += fx * s.inv_m[q] * a.kick;
-      s.vy[q] += fy * s.inv_m[q] * a.kick;
-      s.vz[q] += fz * s.inv_m[q] * a.kick;
-      s.wx[q] += tx * s.inv_I[q] * a.kick;
-      s.wy[q] += ty * s.inv_I[q] * a.kick;
-      s.wz[q] += tz * s.inv_I[q] * a.kick;
-    }
+    const double f[4] = {jx + ix, jy + iy, jz + iz, vzz + uzz}, t[4] = {ax + bx, ay + by, az + bz, vxz + uxz};
+    finish_particle<Rec>(a, q, f, t);
   }
+}
+}  // namespace generic
+
+#if defined(__x86_64__)
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+// generic::friction_gather with one 32-byte load per row: the same additions
+// in the same order lane by lane (f_i -= f as the addition of the row with
+// its first three lanes negated, which IEEE defines as the subtraction).
+template <bool Rec>
+void friction_gather(const FrictionGather& a, std::size_t q0, std::size_t q1) {
+  const std::uint32_t* __restrict IS = a.is;
+  const std::uint32_t* __restrict JS = a.js;
+  const std::uint32_t* __restrict JL = a.jl;
+  const double* __restrict G = &a.o.g.data()->x;
+  const double* __restrict Tj = &a.o.tj.data()->x;
+  const double* __restrict Ti = &a.o.ti.data()->x;
+  const __m256d flip = _mm256_set_pd(0.0, -0.0, -0.0, -0.0);  // the sign bits of lanes 0, 1, 2
+  for (std::size_t q = q0; q < q1; ++q) {
+    __m256d JG = _mm256_setzero_pd(), JT = _mm256_setzero_pd(), IG = _mm256_setzero_pd(), IT = _mm256_setzero_pd();
+    for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
+      const std::size_t c = 4 * std::size_t(JL[k]);
+      JG = _mm256_add_pd(JG, _mm256_load_pd(G + c));
+      JT = _mm256_add_pd(JT, _mm256_load_pd(Tj + c));
+    }
+    for (std::uint32_t k = IS[q]; k < IS[q + 1]; ++k) {
+      const std::size_t c = 4 * std::size_t(k);
+      IG = _mm256_add_pd(IG, _mm256_xor_pd(_mm256_load_pd(G + c), flip));
+      IT = _mm256_add_pd(IT, _mm256_load_pd(Ti + c));
+    }
+    alignas(32) double f[4], t[4];
+    _mm256_store_pd(f, _mm256_add_pd(JG, IG));
+    _mm256_store_pd(t, _mm256_add_pd(JT, IT));
+    finish_particle<Rec>(a, q, f, t);
+  }
+}
+}  // namespace avx2
+#pragma GCC pop_options
+#endif
+
+template <bool Rec>
+void friction_gather(const FrictionGather& a, std::size_t q0, std::size_t q1, Isa simd) {
+#if defined(__x86_64__)
+  if (simd >= Isa::avx2) return avx2::friction_gather<Rec>(a, q0, q1);
+#endif
+  (void)simd;
+  generic::friction_gather<Rec>(a, q0, q1);
 }
 
 }  // namespace
@@ -251,8 +323,8 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
     for (std::size_t c = 0; c < m; ++c) told_d[c] = touch[c];
     told_valid = true;
   }
-  if (gx.size() != m)
-    for (auto* v : {&gx, &gy, &gz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &wzz, &wxz}) v->assign(m, 0.0);
+  if (g.size() != m)
+    for (auto* v : {&g, &tj, &ti}) v->assign(m, PairRow{});
   if constexpr (Rec) {
     virial_zz.resize(n);
     virial_xz.resize(n);
@@ -266,10 +338,8 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
   const FrictionPass base{pi.data(), pj.data(), ux.data(), uy.data(), uz.data(), vx.data(), vy.data(), vz.data(),
                           wx.data(), wy.data(), wz.data(), d0x.data(), d0y.data(), d0z.data(), rsum.data(),
                           ai.data(), aj.data(), bond.data(), told_d.data(), xix.data(), xiy.data(), xiz.data(),
-                          gx.data(), gy.data(), gz.data(), tix.data(), tiy.data(), tiz.data(), tjx.data(),
-                          tjy.data(), tjz.data(), wzz.data(), wxz.data(), now_d.data(), 0, 0, k, ek, law.k_t,
-                          -law.k_t, 0.5 * law.k_t, law.mu, tau, nullptr,
-                          nullptr, nullptr, nullptr, nullptr};
+                          &g.data()->x, &tj.data()->x, &ti.data()->x, now_d.data(), 0, 0, k, ek, law.k_t,
+                          -law.k_t, 0.5 * law.k_t, law.mu, tau, nullptr, nullptr, nullptr, nullptr, nullptr, 0};
   FrictionPass with_rows = base;
   if (simd != Isa::generic) {
     pack_rows();
@@ -277,7 +347,7 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
     with_rows.v4 = row_v4;
     with_rows.w4 = row_w4;
   }
-  const FrictionGather g{istart.data(), jstart.data(), jlist.data(), *this, *this, kick};
+  const FrictionGather gather{istart.data(), jstart.data(), jlist.data(), *this, *this, kick};
   using dem_blocks::kBlock;
   dem_blocks::run(
       n,
@@ -287,11 +357,12 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
         a.end = istart[std::min(n, (b + 1) * kBlock)];
         a.sums = block_sums.data() + 5 * b;
         thread_local std::vector<double> scratch;
-        scratch.resize(9 * (a.end - a.begin) + 8);
-        a.rows = scratch.data();
+        a.stride = (a.end - a.begin + 7) / 8 * 8;
+        scratch.resize(generic::kColumns * a.stride);
+        a.scratch = scratch.data();
         friction_pass<M, Rec, Bond>(a, simd);
       },
-      [&](std::size_t b) { friction_gather<Rec>(g, b * kBlock, std::min(n, (b + 1) * kBlock)); });
+      [&](std::size_t b) { friction_gather<Rec>(gather, b * kBlock, std::min(n, (b + 1) * kBlock), simd); });
   double e = 0.0, changes = 0.0, fsum = 0.0, nc = 0.0, ns = 0.0;
   for (std::size_t b = 0; b < nb; ++b) {
     const double* t = block_sums.data() + 5 * b;
