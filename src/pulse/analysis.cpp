@@ -80,8 +80,9 @@ void check_signal(const LayerSignal& s) {
   if (!(s.interval > 0.0)) throw std::invalid_argument("signal: sampling interval must be > 0 s");
 }
 
-/// Time transform of all layers: X[m * L + l], m = 0..S/2.
-std::vector<cplx> time_transform(const LayerSignal& s, const TimeTransformOptions& o) {
+}  // namespace
+
+TimeTransform time_transform(const LayerSignal& s, const TimeTransformOptions& o) {
   check_signal(s);
   const std::size_t S = s.n_samples, nf = S / 2 + 1;
   const int L = s.n_layers;
@@ -94,7 +95,12 @@ std::vector<cplx> time_transform(const LayerSignal& s, const TimeTransformOption
   double* in = fftw_alloc_real(S);
   fftw_complex* out = fftw_alloc_complex(nf);
   fftw_plan plan = fftw_plan_dft_r2c_1d(int(S), in, out, FFTW_ESTIMATE);
-  std::vector<cplx> X(nf * L);
+  TimeTransform t;
+  t.n_samples = S;
+  t.n_layers = L;
+  t.interval = s.interval;
+  t.layer_spacing = s.layer_spacing;
+  t.X.resize(nf * L);
   for (int l = 0; l < L; ++l) {
     double base = 0.0;
     switch (o.baseline) {
@@ -108,15 +114,13 @@ std::vector<cplx> time_transform(const LayerSignal& s, const TimeTransformOption
     }
     for (std::size_t i = 0; i < S; ++i) in[i] = w[i] * (s.at(i, l) - base);
     fftw_execute(plan);
-    for (std::size_t m = 0; m < nf; ++m) X[m * L + l] = cplx(out[m][0], out[m][1]);
+    for (std::size_t m = 0; m < nf; ++m) t.X[m * L + l] = cplx(out[m][0], out[m][1]);
   }
   fftw_destroy_plan(plan);
   fftw_free(in);
   fftw_free(out);
-  return X;
+  return t;
 }
-
-}  // namespace
 
 Spectrum power_spectrum(const LayerSignal& s, int layer, const TimeTransformOptions& o) {
   check_signal(s);
@@ -129,26 +133,35 @@ Spectrum power_spectrum(const LayerSignal& s, int layer, const TimeTransformOpti
   one.values.resize(s.n_samples);
   for (std::size_t i = 0; i < s.n_samples; ++i) one.values[i] = s.at(i, layer);
   if (!s.static_value.empty()) one.static_value = {s.static_value.at(layer)};
-  const auto X = time_transform(one, o);
+  return power_spectrum(time_transform(one, o), 0);
+}
+
+Spectrum power_spectrum(const TimeTransform& t, int layer) {
+  if (layer < 0 || layer >= t.n_layers)
+    throw std::invalid_argument("power_spectrum: layer " + std::to_string(layer) + " outside 0.." + std::to_string(t.n_layers - 1));
   Spectrum sp;
-  sp.df = 1.0 / (double(s.n_samples) * s.interval);
-  for (std::size_t m = 0; m < X.size(); ++m) {
+  sp.df = 1.0 / (double(t.n_samples) * t.interval);
+  for (std::size_t m = 0; m < t.n_freq(); ++m) {
+    const cplx x = t.X[m * t.n_layers + layer];
     sp.frequency.push_back(double(m) * sp.df);
-    sp.amplitude.push_back(std::abs(X[m]));
-    sp.power.push_back(std::norm(X[m]));
+    sp.amplitude.push_back(std::abs(x));
+    sp.power.push_back(std::norm(x));
   }
   return sp;
 }
 
 FrequencyMap frequency_map(const LayerSignal& s, const TimeTransformOptions& o) {
-  const auto X = time_transform(s, o);
+  return frequency_map(time_transform(s, o));
+}
+
+FrequencyMap frequency_map(const TimeTransform& t) {
   FrequencyMap fm;
-  fm.n_layers = s.n_layers;
-  fm.n_freq = X.size() / s.n_layers;
-  fm.df = 1.0 / (double(s.n_samples) * s.interval);
+  fm.n_layers = t.n_layers;
+  fm.n_freq = t.n_freq();
+  fm.df = 1.0 / (double(t.n_samples) * t.interval);
   for (std::size_t m = 0; m < fm.n_freq; ++m) fm.frequency.push_back(double(m) * fm.df);
-  fm.amplitude.resize(X.size());
-  for (std::size_t i = 0; i < X.size(); ++i) fm.amplitude[i] = std::abs(X[i]);
+  fm.amplitude.resize(t.X.size());
+  for (std::size_t i = 0; i < t.X.size(); ++i) fm.amplitude[i] = std::abs(t.X[i]);
   return fm;
 }
 
@@ -162,18 +175,22 @@ double highest_frequency(const std::vector<double>& f, const std::vector<double>
 }
 
 DispersionMap dispersion_map(const LayerSignal& s, const DispersionOptions& o) {
-  const auto X = time_transform(s, o.time);
-  const int first = o.first_layer, last = o.last_layer < 0 ? s.n_layers - 2 : o.last_layer;
-  if (first < 0 || last >= s.n_layers || last - first + 1 < 2)
+  return dispersion_map(time_transform(s, o.time), o);
+}
+
+DispersionMap dispersion_map(const TimeTransform& t, const DispersionOptions& o) {
+  const std::vector<cplx>& X = t.X;
+  const int first = o.first_layer, last = o.last_layer < 0 ? t.n_layers - 2 : o.last_layer;
+  if (first < 0 || last >= t.n_layers || last - first + 1 < 2)
     throw std::invalid_argument("dispersion_map: layer range " + std::to_string(first) + ".." + std::to_string(last) +
-                                " must hold >= 2 layers within 0.." + std::to_string(s.n_layers - 1));
-  if (!(s.layer_spacing > 0.0)) throw std::invalid_argument("dispersion_map: layer spacing must be > 0 m");
-  const int L = last - first + 1, NL = s.n_layers;
-  const double h = s.layer_spacing;
+                                " must hold >= 2 layers within 0.." + std::to_string(t.n_layers - 1));
+  if (!(t.layer_spacing > 0.0)) throw std::invalid_argument("dispersion_map: layer spacing must be > 0 m");
+  const int L = last - first + 1, NL = t.n_layers;
+  const double h = t.layer_spacing;
   DispersionMap dm;
   dm.space = o.space;
-  dm.n_freq = X.size() / NL;
-  dm.df = 1.0 / (double(s.n_samples) * s.interval);
+  dm.n_freq = t.n_freq();
+  dm.df = 1.0 / (double(t.n_samples) * t.interval);
   for (std::size_t m = 0; m < dm.n_freq; ++m) dm.frequency.push_back(double(m) * dm.df);
 
   if (o.space == SpaceTransform::sine) {

@@ -34,12 +34,13 @@ PulseAnalysis analyse(const AnalysisConfig& a, const PulseResult& r) {
   f.baseline = to_string(a.baseline);
   f.unit = unit_of(a.quantity);
   f.spectrum_layer = std::min(a.layer, r.n_layers - 2);
-  f.spectrum = power_spectrum(sig, f.spectrum_layer, tt);
-  f.frequency_map = frequency_map(sig, tt);
+  const TimeTransform x = time_transform(sig, tt);  // once, for the spectrum and both maps
+  f.spectrum = power_spectrum(x, f.spectrum_layer);
+  f.frequency_map = frequency_map(x);
   DispersionOptions dopt;
   dopt.time = tt;
   dopt.space = a.space;
-  f.dispersion = dispersion_map(sig, dopt);
+  f.dispersion = dispersion_map(x, dopt);
   MeanWavenumberOptions mo;
   mo.cutoff_factor = a.cutoff_factor;
   mo.mean_f_max = a.cutoff_f_max;

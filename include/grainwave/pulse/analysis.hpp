@@ -12,6 +12,7 @@
 // Amplitudes are |X| (unnormalised; every cut-off below is relative, so the
 // scale cancels).  All frequencies are in Hz, angular wavenumbers k = 2 pi /
 // lambda in rad/m, angular frequencies w = 2 pi f in rad/s.
+#include <complex>
 #include <string>
 #include <vector>
 
@@ -56,12 +57,27 @@ struct TimeTransformOptions {
   Baseline baseline = Baseline::given;
 };
 
+/// The time transform X(l, f_m) of every layer of a signal, m = 0..S/2:
+/// what the spectra and maps below are made of.  Computed once, it serves
+/// them all (analyse in run/pulse_stage.cpp); each function taking a signal
+/// computes it itself.
+struct TimeTransform {
+  std::size_t n_samples = 0;  ///< S
+  int n_layers = 0;
+  double interval = 0.0;       ///< sampling interval [s]
+  double layer_spacing = 0.0;  ///< h [m]
+  std::vector<std::complex<double>> X;  ///< [S/2 + 1][n_layers], row-major
+  std::size_t n_freq() const { return n_samples / 2 + 1; }
+};
+TimeTransform time_transform(const LayerSignal& signal, const TimeTransformOptions& options = {});
+
 /// Spectrum of one layer: frequency [Hz], |X| and |X|^2, each [n_freq], n_freq = S/2 + 1.
 struct Spectrum {
   double df = 0.0;  ///< 1 / (S dt_rec) [Hz]
   std::vector<double> frequency, amplitude, power;
 };
 Spectrum power_spectrum(const LayerSignal& signal, int layer, const TimeTransformOptions& options = {});
+Spectrum power_spectrum(const TimeTransform& transform, int layer);
 
 /// Frequency-space map: |X(l, f)| for every layer, amplitude [n_freq][n_layers].
 struct FrequencyMap {
@@ -73,6 +89,7 @@ struct FrequencyMap {
   double at(std::size_t m, int l) const { return amplitude[m * n_layers + l]; }
 };
 FrequencyMap frequency_map(const LayerSignal& signal, const TimeTransformOptions& options = {});
+FrequencyMap frequency_map(const TimeTransform& transform);
 
 /// Highest frequency [Hz] whose amplitude is >= rel_threshold x the largest
 /// amplitude (over f > 0).  freq and amp have the same length.
@@ -111,6 +128,9 @@ struct DispersionMap {
   double at(std::size_t m, std::size_t q) const { return amplitude[m * n_k + q]; }
 };
 DispersionMap dispersion_map(const LayerSignal& signal, const DispersionOptions& options = {});
+/// The same from the time transform (options.time is not used: the
+/// transform was made with its own).
+DispersionMap dispersion_map(const TimeTransform& transform, const DispersionOptions& options = {});
 
 /// The map as a (k, f) map of fit/kf_map.hpp (a view of dm's vectors).
 fit::KfMapView kf_map(const DispersionMap& map);
