@@ -265,10 +265,19 @@ void participation_statistics(ParticipationBins& out, const std::vector<double>&
   out.pr = pr;
 }
 
+namespace {
+// "2nd", "3rd", "11th", "21st"
+std::string ordinal(long n) {
+  const long h = n % 100, d = n % 10;
+  const char* suffix = (h >= 11 && h <= 13) ? "th" : d == 1 ? "st" : d == 2 ? "nd" : d == 3 ? "rd" : "th";
+  return std::to_string(n) + suffix;
+}
+}  // namespace
+
 std::string slice_estimator(const SliceOptions& o) {
   if (o.modes_per_bin == 0 && o.bin_stride == 1) return "all modes";
   std::ostringstream t;
-  if (o.bin_stride > 1) t << "every " << o.bin_stride << "th bin";
+  if (o.bin_stride > 1) t << "every " << ordinal(long(o.bin_stride)) << " bin";
   if (o.modes_per_bin > 0)
     t << (o.bin_stride > 1 ? "; " : "") << "up to " << o.modes_per_bin << " modes nearest each bin's midpoint in w^2";
   return t.str();

@@ -205,7 +205,21 @@ TEST_CASE("sampled bins: the N modes nearest each bin's midpoint, every k-th bin
     CHECK(std::abs(r.std_pr[b] - sd) < 1e-7);
     CHECK(r.stderr_pr[b] == Approx(sd / std::sqrt(6.0) * std::sqrt(1.0 - 6.0 / N)).epsilon(1e-6));
   }
-  CHECK(r.estimator.find("every 2th bin") != std::string::npos);
+  CHECK(r.estimator.find("every 2nd bin") != std::string::npos);
+}
+
+TEST_CASE("the estimator of sampled bins names the stride as an ordinal", "[slicing]") {
+  SliceOptions o;
+  o.modes_per_bin = 0;
+  for (auto [k, text] : {std::pair{2, "every 2nd bin"}, {3, "every 3rd bin"}, {4, "every 4th bin"},
+                         {11, "every 11th bin"}, {12, "every 12th bin"}, {13, "every 13th bin"},
+                         {21, "every 21st bin"}, {22, "every 22nd bin"}, {101, "every 101st bin"},
+                         {111, "every 111th bin"}}) {
+    o.bin_stride = k;
+    CHECK(slice_estimator(o) == text);
+  }
+  o.bin_stride = 1;
+  CHECK(slice_estimator(o) == "all modes");
 }
 
 TEST_CASE("slicing options out of range are refused before any work", "[slicing]") {
