@@ -134,7 +134,7 @@ struct Dem::Impl : ParticleArrays, PairTable, ContactFlags, FrictionPairs {
   template <NormalModel M, bool Rec, bool Bond>
   void kernel_tangential(double tau, double kick);
   void layer_stress_from_virials();  // szz, sxz from virial_zz/xz
-  void pack_rows();  // row_u4, row_v4, row_w4: rows (x, y, z, 0) of u, v, w, 32-byte aligned
+  void pack_rows();  // row_u4, row_v4, row_w4: rows (x, y, z, 0) of u, v and a w (a the radius), 32-byte aligned
   std::vector<double> rows_store;
   const double* row_u4 = nullptr;
   const double* row_v4 = nullptr;

@@ -21,10 +21,12 @@ __attribute__((always_inline)) inline void transpose3(__m512d A, __m512d B, __m5
   z = _mm512_shuffle_f64x2(t0, t2, 0xDD);
 }
 
-/// The rows of particles P[0..7] transposed into x, y, z of eight lanes.
-__attribute__((always_inline)) inline void gather_rows(const double* r4, const std::uint32_t* P, __m512d& x, __m512d& y,
-                                                       __m512d& z) {
-  transpose3(rows(r4, P[0], P[2]), rows(r4, P[1], P[3]), rows(r4, P[4], P[6]), rows(r4, P[5], P[7]), x, y, z);
+/// The rows of particles I[0..7] plus those of J[0..7], transposed.
+__attribute__((always_inline)) inline void gather_row_sums(const double* r4, const std::uint32_t* I,
+                                                           const std::uint32_t* J, __m512d& x, __m512d& y,
+                                                           __m512d& z) {
+  const auto sum = [&](int p, int q) { return _mm512_add_pd(rows(r4, I[p], I[q]), rows(r4, J[p], J[q])); };
+  transpose3(sum(0, 2), sum(1, 3), sum(4, 6), sum(5, 7), x, y, z);
 }
 
 /// The rows of particles J[0..7] minus those of I[0..7], transposed.

@@ -59,9 +59,9 @@ struct FrictionPass {
   double kt, mkt, hkt;     // k_t, -k_t, k_t / 2
   double mu, tau;
   double* sums;  // [5]: energy, flag changes, normal force sum, contacts, sliding contacts of the pairs
-  const double* __restrict u4;  // rows (x, y, z, 0) per particle of u, v, w, 32-byte aligned (wide versions)
+  const double* __restrict u4;  // rows (x, y, z, 0) per particle of u, v, 32-byte aligned (wide versions)
   const double* __restrict v4;
-  const double* __restrict w4;
+  const double* __restrict w4;  // rows of a w, a the particle's radius: a_i w_i is ai[c] w_i to the bit
   double* __restrict scratch;  // the block's columns (friction_pass.inc), kColumns x stride
   std::size_t stride;
 };
@@ -133,13 +133,8 @@ __attribute__((always_inline)) inline void pair_inputs(const FrictionPass& a, st
   dy = load(a.d0y + c, dy) + dy;
   dz = load(a.d0z + c, dz) + dz;
   transpose3(diff(a.v4, 0), diff(a.v4, 1), diff(a.v4, 2), diff(a.v4, 3), vx, vy, vz);
-  Wide xi, yi, zi, xj, yj, zj;
-  transpose3(row(a.w4, I[0]), row(a.w4, I[1]), row(a.w4, I[2]), row(a.w4, I[3]), xi, yi, zi);
-  transpose3(row(a.w4, J[0]), row(a.w4, J[1]), row(a.w4, J[2]), row(a.w4, J[3]), xj, yj, zj);
-  const Wide ai = load(a.ai + c, xi), aj = load(a.aj + c, xi);
-  sx = ai * xi + aj * xj;
-  sy = ai * yi + aj * yj;
-  sz = ai * zi + aj * zj;
+  const auto sum = [&](int k) { return _mm256_add_pd(row(a.w4, I[k]), row(a.w4, J[k])); };  // a_i w_i + a_j w_j
+  transpose3(sum(0), sum(1), sum(2), sum(3), sx, sy, sz);
 }
 #include "friction_pass.inc"
 }  // namespace avx2
@@ -176,13 +171,7 @@ __attribute__((always_inline)) inline void pair_inputs(const FrictionPass& a, st
   dy = load(a.d0y + c, dy) + dy;
   dz = load(a.d0z + c, dz) + dz;
   gather_row_differences(a.v4, I, J, vx, vy, vz);
-  Wide xi, yi, zi, xj, yj, zj;
-  gather_rows(a.w4, I, xi, yi, zi);
-  gather_rows(a.w4, J, xj, yj, zj);
-  const Wide ai = load(a.ai + c, xi), aj = load(a.aj + c, xi);
-  sx = ai * xi + aj * xj;
-  sy = ai * yi + aj * yj;
-  sz = ai * zi + aj * zj;
+  gather_row_sums(a.w4, I, J, sx, sy, sz);  // a_i w_i + a_j w_j
 }
 #include "friction_pass.inc"
 }  // namespace avx512
@@ -392,7 +381,8 @@ void Dem::Impl::pack_rows() {
       double* w = v + 4 * n;
       u[0] = ux[q]; u[1] = uy[q]; u[2] = uz[q]; u[3] = 0.0;
       v[0] = vx[q]; v[1] = vy[q]; v[2] = vz[q]; v[3] = 0.0;
-      w[0] = wx[q]; w[1] = wy[q]; w[2] = wz[q]; w[3] = 0.0;
+      const double a = p.radius[std::size_t(q)];  // ai[c] and aj[c] of its pairs
+      w[0] = a * wx[q]; w[1] = a * wy[q]; w[2] = a * wz[q]; w[3] = 0.0;
     }
   });
 }
