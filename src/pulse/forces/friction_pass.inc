@@ -6,16 +6,17 @@
 // __m256d or __m512d as GCC vectors), with the namespace's pair_inputs, load,
 // store, store_rows, vsqrt and lane_sum, defined before the include.
 //
-// The pairs of a block go through four stages, each a loop over the block
+// The pairs of a block go through five stages, each a loop over the block
 // with its values in the block's scratch columns (in cache): the particle
 // data of the pairs (gathered by pair index and transposed); the normal, the
 // normal force and the tangential increment (a square root, a division);
 // the spring turned into the tangent plane plus the increment (a division, a
-// square root); the Coulomb cap, the forces, torques and virials (a square
-// root, a division).  As one loop, every pair would wait on a chain of three
-// square roots and three divisions (~50 ns), and the next pairs' work would
-// find the scheduler full of it; split, each loop's chain is short and the
-// processor runs several pairs' chains side by side.
+// square root); the Coulomb cap (a square root, a division); the forces,
+// torques and virials.  As one loop, every pair would wait on a chain of
+// three square roots and three divisions (~50 ns), and the next pairs' work
+// would find the scheduler full of it; split, each loop's chain is short and
+// the processor runs several pairs' chains side by side
+// (docs/performance.md, "The frictional loop in five stages").
 //
 // The branches of ContactLaw::normal_response, rotate_spring and
 // tangential_response are selects here, every product and sum the one of
@@ -191,7 +192,7 @@ __attribute__((always_inline)) inline void each_pair(const FrictionPass& s, F&& 
   for (std::size_t q = c; q < end; ++q) f(q, 0.0);
 }
 
-// The pairs [a.begin, a.end) through the four stages, with the scratch
+// The pairs [a.begin, a.end) through the five stages, with the scratch
 // columns a.scratch; the sums of the block in a.sums.
 template <NormalModel M, bool Rec, bool Bond>
 void friction_pass(FrictionPass& a) {
