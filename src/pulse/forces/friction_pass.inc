@@ -161,7 +161,8 @@ __attribute__((always_inline)) inline PairSums<V> stage_contact(const FrictionPa
   const V tix = py * (-ftz) - pz * (-fty), tiy = pz * (-ftx) - px * (-ftz), tiz = px * (-fty) - py * (-ftx);
   const V tjx = qy * ftz - qz * fty, tjy = qz * ftx - qx * ftz, tjz = qx * fty - qy * ftx;
   const V dz = load(b.at(kDz, c), zero);
-  const V wzz = on ? 0.5 * gz * dz : zero, wxz = on ? 0.5 * gx * dz : zero;
+  // the virial terms, only read when recording (the rows are stored whole)
+  const V wzz = Rec ? (on ? 0.5 * gz * dz : zero) : zero, wxz = Rec ? (on ? 0.5 * gx * dz : zero) : zero;
   store(s.xix + c, on ? xx : zero);
   store(s.xiy + c, on ? xy : zero);
   store(s.xiz + c, on ? xz : zero);

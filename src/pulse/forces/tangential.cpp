@@ -242,13 +242,21 @@ void friction_gather(const FrictionGather& a, std::size_t q0, std::size_t q1) {
     double jx = 0.0, jy = 0.0, jz = 0.0, vzz = 0.0, ax = 0.0, ay = 0.0, az = 0.0, vxz = 0.0;
     for (std::uint32_t k = JS[q]; k < JS[q + 1]; ++k) {
       const std::uint32_t c = JL[k];
-      jx += G[c].x; jy += G[c].y; jz += G[c].z; vzz += G[c].w;
-      ax += Tj[c].x; ay += Tj[c].y; az += Tj[c].z; vxz += Tj[c].w;
+      jx += G[c].x; jy += G[c].y; jz += G[c].z;
+      ax += Tj[c].x; ay += Tj[c].y; az += Tj[c].z;
+      if constexpr (Rec) {
+        vzz += G[c].w;
+        vxz += Tj[c].w;
+      }
     }
     double ix = 0.0, iy = 0.0, iz = 0.0, uzz = 0.0, bx = 0.0, by = 0.0, bz = 0.0, uxz = 0.0;
     for (std::uint32_t c = IS[q]; c < IS[q + 1]; ++c) {
-      ix -= G[c].x; iy -= G[c].y; iz -= G[c].z; uzz += G[c].w;
-      bx += Ti[c].x; by += Ti[c].y; bz += Ti[c].z; uxz += Ti[c].w;
+      ix -= G[c].x; iy -= G[c].y; iz -= G[c].z;
+      bx += Ti[c].x; by += Ti[c].y; bz += Ti[c].z;
+      if constexpr (Rec) {
+        uzz += G[c].w;
+        uxz += Ti[c].w;
+      }
     }
     const double f[4] = {jx + ix, jy + iy, jz + iz, vzz + uzz}, t[4] = {ax + bx, ay + by, az + bz, vxz + uxz};
     finish_particle<Rec>(a, q, f, t);
