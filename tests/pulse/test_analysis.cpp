@@ -178,3 +178,30 @@ TEST_CASE("transmission: decay rate of an evanescent frequency", "[unit][signal]
   CHECK(t.decay_per_layer[m] == Approx(alpha).epsilon(1e-9));
   CHECK(t.ratio[m * L + 11] == Approx(std::exp(-alpha * 10)).epsilon(1e-9));
 }
+
+TEST_CASE("the time transform of all layers serves the spectrum and the maps: the same values as each alone",
+          "[unit][signal]") {
+  // An odd sample count (FFTW's generic sizes) and layers with different
+  // static values, so that each layer's baseline matters.
+  const std::size_t S = 1501;
+  const int L = 7;
+  LayerSignal s = make_signal(S, L, 1e-6, 1e-3);
+  for (int l = 0; l < L; ++l) s.static_value.push_back(0.1 * l);
+  for (std::size_t i = 0; i < S; ++i)
+    for (int l = 0; l < L; ++l)
+      s.values[i * L + l] = 0.1 * l + std::sin(2 * kPi * 7e3 * i * 1e-6 - 0.4 * l) + 0.01 * std::cos(0.37 * i * l);
+  const TimeTransform x = time_transform(s);
+  REQUIRE(x.X.size() == (S / 2 + 1) * std::size_t(L));
+  for (int l : {0, 3, 6}) {
+    const Spectrum a = power_spectrum(s, l), b = power_spectrum(x, l);
+    CHECK(a.amplitude == b.amplitude);  // the column of the transform is the one-layer transform, to the bit
+    CHECK(a.power == b.power);
+  }
+  CHECK(frequency_map(s).amplitude == frequency_map(x).amplitude);
+  for (SpaceTransform space : {SpaceTransform::sine, SpaceTransform::fft, SpaceTransform::zero_pad}) {
+    DispersionOptions o;
+    o.space = space;
+    CHECK(dispersion_map(s, o).amplitude == dispersion_map(x, o).amplitude);
+  }
+  CHECK_THROWS_AS(power_spectrum(x, L), std::invalid_argument);
+}
