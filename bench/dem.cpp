@@ -17,10 +17,11 @@
 // util/simd.hpp: GRAINWAVE_SIMD limits it); the rows marked "AVX2
 // loops" and "generic loops" force a narrower one (same signals to the bit).
 //
-// Usage: bench_dem [repeats (default 3)] [--quick] [--only TEXT]
+// Usage: bench_dem [repeats (default 3)] [--quick] [--only TEXT [--nz N]]
 //        bench_dem --threads-8x8 [repeats (default 3)]
 //   --only TEXT: only the 4x4x200 linear / frictional rows (recording or
-//   not) whose name contains TEXT; --threads-8x8: the 1- against 2-thread
+//   not) whose name contains TEXT (--nz N: on 4 x 4 x N, e.g. a column whose
+//   arrays fit in cache); --threads-8x8: the 1- against 2-thread
 //   runs of threads_8x8 below.
 #include <algorithm>
 #include <cstdint>
@@ -48,10 +49,11 @@ struct Row {
 };
 
 Row measure(const std::string& name, int nxy, double duration, const ContactLaw& law, bool record, int repeats,
-            double dt = 0.0, Sampling sampling = Sampling::interpolate, Isa simd = Isa::avx512) {
+            double dt = 0.0, Sampling sampling = Sampling::interpolate, Isa simd = Isa::avx512, int nz = 0) {
   const Isa before = set_isa_limit(simd);
   FccSpec spec;
   spec.nx = spec.ny = nxy;
+  if (nz > 0) spec.nz = nz;
   const Packing p = make_fcc(spec);
   PulseOptions o;
   o.duration = duration;
@@ -140,9 +142,11 @@ int main(int argc, char** argv) {
   int repeats = 3;
   bool quick = false;
   const char* only = nullptr;  // --only TEXT: the 4x4x200 rows whose name contains TEXT
+  int nz = 200;                // --nz N: those rows on 4 x 4 x N instead
   for (int a = 1; a < argc; ++a) {
     if (std::strcmp(argv[a], "--quick") == 0) quick = true;
     else if (std::strcmp(argv[a], "--only") == 0 && a + 1 < argc) only = argv[++a];
+    else if (std::strcmp(argv[a], "--nz") == 0 && a + 1 < argc) nz = std::max(2, std::atoi(argv[++a]));
     else if (std::strcmp(argv[a], "--threads-8x8") == 0) return threads_8x8(a + 1 < argc ? std::atoi(argv[a + 1]) : 3);
     else repeats = std::max(1, std::atoi(argv[a]));
   }
@@ -152,11 +156,12 @@ int main(int argc, char** argv) {
     friction.tangential = true;
     std::printf("| run | particles | steps | force evaluations | wall s | particle-steps/s (wall) | CPU s | particle-steps/s (CPU) |\n");
     std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    const std::string col = "4x4x" + std::to_string(nz);
     for (bool rec : {true, false}) {
       const std::string sfx = rec ? ", recording" : ", no recording";
-      if (std::strstr(("4x4x200 linear" + sfx).c_str(), only)) print(measure("4x4x200 linear" + sfx, 4, T, linear, rec, repeats));
-      if (std::strstr(("4x4x200 frictional" + sfx).c_str(), only))
-        print(measure("4x4x200 frictional" + sfx, 4, T, friction, rec, repeats));
+      for (auto [law, what] : {std::pair{&linear, " linear"}, std::pair{&friction, " frictional"}})
+        if (std::strstr(("4x4x200" + std::string(what) + sfx).c_str(), only))
+          print(measure(col + what + sfx, 4, T, *law, rec, repeats, 0.0, Sampling::interpolate, Isa::avx512, nz));
     }
     return 0;
   }
