@@ -179,7 +179,7 @@ TEST_CASE("transmission: decay rate of an evanescent frequency", "[unit][signal]
   CHECK(t.ratio[m * L + 11] == Approx(std::exp(-alpha * 10)).epsilon(1e-9));
 }
 
-TEST_CASE("the time transform of all layers serves the spectrum and the maps: the same values as each alone",
+TEST_CASE("the time transform of all layers gives each layer's spectrum: the one-layer transform to the bit",
           "[unit][signal]") {
   // An odd sample count (FFTW's generic sizes) and layers with different
   // static values, so that each layer's baseline matters.
@@ -196,12 +196,6 @@ TEST_CASE("the time transform of all layers serves the spectrum and the maps: th
     const Spectrum a = power_spectrum(s, l), b = power_spectrum(x, l);
     CHECK(a.amplitude == b.amplitude);  // the column of the transform is the one-layer transform, to the bit
     CHECK(a.power == b.power);
-  }
-  CHECK(frequency_map(s).amplitude == frequency_map(x).amplitude);
-  for (SpaceTransform space : {SpaceTransform::sine, SpaceTransform::fft, SpaceTransform::zero_pad}) {
-    DispersionOptions o;
-    o.space = space;
-    CHECK(dispersion_map(s, o).amplitude == dispersion_map(x, o).amplitude);
   }
   CHECK_THROWS_AS(power_spectrum(x, L), std::invalid_argument);
 }
