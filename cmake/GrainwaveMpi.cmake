@@ -6,9 +6,15 @@
 # error.  Defines the imported targets PkgConfig::GRAINWAVE_PETSC,
 # PkgConfig::GRAINWAVE_SLEPC and MPI::MPI_CXX.
 find_package(PkgConfig REQUIRED)
-find_package(MPI QUIET COMPONENTS CXX)
 pkg_check_modules(GRAINWAVE_PETSC QUIET IMPORTED_TARGET PETSc)
 pkg_check_modules(GRAINWAVE_SLEPC QUIET IMPORTED_TARGET SLEPc)
+# MPI is looked for only when PETSc and SLEPc are there (or the route is asked
+# for): openmpi-bin alone (LAMMPS pulls it in) ships compiler wrappers whose
+# include directory comes with libopenmpi-dev, and FindMPI's test compile
+# then fails the configuration instead of reporting MPI as not found.
+if((GRAINWAVE_PETSC_FOUND AND GRAINWAVE_SLEPC_FOUND) OR GRAINWAVE_MPI)
+  find_package(MPI QUIET COMPONENTS CXX)
+endif()
 if(MPI_CXX_FOUND AND GRAINWAVE_PETSC_FOUND AND GRAINWAVE_SLEPC_FOUND)
   set(GRAINWAVE_MPI_DEFAULT ON)
 else()
