@@ -18,11 +18,13 @@
 // loops" and "generic loops" force a narrower one (same signals to the bit).
 //
 // Usage: bench_dem [repeats (default 3)] [--quick] [--only TEXT [--nz N]]
-//        bench_dem --threads-8x8 [repeats (default 3)]
+//        bench_dem --threads-8x8 [repeats (default 3)] [--only TEXT] [--with T]
 //   --only TEXT: only the 4x4x200 linear / frictional rows (recording or
 //   not) whose name contains TEXT (--nz N: on 4 x 4 x N, e.g. a column whose
 //   arrays fit in cache); --threads-8x8: the 1- against 2-thread
-//   runs of threads_8x8 below.
+//   runs of threads_8x8 below, with --only the laws ("frictionless",
+//   "frictional") whose name contains TEXT, with --with T only the runs on
+//   T threads (no ratio: for a profile of one of them).
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -98,7 +100,7 @@ void print(const Row& r) {
 // 0.2 k, mu = 0.5), with 1 and 2 threads alternated (1, 2, 1, 2, ...):
 // wall time of the integration (best of the repeats) and whether the
 // recorded arrays are the same bits.
-int threads_8x8(int repeats) {
+int threads_8x8(int repeats, const char* only, int with) {
   FccSpec spec;
   spec.nx = spec.ny = 8;
   Packing p = make_fcc(spec);
@@ -115,10 +117,18 @@ int threads_8x8(int repeats) {
   std::printf("| 8x8x200 Da = 2 delta_bar | particles | steps | wall s, 1 thread (best of %d) | wall s, 2 threads | ratio | same bits |\n", repeats);
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: | --- |\n");
   for (bool tangential : {false, true}) {
+    if (only && !std::strstr(tangential ? "frictional" : "frictionless", only)) continue;
     ContactLaw law;
     law.tangential = tangential;
     double best[2] = {1e300, 1e300};
     PulseResult r[2];
+    if (with > 0) {
+      set_threads(with);
+      for (int k = 0; k < repeats; ++k) best[0] = std::min(best[0], run_pulse(p, law, PulseOptions{}).seconds);
+      set_threads(1);
+      std::printf("| %s, %d threads only | | | %.3f | | | |\n", tangential ? "frictional" : "frictionless", with, best[0]);
+      continue;
+    }
     for (int k = 0; k < repeats; ++k)
       for (int t : {1, 2}) {
         set_threads(t);
@@ -143,13 +153,17 @@ int main(int argc, char** argv) {
   bool quick = false;
   const char* only = nullptr;  // --only TEXT: the 4x4x200 rows whose name contains TEXT
   int nz = 200;                // --nz N: those rows on 4 x 4 x N instead
+  bool threads_table = false;  // --threads-8x8
+  int with = 0;                // --with T: the threads table's runs on T threads only
   for (int a = 1; a < argc; ++a) {
     if (std::strcmp(argv[a], "--quick") == 0) quick = true;
     else if (std::strcmp(argv[a], "--only") == 0 && a + 1 < argc) only = argv[++a];
     else if (std::strcmp(argv[a], "--nz") == 0 && a + 1 < argc) nz = std::max(2, std::atoi(argv[++a]));
-    else if (std::strcmp(argv[a], "--threads-8x8") == 0) return threads_8x8(a + 1 < argc ? std::atoi(argv[a + 1]) : 3);
+    else if (std::strcmp(argv[a], "--threads-8x8") == 0) threads_table = true;
+    else if (std::strcmp(argv[a], "--with") == 0 && a + 1 < argc) with = std::max(1, std::atoi(argv[++a]));
     else repeats = std::max(1, std::atoi(argv[a]));
   }
+  if (threads_table) return threads_8x8(repeats, only, with);
   if (only) {
     const double T = 1.5e-3;
     ContactLaw linear, friction;

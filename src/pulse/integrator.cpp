@@ -94,6 +94,9 @@ void Dem::Impl::load_pairs() {
     istart[i + 1] += istart[i];
     jstart[i + 1] += jstart[i];
   }
+  block_lag = 0;
+  for (std::size_t c = 0; c < m; ++c)
+    if (pj[c] > pi[c]) block_lag = std::max<std::size_t>(block_lag, pj[c] / dem_blocks::kBlock - pi[c] / dem_blocks::kBlock);
   jlist.resize(m);
   {
     std::vector<std::uint32_t> fill(jstart.begin(), jstart.end() - 1);

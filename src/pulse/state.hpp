@@ -43,6 +43,7 @@ struct PairTable {
   std::vector<PairOut> pout;             // per pair: force on j [N], r_z [m]
   std::vector<std::uint32_t> istart;     // pairs [istart[p], istart[p+1]) have i = p, [n + 1]
   std::vector<std::uint32_t> jstart, jlist;  // pairs jlist[jstart[p] .. jstart[p+1]) have j = p
+  std::size_t block_lag = 0;  // the largest block(j) - block(i) of the pairs (forces/blocks.hpp)
 };
 
 /// One 32-byte row of the per pair results of the frictional loop.

@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "grainwave/contact/list.hpp"
 #include "grainwave/pulse/integrator.hpp"
@@ -55,6 +56,40 @@ TEST_CASE("pulse signals are the same bits with 1 2 and 3 threads (frictionless 
       INFO("tangential " << law.tangential << ": 1 thread against " << t << "; " << r[0].clapping_contacts
                          << " clapping contacts");
       CHECK(r[0].clapping_contacts > 0);  // the flag updates ran too
+      require_same_bits(r[0], r[t - 1]);
+    }
+  }
+}
+
+TEST_CASE("pulse signals are the same bits with 1 2 and 3 threads when the pairs span many blocks", "[unit][pulse]") {
+  // The particles of short_run's packing in a shuffled order: pairs join
+  // particles many blocks apart (lag ~ the number of blocks), so a thread's
+  // pass 2 reads the pass 1 of blocks far outside its own range
+  // (forces/blocks.hpp), and the layer sums take the unsorted path.
+  const Packing sorted = disordered(29, 48);
+  std::vector<std::size_t> order(sorted.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  Random rng(5);
+  for (std::size_t i = order.size() - 1; i > 0; --i)
+    std::swap(order[i], order[std::size_t(rng.uniform(0.0, double(i + 1))) % (i + 1)]);
+  Packing p = sorted;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t i = order[k];
+    p.ref[k] = sorted.ref[i]; p.u[k] = sorted.u[i]; p.radius[k] = sorted.radius[i];
+    p.mass[k] = sorted.mass[i]; p.inertia[k] = sorted.inertia[i];
+    p.fixed[k] = sorted.fixed[i]; p.layer[k] = sorted.layer[i];
+  }
+  const int before = threads();
+  for (const ContactLaw& law : {ContactLaw{}, sliding_friction()}) {
+    PulseResult r[3];
+    for (int t = 1; t <= 3; ++t) {
+      set_threads(t);
+      r[t - 1] = short_pulse(p, law);
+    }
+    set_threads(before);
+    for (int t = 2; t <= 3; ++t) {
+      INFO("tangential " << law.tangential << ", shuffled: 1 thread against " << t);
+      CHECK(r[0].clapping_contacts > 0);
       require_same_bits(r[0], r[t - 1]);
     }
   }

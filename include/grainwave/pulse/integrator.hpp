@@ -49,8 +49,8 @@
 //   virial terms per pair; pass 2 sums them per particle and applies the
 //   second half kick (v and w).  The same operations in the same order as the
 //   earlier one-pass loop, so the same bits.
-// - Threads (util/threads.hpp parallel_chunks): pass 1 over chunks of blocks,
-//   then pass 2 (forces/blocks.hpp); the drift and kicks per chunk of
+// - Threads: pass 1 and pass 2 block by block over a contiguous range of
+//   blocks per thread (forces/blocks.hpp); the drift and kicks per chunk of
 //   particles, the layer sums per layer.  Sums over blocks are kept per block
 //   and summed in block order: the recorded signals do not depend on the
 //   thread count (docs/theory.md section 11).

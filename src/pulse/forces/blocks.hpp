@@ -7,15 +7,23 @@
 // block, the results of the pairs with j = q (in increasing pair index) and
 // those with i = q.  Every pair has j > i, so pass 2 of block b needs pass 1
 // of the blocks up to b only.  One thread: pass 1 and pass 2 block by block
-// (the pair results are still in cache).  More threads: pass 1 of all blocks
-// (chunks of blocks in parallel), then pass 2 of all blocks.  Either way
-// every pair result and every particle sum is formed by the same operations
-// in the same order, and what is summed over blocks is kept per block and
-// summed in block order afterwards: the bits do not depend on the thread
-// count.
+// (the pair results are still in cache).  More threads: the same order within
+// contiguous ranges of blocks, one range per thread.  Pairs span at most
+// `lag` blocks (pass 2 of block b reads pass 1 of blocks b - lag .. b), so
+// each thread first runs pass 1 of the last `lag` blocks of its range (the
+// ones the next range's first blocks read, and the only ones whose pass 1
+// reads particles of the next range), then, after one barrier, pass 1 and
+// pass 2 block by block over its range: pass 1 of a block still reads the
+// particles before any pass 2 at or after it has changed them, as with one
+// thread.  Either way every pair result and every particle sum is formed by
+// the same operations in the same order, and what is summed over blocks is
+// kept per block and summed in block order afterwards: the bits do not
+// depend on the thread count.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
+#include <mutex>
 
 #include "grainwave/util/threads.hpp"
 
@@ -65,23 +73,51 @@ void beside(One&& one, long n, long grain, Body&& body) {
 inline std::size_t count(std::size_t n) { return (n + kBlock - 1) / kBlock; }
 
 /// pair(b) and particle(b) for every block b of [0, count(n)), in the order
-/// described above.
+/// described above; lag: the largest block(j) - block(i) over the pairs (0
+/// when no pair crosses a block).
 template <class Pair, class Particle>
-void run(std::size_t n, Pair&& pair, Particle&& particle) {
+void run(std::size_t n, std::size_t lag, Pair&& pair, Particle&& particle) {
   const long nb = long(count(n));
-  if (threads() <= 1 || nb <= kBlocksPerChunk) {
+  const long chunks = (nb + kBlocksPerChunk - 1) / kBlocksPerChunk;
+  const int t = int(std::min<long>(threads(), chunks));
+  if (t <= 1 || omp_in_parallel()) {
     for (long b = 0; b < nb; ++b) {
       pair(std::size_t(b));
       particle(std::size_t(b));
     }
     return;
   }
-  parallel_chunks(nb, kBlocksPerChunk, [&](long b0, long b1) {
-    for (long b = b0; b < b1; ++b) pair(std::size_t(b));
-  });
-  parallel_chunks(nb, kBlocksPerChunk, [&](long b0, long b1) {
-    for (long b = b0; b < b1; ++b) particle(std::size_t(b));
-  });
+  std::exception_ptr error;
+  std::mutex m;
+  const auto guarded = [&](auto&& f) {
+    try {
+      f();
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(m);
+      if (!error) error = std::current_exception();
+    }
+  };
+#pragma omp parallel num_threads(t)
+  {
+    // this thread's chunks as schedule(static) deals them, so that the
+    // element loops' chunks (parallel_chunks, kParticleGrain) stay on it
+    const long k = omp_get_thread_num(), team = omp_get_num_threads();
+    const long q = chunks / team, r = chunks % team;
+    const long c0 = k * q + std::min(k, r), c1 = c0 + q + (k < r ? 1 : 0);
+    const long b0 = std::min(nb, c0 * kBlocksPerChunk), b1 = std::min(nb, c1 * kBlocksPerChunk);
+    const long early = k + 1 < team ? std::max(b0, b1 - long(lag)) : b1;
+    guarded([&] {
+      for (long b = early; b < b1; ++b) pair(std::size_t(b));
+    });
+#pragma omp barrier
+    guarded([&] {
+      for (long b = b0; b < b1; ++b) {
+        if (b < early) pair(std::size_t(b));
+        particle(std::size_t(b));
+      }
+    });
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace grainwave::dem_blocks

@@ -249,14 +249,14 @@ void Dem::Impl::kernel_frictionless(double kick) {
   double* __restrict VirZ = virial_zz.data();
   double* __restrict VirX = virial_xz.data();
   // Blocks of particles (forces/blocks.hpp), so that the pair results are
-  // still in cache when they are summed (one thread), or in parallel: pass 1
-  // of all blocks, then pass 2.  The block's energy and flag changes are kept
-  // per block and summed in block order.
+  // still in cache when they are summed: pass 1 and pass 2 block by block,
+  // with threads over contiguous ranges of blocks.  The block's energy and
+  // flag changes are kept per block and summed in block order.
   using dem_blocks::kBlock;
   const std::size_t nb = dem_blocks::count(n);
   block_sums.assign(2 * nb, 0.0);
   dem_blocks::run(
-      n,
+      n, block_lag,
       [&](std::size_t b) {
         PairPass pass = a;
         pass.begin = IS[b * kBlock];

@@ -347,7 +347,7 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
   const FrictionGather gather{istart.data(), jstart.data(), jlist.data(), *this, *this, kick};
   using dem_blocks::kBlock;
   dem_blocks::run(
-      n,
+      n, block_lag,
       [&](std::size_t b) {
         FrictionPass a = with_rows;
         a.begin = istart[b * kBlock];
