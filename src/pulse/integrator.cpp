@@ -23,7 +23,68 @@ std::string num(double x) {
   return o.str();
 }
 
+/// The drift of the particles [b, e): v += F/m h, u += move v tau; returns
+/// the largest squared displacement since the list build (ub).  Element by
+/// element (and a maximum), so its bits do not depend on the vector width:
+/// compiled for x86-64-v4, v3 and the baseline, picked at load time
+/// (target_clones; -ffp-contract=off keeps every version's operations).
+struct DriftArrays {
+  double *vx, *vy, *vz, *ux, *uy, *uz;
+  const double *fx, *fy, *fz, *inv_m, *move, *ubx, *uby, *ubz;
+};
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
+double drift(const DriftArrays& a, long b, long e, double h, double tau) {
+  double* __restrict Vx = a.vx;
+  double* __restrict Vy = a.vy;
+  double* __restrict Vz = a.vz;
+  double* __restrict Ux = a.ux;
+  double* __restrict Uy = a.uy;
+  double* __restrict Uz = a.uz;
+  const double* __restrict Fx = a.fx;
+  const double* __restrict Fy = a.fy;
+  const double* __restrict Fz = a.fz;
+  const double* __restrict IM = a.inv_m;
+  const double* __restrict Mv = a.move;
+  const double* __restrict Bx = a.ubx;
+  const double* __restrict By = a.uby;
+  const double* __restrict Bz = a.ubz;
+  double d2 = 0.0;
+#pragma omp simd reduction(max : d2)
+  for (long i = b; i < e; ++i) {
+    Vx[i] += Fx[i] * IM[i] * h;
+    Vy[i] += Fy[i] * IM[i] * h;
+    Vz[i] += Fz[i] * IM[i] * h;
+    Ux[i] += Mv[i] * Vx[i] * tau;
+    Uy[i] += Mv[i] * Vy[i] * tau;
+    Uz[i] += Mv[i] * Vz[i] * tau;
+    const double ex = Ux[i] - Bx[i], ey = Uy[i] - By[i], ez = Uz[i] - Bz[i];
+    const double e2 = ex * ex + ey * ey + ez * ez;
+    d2 = e2 > d2 ? e2 : d2;
+  }
+  return d2;
+}
+
 }  // namespace
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
+void pack_rows4(const double* x, const double* y, const double* z, const double* scale, double* rows, long q0,
+                long q1) {
+  double* __restrict r = rows;
+  if (scale) {
+    for (long q = q0; q < q1; ++q) {
+      const double a = scale[q];
+      r[4 * q] = a * x[q]; r[4 * q + 1] = a * y[q]; r[4 * q + 2] = a * z[q]; r[4 * q + 3] = 0.0;
+    }
+    return;
+  }
+  for (long q = q0; q < q1; ++q) {
+    r[4 * q] = x[q]; r[4 * q + 1] = y[q]; r[4 * q + 2] = z[q]; r[4 * q + 3] = 0.0;
+  }
+}
 
 void Dem::Impl::init_particles(const SpringRates* rates) {
   n = p.size();
@@ -258,34 +319,10 @@ double Dem::Impl::first_half(double tau) {
   const double h = 0.5 * tau;
   constexpr long grain = dem_blocks::kParticleGrain;
   std::vector<double> dmax(dem_blocks::particle_chunks(n), 0.0);
+  const DriftArrays arrays{vx.data(), vy.data(), vz.data(),    ux.data(),   uy.data(),  uz.data(),  fx.data(),
+                           fy.data(), fz.data(), inv_m.data(), move.data(), ubx.data(), uby.data(), ubz.data()};
   parallel_chunks(long(n), grain, [&](long b, long e) {
-    double* __restrict Vx = vx.data();
-    double* __restrict Vy = vy.data();
-    double* __restrict Vz = vz.data();
-    double* __restrict Ux = ux.data();
-    double* __restrict Uy = uy.data();
-    double* __restrict Uz = uz.data();
-    const double* __restrict Fx = fx.data();
-    const double* __restrict Fy = fy.data();
-    const double* __restrict Fz = fz.data();
-    const double* __restrict IM = inv_m.data();
-    const double* __restrict Mv = move.data();
-    const double* __restrict Bx = ubx.data();
-    const double* __restrict By = uby.data();
-    const double* __restrict Bz = ubz.data();
-    double d2 = 0.0;
-#pragma omp simd reduction(max : d2)
-    for (long i = b; i < e; ++i) {
-      Vx[i] += Fx[i] * IM[i] * h;
-      Vy[i] += Fy[i] * IM[i] * h;
-      Vz[i] += Fz[i] * IM[i] * h;
-      Ux[i] += Mv[i] * Vx[i] * tau;
-      Uy[i] += Mv[i] * Vy[i] * tau;
-      Uz[i] += Mv[i] * Vz[i] * tau;
-      const double ex = Ux[i] - Bx[i], ey = Uy[i] - By[i], ez = Uz[i] - Bz[i];
-      const double e2 = ex * ex + ey * ey + ez * ez;
-      d2 = e2 > d2 ? e2 : d2;
-    }
+    const double d2 = drift(arrays, b, e, h, tau);
     dmax[std::size_t(b / grain)] = d2;
     if (law.tangential) angular_kick(b, e, h);
   });

@@ -71,6 +71,13 @@ struct ContactFlags {
   std::int64_t opened = 0, closed = 0;
 };
 
+/// rows[4 q .. 4 q + 3] = (s_q x_q, s_q y_q, s_q z_q, 0) for q in [q0, q1)
+/// (s_q = 1 without scale): the 32-byte particle rows of the wide force
+/// loops.  Element by element, compiled for several instruction sets
+/// (integrator.cpp).
+void pack_rows4(const double* x, const double* y, const double* z, const double* scale, double* rows, long q0,
+                long q1);
+
 struct Dem::Impl : ParticleArrays, PairTable, ContactFlags, FrictionPairs {
   Impl(const Packing& packing, const ContactLaw& contact_law, ContactList list)
       : p(packing), law(contact_law), cl(std::move(list)) {}

@@ -210,11 +210,8 @@ const double* Dem::Impl::pack_u4() {
   u4_store.resize(4 * n + 4);
   double* u4 = u4_store.data();
   u4 += (4 - (reinterpret_cast<std::uintptr_t>(u4) / sizeof(double)) % 4) % 4;
-  parallel_chunks(long(n), dem_blocks::kParticleGrain, [&](long q0, long q1) {
-    for (long q = q0; q < q1; ++q) {
-      u4[4 * q] = ux[q]; u4[4 * q + 1] = uy[q]; u4[4 * q + 2] = uz[q]; u4[4 * q + 3] = 0.0;
-    }
-  });
+  parallel_chunks(long(n), dem_blocks::kParticleGrain,
+                  [&](long q0, long q1) { pack_rows4(ux.data(), uy.data(), uz.data(), nullptr, u4, q0, q1); });
   return u4;
 }
 

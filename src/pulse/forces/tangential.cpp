@@ -383,15 +383,9 @@ void Dem::Impl::pack_rows() {
   row_v4 = r + 4 * n;
   row_w4 = r + 8 * n;
   parallel_chunks(long(n), dem_blocks::kParticleGrain, [&](long q0, long q1) {
-    for (long q = q0; q < q1; ++q) {
-      double* u = r + 4 * q;
-      double* v = u + 4 * n;
-      double* w = v + 4 * n;
-      u[0] = ux[q]; u[1] = uy[q]; u[2] = uz[q]; u[3] = 0.0;
-      v[0] = vx[q]; v[1] = vy[q]; v[2] = vz[q]; v[3] = 0.0;
-      const double a = p.radius[std::size_t(q)];  // ai[c] and aj[c] of its pairs
-      w[0] = a * wx[q]; w[1] = a * wy[q]; w[2] = a * wz[q]; w[3] = 0.0;
-    }
+    pack_rows4(ux.data(), uy.data(), uz.data(), nullptr, r, q0, q1);
+    pack_rows4(vx.data(), vy.data(), vz.data(), nullptr, r + 4 * n, q0, q1);
+    pack_rows4(wx.data(), wy.data(), wz.data(), p.radius.data(), r + 8 * n, q0, q1);  // a w: ai[c], aj[c] are the radii
   });
 }
 
