@@ -27,7 +27,9 @@ std::string num(double x) {
 /// the largest squared displacement since the list build (ub).  Element by
 /// element (and a maximum), so its bits do not depend on the vector width:
 /// compiled for x86-64-v4, v3 and the baseline, picked at load time
-/// (target_clones; -ffp-contract=off keeps every version's operations).
+/// (target_clones; -ffp-contract=off keeps every version's operations;
+/// GRAINWAVE_SIMD, which limits the hand-written force loops, does not
+/// limit it).
 struct DriftArrays {
   double *vx, *vy, *vz, *ux, *uy, *uz;
   const double *fx, *fy, *fz, *inv_m, *move, *ubx, *uby, *ubz;
