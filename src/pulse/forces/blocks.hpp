@@ -58,16 +58,56 @@ void pair_chunks(std::size_t n, const std::uint32_t* istart, Body&& body) {
   });
 }
 
+/// The chunks [c0, c1) of [0, chunks) that schedule(static) gives thread k of
+/// a team: contiguous, the first chunks % team threads one more.
+struct Range {
+  long c0, c1;
+};
+inline Range static_range(long chunks, long k, long team) {
+  const long q = chunks / team, r = chunks % team;
+  const long c0 = k * q + std::min(k, r);
+  return {c0, c0 + q + (k < r ? 1 : 0)};
+}
+
+/// Runs f, keeping the first exception in error (under m).
+template <class F>
+void guarded(std::exception_ptr& error, std::mutex& m, F&& f) {
+  try {
+    f();
+  } catch (...) {
+    const std::lock_guard<std::mutex> lock(m);
+    if (!error) error = std::current_exception();
+  }
+}
+
 /// One(), and body(b, e) for the chunks [c grain, min(n, (c+1) grain)) of
-/// [0, n), as tasks side by side (one() is a single task, so a serial sum in
-/// it keeps its order and its bits).
+/// [0, n), side by side: the chunks dealt as schedule(static) deals them (so
+/// that chunks of kParticleGrain particles, or of the layers that hold them,
+/// run on the thread whose force loop and element loops touched those
+/// particles: reading another core's lines costs both cores), and one() on
+/// the last thread, which has the fewest chunks.  one() is a single task, so
+/// a serial sum in it keeps its order and its bits.
 template <class One, class Body>
 void beside(One&& one, long n, long grain, Body&& body) {
   const long chunks = (n + grain - 1) / grain;
-  parallel_tasks(int(chunks + 1), [&](int t) {
-    if (t == 0) one();
-    else body((t - 1) * grain, std::min(n, t * grain));
-  });
+  const int t = int(std::min<long>(threads(), chunks + 1));
+  if (t <= 1 || omp_in_parallel()) {
+    one();
+    for (long c = 0; c < chunks; ++c) body(c * grain, std::min(n, (c + 1) * grain));
+    return;
+  }
+  std::exception_ptr error;
+  std::mutex m;
+#pragma omp parallel num_threads(t)
+  {
+    const long k = omp_get_thread_num(), team = omp_get_num_threads();
+    if (k == team - 1) guarded(error, m, one);
+    const Range r = static_range(chunks, k, team);
+    guarded(error, m, [&] {
+      for (long c = r.c0; c < r.c1; ++c) body(c * grain, std::min(n, (c + 1) * grain));
+    });
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 inline std::size_t count(std::size_t n) { return (n + kBlock - 1) / kBlock; }
@@ -89,28 +129,19 @@ void run(std::size_t n, std::size_t lag, Pair&& pair, Particle&& particle) {
   }
   std::exception_ptr error;
   std::mutex m;
-  const auto guarded = [&](auto&& f) {
-    try {
-      f();
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(m);
-      if (!error) error = std::current_exception();
-    }
-  };
 #pragma omp parallel num_threads(t)
   {
     // this thread's chunks as schedule(static) deals them, so that the
     // element loops' chunks (parallel_chunks, kParticleGrain) stay on it
     const long k = omp_get_thread_num(), team = omp_get_num_threads();
-    const long q = chunks / team, r = chunks % team;
-    const long c0 = k * q + std::min(k, r), c1 = c0 + q + (k < r ? 1 : 0);
-    const long b0 = std::min(nb, c0 * kBlocksPerChunk), b1 = std::min(nb, c1 * kBlocksPerChunk);
+    const Range r = static_range(chunks, k, team);
+    const long b0 = std::min(nb, r.c0 * kBlocksPerChunk), b1 = std::min(nb, r.c1 * kBlocksPerChunk);
     const long early = k + 1 < team ? std::max(b0, b1 - long(lag)) : b1;
-    guarded([&] {
+    guarded(error, m, [&] {
       for (long b = early; b < b1; ++b) pair(std::size_t(b));
     });
 #pragma omp barrier
-    guarded([&] {
+    guarded(error, m, [&] {
       for (long b = b0; b < b1; ++b) {
         if (b < early) pair(std::size_t(b));
         particle(std::size_t(b));
