@@ -328,8 +328,9 @@ void Dem::Impl::record_sums() {
   const double* __restrict Vz = vz.data();
   const auto kinetic_sum = [this] { kin_rec = kinetic_vectorised(); };
   if (layers_sorted) {
-    // one layer per task, each summed by the same vectorised loop; the
-    // kinetic energy (one sum over all particles) beside them
+    // chunks of layers on the threads that own their particles
+    // (dem_blocks::beside), each layer summed by the same vectorised loop;
+    // the kinetic energy (one sum over all particles) beside them
     const long grain = dem_blocks::layer_grain(n, n_layers);
     dem_blocks::beside(kinetic_sum, n_layers, grain, [&](long l0, long l1) {
       for (long l = l0; l < l1; ++l) {

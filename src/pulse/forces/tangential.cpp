@@ -403,8 +403,9 @@ void Dem::Impl::layer_stress_from_virials() {
 void Dem::Impl::record_tangential() {
   if (layers_sorted) {
     // Per layer, in particle order: the sums of layer_stress_from_virials and
-    // Dem::sum_layers, one layer per task.
-    // The kinetic energy (one sum over all particles) beside them.
+    // Dem::sum_layers, chunks of layers on the threads that own their
+    // particles (dem_blocks::beside).  The kinetic energy (one sum over all
+    // particles) beside them.
     for (auto* v : {&lsum.u_z, &lsum.u_x, &lsum.v_z, &lsum.v_x}) v->resize(std::size_t(n_layers));
     dem_blocks::beside([&] { kin_rec = kinetic(); }, n_layers, dem_blocks::layer_grain(n, n_layers), [&](long l0, long l1) {
       for (long l = l0; l < l1; ++l) {
