@@ -1,6 +1,6 @@
 // The block-sparse (BSR) form of the scaled dynamical matrix and the fused
 // Chebyshev step of the kernel polynomial method (modes/bsr.hpp).  The loops
-// are plain C++ on GCC's generic vectors of eight doubles, with the block
+// are plain C++ on GCC's generic vectors of the native width, with the block
 // size B and the panel width W fixed at compile time, so that g++ keeps the
 // B x W accumulators of a block row in vector registers (the same loops on
 // scalar arrays were vectorised across the block instead); they are compiled once per instruction set (baseline,
@@ -137,20 +137,41 @@ BsrMatrix scaled_bsr(const SparseMatrix& K, const Eigen::VectorXd& m, int B, dou
 
 namespace {
 
-/// Eight doubles in GCC's generic vector type: g++ lowers it to one AVX-512,
-/// two AVX2 or four SSE2 registers, element by element the same operations.
-/// Vu: the same, for loads and stores at any double-aligned address.
-typedef double V __attribute__((vector_size(64)));
-typedef double Vu __attribute__((vector_size(64), aligned(8)));
+/// L doubles in GCC's generic vector type, L the native width of the
+/// instruction set (2 for the SSE2 baseline, 4 for AVX2, 8 for AVX-512):
+/// a wider vector than the target's registers is lowered through the stack
+/// (the broadcasts of A's entries stored as scalars and reloaded as vectors,
+/// ~1 GFLOP/s on AVX2).  Each lane is one column of the panel, and its
+/// operations are the same for every L.  Vu: the same, for loads and stores
+/// at any double-aligned address.
+template <int L>
+struct Lanes;
+template <>
+struct Lanes<2> {
+  typedef double V __attribute__((vector_size(16)));
+  typedef double Vu __attribute__((vector_size(16), aligned(8)));
+};
+template <>
+struct Lanes<4> {
+  typedef double V __attribute__((vector_size(32)));
+  typedef double Vu __attribute__((vector_size(32), aligned(8)));
+};
+template <>
+struct Lanes<8> {
+  typedef double V __attribute__((vector_size(64)));
+  typedef double Vu __attribute__((vector_size(64), aligned(8)));
+};
 // Loads and stores as lvalues (no function takes or returns a V: -Wpsabi).
-#define GRAINWAVE_V(p) (*reinterpret_cast<Vu*>(p))
-#define GRAINWAVE_CV(p) (*reinterpret_cast<const Vu*>(p))
+#define GRAINWAVE_V(p) (*reinterpret_cast<typename Lanes<L>::Vu*>(p))
+#define GRAINWAVE_CV(p) (*reinterpret_cast<const typename Lanes<L>::Vu*>(p))
 
-/// acc[r][q] = sum_k (A_Ik X_k)(r, 8 q .. 8 q + 7) for block row I, the terms
-/// in increasing column order (blocks k, then the block's columns s).
-template <int B, int Q>
-[[gnu::always_inline]] inline void block_row(const BsrMatrix& A, long I, const double* __restrict X, V (&acc)[B][Q]) {
-  constexpr int W = 8 * Q;
+/// acc[r][q] = sum_k (A_Ik X_k)(r, L q .. L q + L - 1) for block row I, the
+/// terms in increasing column order (blocks k, then the block's columns s).
+template <int L, int B, int Q>
+[[gnu::always_inline]] inline void block_row(const BsrMatrix& A, long I, const double* __restrict X,
+                                             typename Lanes<L>::V (&acc)[B][Q]) {
+  using V = typename Lanes<L>::V;
+  constexpr int W = L * Q;
   for (int r = 0; r < B; ++r)
     for (int q = 0; q < Q; ++q) acc[r][q] = V{};
   const std::int32_t* __restrict col = A.column.data();
@@ -160,7 +181,7 @@ template <int B, int Q>
     const double* __restrict x = X + long(col[k]) * (B * W);
     for (int s = 0; s < B; ++s)
       for (int q = 0; q < Q; ++q) {
-        const V xv = GRAINWAVE_CV(x + s * W + 8 * q);
+        const V xv = GRAINWAVE_CV(x + s * W + L * q);
         for (int r = 0; r < B; ++r) acc[r][q] += a[r * B + s] * xv;
       }
   }
@@ -168,44 +189,46 @@ template <int B, int Q>
 
 /// Block rows [I0, I1): Z = acc (First) or Z = 2 acc - Z, and the column sums
 /// of Z X, Z Z (and X X) over the rows in increasing order.
-template <int B, int Q, bool First>
+template <int L, int B, int Q, bool First>
 [[gnu::always_inline]] inline void step_loop(const BsrMatrix& A, long I0, long I1, const double* __restrict X,
                                              double* __restrict Z, double* __restrict zx, double* __restrict zz,
                                              double* __restrict xx) {
-  constexpr int W = 8 * Q;
+  using V = typename Lanes<L>::V;
+  constexpr int W = L * Q;
   V szx[Q], szz[Q], sxx[Q];
   for (int q = 0; q < Q; ++q) szx[q] = szz[q] = sxx[q] = V{};
   for (long I = I0; I < I1; ++I) {
     V acc[B][Q];
-    block_row<B, Q>(A, I, X, acc);
+    block_row<L, B, Q>(A, I, X, acc);
     const double* __restrict xi = X + I * (B * W);
     double* __restrict zi = Z + I * (B * W);
     for (int r = 0; r < B; ++r)
       for (int q = 0; q < Q; ++q) {
-        const V z = First ? acc[r][q] : 2.0 * acc[r][q] - GRAINWAVE_CV(zi + r * W + 8 * q);
-        const V x = GRAINWAVE_CV(xi + r * W + 8 * q);
-        GRAINWAVE_V(zi + r * W + 8 * q) = z;
+        const V z = First ? acc[r][q] : 2.0 * acc[r][q] - GRAINWAVE_CV(zi + r * W + L * q);
+        const V x = GRAINWAVE_CV(xi + r * W + L * q);
+        GRAINWAVE_V(zi + r * W + L * q) = z;
         szx[q] += z * x;
         szz[q] += z * z;
         if (First) sxx[q] += x * x;
       }
   }
   for (int q = 0; q < Q; ++q) {
-    GRAINWAVE_V(zx + 8 * q) = szx[q];
-    GRAINWAVE_V(zz + 8 * q) = szz[q];
-    if (First) GRAINWAVE_V(xx + 8 * q) = sxx[q];
+    GRAINWAVE_V(zx + L * q) = szx[q];
+    GRAINWAVE_V(zz + L * q) = szz[q];
+    if (First) GRAINWAVE_V(xx + L * q) = sxx[q];
   }
 }
 
 /// Y = A X on all rows (no sums).
-template <int B, int Q>
+template <int L, int B, int Q>
 [[gnu::always_inline]] inline void multiply_loop(const BsrMatrix& A, const double* __restrict X, double* __restrict Y) {
-  constexpr int W = 8 * Q;
+  using V = typename Lanes<L>::V;
+  constexpr int W = L * Q;
   for (long I = 0; I < A.block_rows; ++I) {
     V acc[B][Q];
-    block_row<B, Q>(A, I, X, acc);
+    block_row<L, B, Q>(A, I, X, acc);
     for (int r = 0; r < B; ++r)
-      for (int q = 0; q < Q; ++q) GRAINWAVE_V(Y + I * (B * W) + r * W + 8 * q) = acc[r][q];
+      for (int q = 0; q < Q; ++q) GRAINWAVE_V(Y + I * (B * W) + r * W + L * q) = acc[r][q];
   }
 }
 
@@ -218,15 +241,15 @@ struct BsrKernels {
   MultiplyFn multiply[2][3];
 };
 
-#define GRAINWAVE_BSR_VERSION(NAME, TARGET)                                                            \
+#define GRAINWAVE_BSR_VERSION(NAME, TARGET, L)                                                          \
   template <int B, int W, bool First>                                                                   \
   TARGET void step_##NAME(const BsrMatrix& A, long I0, long I1, const double* X, double* Z, double* zx, \
                           double* zz, double* xx) {                                                     \
-    step_loop<B, W / 8, First>(A, I0, I1, X, Z, zx, zz, xx);                                                \
+    step_loop<L, B, W / L, First>(A, I0, I1, X, Z, zx, zz, xx);                                         \
   }                                                                                                     \
   template <int B, int W>                                                                               \
   TARGET void multiply_##NAME(const BsrMatrix& A, const double* X, double* Y) {                         \
-    multiply_loop<B, W / 8>(A, X, Y);                                                                       \
+    multiply_loop<L, B, W / L>(A, X, Y);                                                                \
   }                                                                                                     \
   template <int B>                                                                                      \
   constexpr void fill_##NAME(BsrKernels& k, int b) {                                                    \
@@ -247,11 +270,11 @@ struct BsrKernels {
     return k;                                                                                           \
   }
 
-GRAINWAVE_BSR_VERSION(generic, )
+GRAINWAVE_BSR_VERSION(generic, , 2)
 constexpr BsrKernels kGeneric = make_generic();
 #if GRAINWAVE_BSR_X86
-GRAINWAVE_BSR_VERSION(avx2, GRAINWAVE_TARGET_AVX2)
-GRAINWAVE_BSR_VERSION(avx512, GRAINWAVE_TARGET_AVX512)
+GRAINWAVE_BSR_VERSION(avx2, GRAINWAVE_TARGET_AVX2, 4)
+GRAINWAVE_BSR_VERSION(avx512, GRAINWAVE_TARGET_AVX512, 8)
 constexpr BsrKernels kAvx2 = make_avx2();
 constexpr BsrKernels kAvx512 = make_avx512();
 #endif
