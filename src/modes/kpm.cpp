@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <vector>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -332,8 +333,7 @@ std::vector<std::uint32_t> typical_dos_particles(const DofMap& dofs, int count) 
 TypicalDos kpm_typical_dos(const KpmSpectrumResult& r, const FrequencyBins& bins) {
   const long S = r.ldos_moments.rows();
   if (S == 0) throw std::invalid_argument("kpm_typical_dos: the moments were computed without ldos particles");
-  Eigen::MatrixXd rho(S, bins.nbins);
-  for (long i = 0; i < S; ++i) rho.row(i) = kpm_binned(r.ldos_moments.row(i).transpose(), r.a, r.b, bins).transpose();
+  const Eigen::MatrixXd rho = kpm_binned_rows(r.ldos_moments, r.a, r.b, bins);
   TypicalDos t;
   t.mean = Eigen::VectorXd::Zero(bins.nbins);
   for (long i = 0; i < S; ++i) t.mean += rho.row(i).transpose();
@@ -367,19 +367,37 @@ Eigen::MatrixXd kpm_moments_from_weights(const Eigen::VectorXd& w2, const Eigen:
   return w * T;
 }
 
-Eigen::VectorXd kpm_binned(const Eigen::VectorXd& mu, double a, double b, const FrequencyBins& bins) {
-  const int M = int(mu.size());
-  Eigen::VectorXd g(M);
-  for (int k = 0; k < M; ++k) g[k] = jackson(k, M) * mu[k];
-  Eigen::VectorXd out(bins.nbins);
+Eigen::MatrixXd kpm_binned_rows(const Eigen::MatrixXd& mu, double a, double b, const FrequencyBins& bins) {
+  const long R = mu.rows();
+  const int M = int(mu.cols());
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> g(R, M);
+  for (long r = 0; r < R; ++r)
+    for (int k = 0; k < M; ++k) g(r, k) = jackson(k, M) * mu(r, k);
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(R, bins.nbins);
+  if (M == 0) return out;
+  // sin(k t) at the lower and upper edge of bin bb; the upper edge of bb is
+  // the lower edge of bb + 1 (the same angle), so each edge's sines are
+  // computed once for all rows
+  std::vector<double> s1(static_cast<std::size_t>(M)), s2(s1.size());
+  double t1 = std::acos(x_of(0 * bins.width(), a, b));
+  for (int k = 1; k < M; ++k) s1[std::size_t(k)] = std::sin(k * t1);
   for (int bb = 0; bb < bins.nbins; ++bb) {
-    const double t1 = std::acos(x_of(bb * bins.width(), a, b));
     const double t2 = std::acos(x_of((bb + 1) * bins.width(), a, b));
-    double c = g[0] * (t1 - t2);
-    for (int k = 1; k < M; ++k) c += 2.0 * g[k] * (std::sin(k * t1) - std::sin(k * t2)) / k;
-    out[bb] = c / (pi * bins.width());
+    for (int k = 1; k < M; ++k) s2[std::size_t(k)] = std::sin(k * t2);
+    for (long r = 0; r < R; ++r) {
+      const double* gr = g.data() + r * M;
+      double c = gr[0] * (t1 - t2);
+      for (int k = 1; k < M; ++k) c += 2.0 * gr[k] * (s1[std::size_t(k)] - s2[std::size_t(k)]) / k;
+      out(r, bb) = c / (pi * bins.width());
+    }
+    std::swap(s1, s2);
+    t1 = t2;
   }
   return out;
+}
+
+Eigen::VectorXd kpm_binned(const Eigen::VectorXd& mu, double a, double b, const FrequencyBins& bins) {
+  return kpm_binned_rows(mu.transpose(), a, b, bins).row(0).transpose();
 }
 
 Eigen::VectorXd kpm_dos(const KpmResult& r, const FrequencyBins& bins) {
@@ -390,9 +408,7 @@ Eigen::VectorXd kpm_dos(const KpmResult& r, const FrequencyBins& bins) {
 SpectralFunction kpm_spectral_function(const KpmResult& r, const Eigen::VectorXd& k, const FrequencyBins& bins) {
   if (r.spectral_moments.rows() != k.size())
     throw std::invalid_argument("kpm_spectral_function: moments and k grid differ in size");
-  SpectralFunction s{k, bins, Eigen::MatrixXd(k.size(), bins.nbins)};
-  for (long n = 0; n < k.size(); ++n) s.S.row(n) = kpm_binned(r.spectral_moments.row(n).transpose(), r.a, r.b, bins).transpose();
-  return s;
+  return SpectralFunction{k, bins, kpm_binned_rows(r.spectral_moments, r.a, r.b, bins)};
 }
 
 }  // namespace grainwave

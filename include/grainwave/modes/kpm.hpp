@@ -114,6 +114,9 @@ Eigen::MatrixXd kpm_moments_from_weights(const Eigen::VectorXd& omega2, const Ei
 /// Jackson-damped expansion integrated over frequency bins: returns counts
 /// per bin / width [1/Hz], shape (nbins) for one moment row.
 Eigen::VectorXd kpm_binned(const Eigen::VectorXd& moments, double a, double b, const FrequencyBins& bins);
+/// kpm_binned of every row of moments (shape (rows, nbins)), the same bits
+/// row by row; the sines of each bin edge computed once for all rows.
+Eigen::MatrixXd kpm_binned_rows(const Eigen::MatrixXd& moments, double a, double b, const FrequencyBins& bins);
 /// DOS and S(k, f) from KpmResult on the bins (S shape (nz, nbins)).
 Eigen::VectorXd kpm_dos(const KpmResult& r, const FrequencyBins& bins);
 SpectralFunction kpm_spectral_function(const KpmResult& r, const Eigen::VectorXd& k, const FrequencyBins& bins);
