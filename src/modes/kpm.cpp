@@ -3,7 +3,6 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 #include <algorithm>
-#include <vector>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -12,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "grainwave/modes/bsr.hpp"
 #include "grainwave/modes/kpm_start.hpp"
