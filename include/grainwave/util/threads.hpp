@@ -55,6 +55,28 @@ int available_cores();
 void set_threads(int n);
 int threads();
 
+/// The first exception of the bodies of a parallel region: run(f) calls f and
+/// keeps what it throws (the first one only); rethrow() after the region.
+class FirstException {
+ public:
+  template <class F>
+  void run(F&& f) {
+    try {
+      f();
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(m_);
+      if (!error_) error_ = std::current_exception();
+    }
+  }
+  void rethrow() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  std::exception_ptr error_;
+  std::mutex m_;
+};
+
 /// Calls body(begin, end) once for every chunk [c grain, min(n, (c+1) grain))
 /// of [0, n), on up to threads() threads.  The chunks depend on n and grain
 /// only, never on the thread count: a body that writes only what belongs to
@@ -72,18 +94,10 @@ void parallel_chunks(long n, long grain, Body&& body) {
     for (long c = 0; c < chunks; ++c) body(c * grain, std::min(n, (c + 1) * grain));
     return;
   }
-  std::exception_ptr error;
-  std::mutex m;
+  FirstException error;
 #pragma omp parallel for schedule(static) num_threads(t)
-  for (long c = 0; c < chunks; ++c) {
-    try {
-      body(c * grain, std::min(n, (c + 1) * grain));
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(m);
-      if (!error) error = std::current_exception();
-    }
-  }
-  if (error) std::rethrow_exception(error);
+  for (long c = 0; c < chunks; ++c) error.run([&] { body(c * grain, std::min(n, (c + 1) * grain)); });
+  error.rethrow();
 }
 
 /// Runs task(i) for i in [0, count), up to threads() at a time (dynamic
@@ -97,17 +111,9 @@ void parallel_tasks(int count, Task&& task) {
     for (int i = 0; i < count; ++i) task(i);
     return;
   }
-  std::exception_ptr error;
-  std::mutex m;
+  FirstException error;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(t)
-  for (int i = 0; i < count; ++i) {
-    try {
-      task(i);
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(m);
-      if (!error) error = std::current_exception();
-    }
-  }
-  if (error) std::rethrow_exception(error);
+  for (int i = 0; i < count; ++i) error.run([&] { task(i); });
+  error.rethrow();
 }
 }  // namespace grainwave

@@ -22,8 +22,6 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <exception>
-#include <mutex>
 
 #include "grainwave/util/threads.hpp"
 
@@ -69,17 +67,6 @@ inline Range static_range(long chunks, long k, long team) {
   return {c0, c0 + q + (k < r ? 1 : 0)};
 }
 
-/// Runs f, keeping the first exception in error (under m).
-template <class F>
-void guarded(std::exception_ptr& error, std::mutex& m, F&& f) {
-  try {
-    f();
-  } catch (...) {
-    const std::lock_guard<std::mutex> lock(m);
-    if (!error) error = std::current_exception();
-  }
-}
-
 /// One(), and body(b, e) for the chunks [c grain, min(n, (c+1) grain)) of
 /// [0, n), side by side: the chunks dealt as schedule(static) deals them (so
 /// that chunks of kParticleGrain particles, or of the layers that hold them,
@@ -96,18 +83,17 @@ void beside(One&& one, long n, long grain, Body&& body) {
     for (long c = 0; c < chunks; ++c) body(c * grain, std::min(n, (c + 1) * grain));
     return;
   }
-  std::exception_ptr error;
-  std::mutex m;
+  FirstException error;
 #pragma omp parallel num_threads(t)
   {
     const long k = omp_get_thread_num(), team = omp_get_num_threads();
-    if (k == team - 1) guarded(error, m, one);
+    if (k == team - 1) error.run(one);
     const Range r = static_range(chunks, k, team);
-    guarded(error, m, [&] {
+    error.run([&] {
       for (long c = r.c0; c < r.c1; ++c) body(c * grain, std::min(n, (c + 1) * grain));
     });
   }
-  if (error) std::rethrow_exception(error);
+  error.rethrow();
 }
 
 inline std::size_t count(std::size_t n) { return (n + kBlock - 1) / kBlock; }
@@ -127,8 +113,7 @@ void run(std::size_t n, std::size_t lag, Pair&& pair, Particle&& particle) {
     }
     return;
   }
-  std::exception_ptr error;
-  std::mutex m;
+  FirstException error;
 #pragma omp parallel num_threads(t)
   {
     // this thread's chunks as schedule(static) deals them, so that the
@@ -137,18 +122,18 @@ void run(std::size_t n, std::size_t lag, Pair&& pair, Particle&& particle) {
     const Range r = static_range(chunks, k, team);
     const long b0 = std::min(nb, r.c0 * kBlocksPerChunk), b1 = std::min(nb, r.c1 * kBlocksPerChunk);
     const long early = k + 1 < team ? std::max(b0, b1 - long(lag)) : b1;
-    guarded(error, m, [&] {
+    error.run([&] {
       for (long b = early; b < b1; ++b) pair(std::size_t(b));
     });
 #pragma omp barrier
-    guarded(error, m, [&] {
+    error.run([&] {
       for (long b = b0; b < b1; ++b) {
         if (b < early) pair(std::size_t(b));
         particle(std::size_t(b));
       }
     });
   }
-  if (error) std::rethrow_exception(error);
+  error.rethrow();
 }
 
 }  // namespace grainwave::dem_blocks
