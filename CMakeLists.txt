@@ -84,9 +84,11 @@ target_compile_options(grainwave_core PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fn
 # its rounding.
 set_source_files_properties(${GRAINWAVE_PULSE_SOURCES} PROPERTIES COMPILE_OPTIONS
   "-fno-math-errno;-ffp-contract=off")
-# The KPM block kernels (generic, AVX2 and AVX-512 versions) round alike
-# only without FMA contraction.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/modes/kernels/bsr.cpp PROPERTIES COMPILE_OPTIONS
+# The KPM block kernels (generic, AVX2 and AVX-512 versions) and the
+# relaxation's block product (its AVX2 and AVX-512 clones) round alike only
+# without FMA contraction.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/modes/kernels/bsr.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/statics/crystal_preconditioner.cpp PROPERTIES COMPILE_OPTIONS
   "-ffp-contract=off")
 # Public: the headers (Eigen, nlohmann::json), C++20 and OpenMP (its flags
 # decide how Eigen's templates compile: alike in the library and in its

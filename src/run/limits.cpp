@@ -96,14 +96,16 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
   // Newton with linear_solver "cg" (statics/relax.hpp; auto above
   // newton_cholmod_max_dofs): no factor, but the Hessian's copy, the
   // assembler's index (36 per pair), the crystal preconditioner's 3 x 3
-  // inverses (144 B per lattice site) and its buffer, and the CG vectors.
+  // inverses (144 B per lattice site) and its buffer, the CG's copy of K in
+  // 3 x 3 blocks (13 per particle, 76 B each), and the CG vectors.
   const double k = stiffness_entries(3.0 * n, 3) * 12.0;
   const bool fire = c.relax.method == RelaxMethod::fire ||
                     (c.relax.method == RelaxMethod::automatic && c.contact.tangential);
   const bool cg = !fire && (c.relax.linear_solver == NewtonSolver::cg ||
                    (c.relax.linear_solver == NewtonSolver::automatic && c.packing.lammps_data.empty() &&
                     3.0 * n > double(newton_cholmod_max_dofs)));
-  const double factor = cg ? k + n * kPairsPerParticle * 36.0 * 4.0 + n * 144.0 + 3.0 * n * 16.0 + 12.0 * 3.0 * n * kDouble
+  const double factor = cg ? k + n * kPairsPerParticle * 36.0 * 4.0 + n * 144.0 + 3.0 * n * 16.0 + n * 13.0 * 76.0 +
+                                 12.0 * 3.0 * n * kDouble
                            : 3.0 * n * half_bandwidth(c, 3) * 12.0;
   (void)dofs;
   StageEstimate e{"relax", n * kParticleBytes + n * kPairsPerParticle * kPairBytes + k + factor,

@@ -2,7 +2,10 @@
 
 #include <fftw3.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <iterator>
 #include <mutex>
 #include <numbers>
 #include <stdexcept>
@@ -197,20 +200,24 @@ void CrystalPreconditioner::apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) 
     const std::size_t base = std::size_t(l) * 3 * nn + std::size_t(k);
     return Eigen::Map<Vec3c, 0, Eigen::InnerStride<>>(buffer_.data() + base, Eigen::InnerStride<>(nn));
   };
+  // Every k is its own recursion over the layers; a chunk of consecutive k
+  // takes each layer step for all of them, so that the buffer and inverse_
+  // are read in runs of the chunk's k instead of one k per cache line.
   parallel_chunks(nn, 16, [&](long k0, long k1) {
-    for (long k = k0; k < k1; ++k) {
-      // y_l = r_l - L W_{l-1} y_{l-1}, then x_l = W_l (y_l - U x_{l+1}).
-      for (int l = 1; l < nz_; ++l) {
+    // y_l = r_l - L W_{l-1} y_{l-1}, then x_l = W_l (y_l - U x_{l+1}).
+    for (int l = 1; l < nz_; ++l)
+      for (long k = k0; k < k1; ++k) {
         const Vec3c prev = at(l - 1, k);
         at(l, k) -= down_[k] * (inverse_[std::size_t(l - 1) * nn + k] * prev);
       }
+    for (long k = k0; k < k1; ++k)
       at(nz_ - 1, k) = (inverse_[std::size_t(nz_ - 1) * nn + k] * Vec3c(at(nz_ - 1, k))).eval();
-      for (int l = nz_ - 2; l >= 0; --l) {
+    for (int l = nz_ - 2; l >= 0; --l)
+      for (long k = k0; k < k1; ++k) {
         const Vec3c next = at(l + 1, k);
         const Vec3c y = Vec3c(at(l, k)) - up_[k] * next;
         at(l, k) = inverse_[std::size_t(l) * nn + k] * y;
       }
-    }
   });
   backward(z);
 }
@@ -249,6 +256,103 @@ void symmetric_multiply(const SparseMatrix& K, const Eigen::VectorXd& x, Eigen::
   });
 }
 
+namespace {
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
+void block_rows_multiply(const std::int64_t* ptr, const std::int32_t* column, const double* value,
+                         const double* x, double* y, long p0, long p1) {
+  // Lane a sums row 3 p + a; lane 3 sums the next stored entries and is
+  // dropped.  -ffp-contract=off: every lane multiplies, then adds.
+  typedef double Lanes __attribute__((vector_size(4 * sizeof(double))));
+  for (long p = p0; p < p1; ++p) {
+    Lanes s = {0.0, 0.0, 0.0, 0.0};
+    for (std::int64_t k = ptr[p]; k < ptr[p + 1]; ++k) {
+      const double* v = value + 9 * k;
+      const double* xq = x + 3 * std::int64_t(column[k]);
+      for (int b = 0; b < 3; ++b) {
+        Lanes entries;
+        std::memcpy(&entries, v + 3 * b, sizeof entries);
+        s += entries * xq[b];
+      }
+    }
+    y[3 * p] = s[0];
+    y[3 * p + 1] = s[1];
+    y[3 * p + 2] = s[2];
+  }
+}
+}  // namespace
+
+SymmetricBlocks::SymmetricBlocks(const SparseMatrix& K) {
+  if (K.rows() != K.cols() || K.rows() % 3 != 0)
+    throw std::invalid_argument("SymmetricBlocks: K must be square, of 3 n rows");
+  block_rows_ = K.rows() / 3;
+  const int* outer = K.outerIndexPtr();
+  const int* inner = K.innerIndexPtr();
+  const double* entry = K.valuePtr();
+  // The block columns of block row p: those of the rows stored in columns
+  // 3 p .. 3 p + 2 (K symmetric: column r is row r), increasing.
+  // Each column's rows increase, so its blocks form one increasing run: q
+  // is the union of the three runs (merged through `run` and `merged`).
+  struct Scratch {
+    std::vector<std::int32_t> q, run, merged;
+  };
+  auto blocks_of = [&](long p, Scratch& w) {
+    w.q.clear();
+    for (long c = 3 * p; c < 3 * p + 3; ++c) {
+      w.run.clear();
+      for (int k = outer[c]; k < outer[c + 1]; ++k) {
+        const std::int32_t b = std::int32_t(inner[k] / 3);
+        if (w.run.empty() || w.run.back() != b) w.run.push_back(b);
+      }
+      w.merged.clear();
+      std::set_union(w.q.begin(), w.q.end(), w.run.begin(), w.run.end(), std::back_inserter(w.merged));
+      std::swap(w.q, w.merged);
+    }
+  };
+  ptr_.assign(std::size_t(block_rows_) + 1, 0);
+  parallel_chunks(block_rows_, 4096, [&](long p0, long p1) {
+    Scratch w;
+    const std::vector<std::int32_t>& q = w.q;
+    for (long p = p0; p < p1; ++p) {
+      blocks_of(p, w);
+      ptr_[std::size_t(p) + 1] = std::int64_t(q.size());
+    }
+  });
+  for (long p = 0; p < block_rows_; ++p) ptr_[std::size_t(p) + 1] += ptr_[std::size_t(p)];
+  column_.resize(std::size_t(ptr_.back()));
+  value_.assign(9 * column_.size() + 1, 0.0);
+  parallel_chunks(block_rows_, 4096, [&](long p0, long p1) {
+    Scratch w;
+    const std::vector<std::int32_t>& q = w.q;
+    for (long p = p0; p < p1; ++p) {
+      blocks_of(p, w);
+      const std::int64_t first = ptr_[std::size_t(p)];
+      std::copy(q.begin(), q.end(), column_.begin() + first);
+      for (int a = 0; a < 3; ++a) {
+        const long c = 3 * p + a;
+        std::size_t blk = std::size_t(first);  // the rows of column c increase, so do their blocks
+        for (int k = outer[c]; k < outer[c + 1]; ++k) {
+          const std::int32_t qk = std::int32_t(inner[k] / 3);
+          while (column_[blk] != qk) ++blk;
+          value_[9 * blk + std::size_t(3 * (inner[k] % 3) + a)] = entry[k];
+        }
+      }
+    }
+  });
+}
+
+void SymmetricBlocks::multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  y.resize(3 * block_rows_);
+  parallel_chunks(block_rows_, 2048, [&](long p0, long p1) {
+    block_rows_multiply(ptr_.data(), column_.data(), value_.data(), x.data(), y.data(), p0, p1);
+  });
+}
+
+std::size_t SymmetricBlocks::bytes() const {
+  return ptr_.size() * sizeof(std::int64_t) + column_.size() * sizeof(std::int32_t) + value_.size() * sizeof(double);
+}
+
 CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const Eigen::VectorXd& b,
                     double tolerance, int max_iterations) {
   const Eigen::Index n = b.size(), np = n / 3;
@@ -263,6 +367,7 @@ CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const
       block_inverse[q] = B.inverse();
     }
   });
+  const SymmetricBlocks Kb(K);
   auto smooth = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {  // z += omega D^-1 r
     parallel_chunks(np, 4096, [&](long q0, long q1) {
       for (long q = q0; q < q1; ++q)
@@ -275,11 +380,11 @@ CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const
   auto precondition = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
     z = Eigen::VectorXd::Zero(n);
     smooth(r, z);
-    symmetric_multiply(K, z, work);
+    Kb.multiply(z, work);
     rr = r - work;
     P.apply(rr, work);
     z += work;
-    symmetric_multiply(K, z, work);
+    Kb.multiply(z, work);
     rr = r - work;
     smooth(rr, z);
   };
@@ -296,7 +401,7 @@ CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const
   double rz = r.dot(z);
   const double target = tolerance * bnorm;
   for (int k = 0; k < max_iterations; ++k) {
-    symmetric_multiply(K, d, kd);
+    Kb.multiply(d, kd);
     const double curvature = d.dot(kd);
     if (!(curvature > 0)) {
       out.indefinite = true;

@@ -137,3 +137,45 @@ TEST_CASE("linear_solver cg is refused, with the reason, for a packing off the F
   o.linear_solver = NewtonSolver::cg;
   CHECK_THROWS_WITH(relax(p, law, cl, o), Catch::Contains("not on a lattice site"));
 }
+
+TEST_CASE("K in 3 x 3 blocks multiplies to symmetric_multiply's bits", "[statics][preconditioner]") {
+  FccSpec spec;
+  spec.nx = 5;
+  spec.ny = 4;
+  spec.nz = 30;
+  Packing p = make_fcc(spec);
+  randomise_radii(p, 2e-6, 3);  // Da = 2 delta_bar: some contacts open
+  for (const bool hertz : {false, true}) {
+    ContactLaw law;
+    if (hertz) law.normal = NormalModel::hertz;
+    ContactList cl(5e-5);
+    cl.build(p);
+    const DofMap dofs = make_dof_map(p, false);
+    StiffnessAssembler a(p, cl, dofs);
+    SparseMatrix K = a.assemble_scaled(p, law, cl, -1.0);
+    // Entries K does not store inside a stored block (the blocks' other
+    // entries then stand for them as zeros): drop a few off-diagonal pairs.
+    std::mt19937_64 g(5);
+    for (int drop = 0; drop < 40; ++drop) {
+      const long c = long(g() % std::uint64_t(K.cols()));
+      for (SparseMatrix::InnerIterator it(K, c); it; ++it)
+        if (it.row() / 3 != c / 3 && g() % 3 == 0) {
+          const long r = it.row();
+          K.coeffRef(r, c) = 0.0;
+          K.coeffRef(c, r) = 0.0;
+        }
+    }
+    K.prune(0.0);
+    K.makeCompressed();
+    const SymmetricBlocks Kb(K);
+    for (unsigned seed : {1u, 2u}) {
+      const Eigen::VectorXd x = random_vector(K.rows(), seed);
+      Eigen::VectorXd y0, y1;
+      symmetric_multiply(K, x, y0);
+      Kb.multiply(x, y1);
+      INFO((hertz ? "hertz" : "linear") << ", seed " << seed);
+      CHECK(y1 == y0);
+      CHECK((y1 - K * x).norm() <= 1e-14 * (K * x).norm());
+    }
+  }
+}

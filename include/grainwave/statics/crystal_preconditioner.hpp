@@ -17,6 +17,7 @@
 // disorder alone.  Memory: nz nx ny Hermitian 3 x 3 inverses (144 B each).
 #include <Eigen/Dense>
 #include <complex>
+#include <cstdint>
 #include <vector>
 
 #include "grainwave/contact/stiffness.hpp"
@@ -81,5 +82,28 @@ CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const
 /// column r, summed in its stored order, rows in parallel (same bits for any
 /// thread count).
 void symmetric_multiply(const SparseMatrix& K, const Eigen::VectorXd& x, Eigen::VectorXd& y);
+
+/// The same product on K copied into 3 x 3 blocks (3 DOFs per particle), the
+/// CG's operator: y_r is still the sum over column r's stored entries in
+/// increasing row order, so the result is symmetric_multiply's to the bit
+/// (an entry of a block that K does not store is a zero, and a product with
+/// it adds nothing: s + 0 x = s for every s but -0, which a sum started at
+/// +0 never becomes).  The three rows of a particle are summed side by side
+/// in one vector, a third of the chain of dependent additions that bounds
+/// the one-row-at-a-time loop (docs/performance.md, "Relaxation").
+class SymmetricBlocks {
+ public:
+  /// K square, of 3 n rows, both triangles stored.
+  explicit SymmetricBlocks(const SparseMatrix& K);
+  /// y = K x (y resized), block rows in parallel.
+  void multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  std::size_t bytes() const;
+
+ private:
+  long block_rows_ = 0;
+  std::vector<std::int64_t> ptr_;     ///< first block of each block row (block_rows + 1)
+  std::vector<std::int32_t> column_;  ///< block column of each block, increasing within a row
+  std::vector<double> value_;         ///< 9 per block, entry (a, b) at 3 b + a; one zero after the last
+};
 
 }  // namespace grainwave
