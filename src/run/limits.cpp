@@ -97,14 +97,16 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
   // newton_cholmod_max_dofs): no factor, but the Hessian's copy, the
   // assembler's index (36 per pair), the crystal preconditioner's 3 x 3
   // inverses (144 B per lattice site) and its buffer, the CG's copy of K in
-  // 3 x 3 blocks (13 per particle, 76 B each), and the CG vectors.
+  // 3 x 3 blocks (of a particle's 13, the 7 on and right of the diagonal,
+  // 76 B each, and the 6 left of it as 12 B references to their mirrors),
+  // and the CG vectors.
   const double k = stiffness_entries(3.0 * n, 3) * 12.0;
   const bool fire = c.relax.method == RelaxMethod::fire ||
                     (c.relax.method == RelaxMethod::automatic && c.contact.tangential);
   const bool cg = !fire && (c.relax.linear_solver == NewtonSolver::cg ||
                    (c.relax.linear_solver == NewtonSolver::automatic && c.packing.lammps_data.empty() &&
                     3.0 * n > double(newton_cholmod_max_dofs)));
-  const double factor = cg ? k + n * kPairsPerParticle * 36.0 * 4.0 + n * 144.0 + 3.0 * n * 16.0 + n * 13.0 * 76.0 +
+  const double factor = cg ? k + n * kPairsPerParticle * 36.0 * 4.0 + n * 144.0 + 3.0 * n * 16.0 + n * (7.0 * 76.0 + 6.0 * 12.0) +
                                  12.0 * 3.0 * n * kDouble
                            : 3.0 * n * half_bandwidth(c, 3) * 12.0;
   (void)dofs;
@@ -114,8 +116,10 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
   e.seconds = kRelaxSeconds * (n / 3232.0) * (per_layer / 16.0);
   e.basis = "Newton relaxation of cases/default.toml, 0.63 s for 3232 particles, x particles x particles per layer";
   if (cg) {
-    e.seconds = 136.0 * n / 206848.0;
-    e.basis = "Newton with crystal-preconditioned CG, 136 s CPU for 32 x 32 x 200 (206,848 particles), x particles";
+    // 78.8 s user + 7.4 s system, 2 threads, AVX-512 machine (docs/performance.md,
+    // "Relaxation's products in 3 x 3 blocks"); an AVX2 machine took ~1.7x that.
+    e.seconds = 86.0 * n / 206848.0;
+    e.basis = "Newton with crystal-preconditioned CG, 86 s CPU for 32 x 32 x 200 (206,848 particles), x particles";
   }
   if (c.relax.method == RelaxMethod::none) {  // one force evaluation: the packing and its contact list
     e.bytes = n * kParticleBytes + n * kPairsPerParticle * kPairBytes;

@@ -257,25 +257,46 @@ void symmetric_multiply(const SparseMatrix& K, const Eigen::VectorXd& x, Eigen::
 }
 
 namespace {
+typedef double Lanes __attribute__((vector_size(4 * sizeof(double))));
+
+/// The upper blocks of block row p (or all of them): lane a sums row 3 p + a
+/// over column 3 p + a of each block; lane 3 sums the next stored entries
+/// and is dropped.  -ffp-contract=off: every lane multiplies, then adds.
+inline __attribute__((always_inline)) void add_blocks(Lanes& s, const std::int64_t k0, const std::int64_t k1,
+                                                      const std::int32_t* column, const double* value,
+                                                      const double* x) {
+  for (std::int64_t k = k0; k < k1; ++k) {
+    const double* v = value + 9 * k;
+    const double* xq = x + 3 * std::int64_t(column[k]);
+    for (int b = 0; b < 3; ++b) {
+      Lanes entries;
+      std::memcpy(&entries, v + 3 * b, sizeof entries);
+      s += entries * xq[b];
+    }
+  }
+}
+
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #endif
 void block_rows_multiply(const std::int64_t* ptr, const std::int32_t* column, const double* value,
-                         const double* x, double* y, long p0, long p1) {
-  // Lane a sums row 3 p + a; lane 3 sums the next stored entries and is
-  // dropped.  -ffp-contract=off: every lane multiplies, then adds.
-  typedef double Lanes __attribute__((vector_size(4 * sizeof(double))));
+                         const std::int64_t* lower_ptr, const std::int32_t* lower_column,
+                         const std::int64_t* lower_source, const double* x, double* y, long p0, long p1) {
   for (long p = p0; p < p1; ++p) {
     Lanes s = {0.0, 0.0, 0.0, 0.0};
-    for (std::int64_t k = ptr[p]; k < ptr[p + 1]; ++k) {
-      const double* v = value + 9 * k;
-      const double* xq = x + 3 * std::int64_t(column[k]);
-      for (int b = 0; b < 3; ++b) {
-        Lanes entries;
-        std::memcpy(&entries, v + 3 * b, sizeof entries);
-        s += entries * xq[b];
+    if (lower_ptr) {
+      // Blocks left of the diagonal: block (q, p) of row q transposed, its
+      // (b, a) entry for lane a and column b.
+      for (std::int64_t k = lower_ptr[p]; k < lower_ptr[p + 1]; ++k) {
+        const double* v = value + 9 * lower_source[k];
+        const double* xq = x + 3 * std::int64_t(lower_column[k]);
+        for (int b = 0; b < 3; ++b) {
+          const Lanes entries = {v[b], v[3 + b], v[6 + b], 0.0};
+          s += entries * xq[b];
+        }
       }
     }
+    add_blocks(s, ptr[p], ptr[p + 1], column, value, x);
     y[3 * p] = s[0];
     y[3 * p + 1] = s[1];
     y[3 * p + 2] = s[2];
@@ -287,6 +308,10 @@ SymmetricBlocks::SymmetricBlocks(const SparseMatrix& K) {
   if (K.rows() != K.cols() || K.rows() % 3 != 0)
     throw std::invalid_argument("SymmetricBlocks: K must be square, of 3 n rows");
   block_rows_ = K.rows() / 3;
+  if (!build(K, true)) build(K, false);
+}
+
+bool SymmetricBlocks::build(const SparseMatrix& K, bool half) {
   const int* outer = K.outerIndexPtr();
   const int* inner = K.innerIndexPtr();
   const double* entry = K.valuePtr();
@@ -310,47 +335,98 @@ SymmetricBlocks::SymmetricBlocks(const SparseMatrix& K) {
       std::swap(w.q, w.merged);
     }
   };
+  // With `half`, row p keeps its blocks q >= p and refers to block (q, p)
+  // of row q for each q < p.
+  auto first_kept = [&](const std::vector<std::int32_t>& q, long p) {
+    return half ? std::size_t(std::lower_bound(q.begin(), q.end(), std::int32_t(p)) - q.begin()) : std::size_t(0);
+  };
   ptr_.assign(std::size_t(block_rows_) + 1, 0);
+  lower_ptr_.assign(half ? std::size_t(block_rows_) + 1 : 0, 0);
   parallel_chunks(block_rows_, 4096, [&](long p0, long p1) {
     Scratch w;
-    const std::vector<std::int32_t>& q = w.q;
     for (long p = p0; p < p1; ++p) {
       blocks_of(p, w);
-      ptr_[std::size_t(p) + 1] = std::int64_t(q.size());
+      const std::size_t lower = first_kept(w.q, p);
+      ptr_[std::size_t(p) + 1] = std::int64_t(w.q.size() - lower);
+      if (half) lower_ptr_[std::size_t(p) + 1] = std::int64_t(lower);
     }
   });
-  for (long p = 0; p < block_rows_; ++p) ptr_[std::size_t(p) + 1] += ptr_[std::size_t(p)];
+  for (long p = 0; p < block_rows_; ++p) {
+    ptr_[std::size_t(p) + 1] += ptr_[std::size_t(p)];
+    if (half) lower_ptr_[std::size_t(p) + 1] += lower_ptr_[std::size_t(p)];
+  }
   column_.resize(std::size_t(ptr_.back()));
   value_.assign(9 * column_.size() + 1, 0.0);
+  lower_column_.resize(half ? std::size_t(lower_ptr_.back()) : 0);
+  lower_source_.resize(lower_column_.size());
   parallel_chunks(block_rows_, 4096, [&](long p0, long p1) {
     Scratch w;
-    const std::vector<std::int32_t>& q = w.q;
     for (long p = p0; p < p1; ++p) {
       blocks_of(p, w);
+      const std::size_t lower = first_kept(w.q, p);
       const std::int64_t first = ptr_[std::size_t(p)];
-      std::copy(q.begin(), q.end(), column_.begin() + first);
+      std::copy(w.q.begin() + std::ptrdiff_t(lower), w.q.end(), column_.begin() + first);
+      if (half) std::copy(w.q.begin(), w.q.begin() + std::ptrdiff_t(lower), lower_column_.begin() + lower_ptr_[std::size_t(p)]);
       for (int a = 0; a < 3; ++a) {
         const long c = 3 * p + a;
         std::size_t blk = std::size_t(first);  // the rows of column c increase, so do their blocks
         for (int k = outer[c]; k < outer[c + 1]; ++k) {
           const std::int32_t qk = std::int32_t(inner[k] / 3);
+          if (qk < std::int32_t(p) && half) continue;
           while (column_[blk] != qk) ++blk;
           value_[9 * blk + std::size_t(3 * (inner[k] % 3) + a)] = entry[k];
         }
       }
     }
   });
+  if (!half) return true;
+  // Each block left of the diagonal must be the transpose of its mirror to
+  // the bit, an entry column c does not store a zero there: then every row
+  // sums the values of its own column, in the same order.
+  bool symmetric = true;
+  parallel_chunks(block_rows_, 4096, [&](long p0, long p1) {
+    bool ok = true;
+    for (long p = p0; p < p1 && ok; ++p) {
+      double own[9];
+      for (std::int64_t l = lower_ptr_[std::size_t(p)]; l < lower_ptr_[std::size_t(p) + 1] && ok; ++l) {
+        const std::int32_t q = lower_column_[std::size_t(l)];
+        const auto row_begin = column_.begin() + ptr_[std::size_t(q)], row_end = column_.begin() + ptr_[std::size_t(q) + 1];
+        const auto at = std::lower_bound(row_begin, row_end, std::int32_t(p));
+        if (at == row_end || *at != std::int32_t(p)) {
+          ok = false;
+          break;
+        }
+        lower_source_[std::size_t(l)] = std::int64_t(at - column_.begin());
+        std::fill(own, own + 9, 0.0);  // own[3 a + b] = K(3 q + b, 3 p + a)
+        for (int a = 0; a < 3; ++a) {
+          const long c = 3 * p + a;
+          for (int k = outer[c]; k < outer[c + 1]; ++k)
+            if (inner[k] / 3 == q) own[3 * a + inner[k] % 3] = entry[k];
+        }
+        const double* mirror = value_.data() + 9 * lower_source_[std::size_t(l)];
+        for (int e = 0; e < 9; ++e) ok = ok && own[e] == mirror[e];
+      }
+    }
+    if (!ok) {
+#pragma omp atomic write
+      symmetric = false;
+    }
+  });
+  return symmetric;
 }
 
 void SymmetricBlocks::multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
   y.resize(3 * block_rows_);
+  const bool half = !lower_ptr_.empty();
   parallel_chunks(block_rows_, 2048, [&](long p0, long p1) {
-    block_rows_multiply(ptr_.data(), column_.data(), value_.data(), x.data(), y.data(), p0, p1);
+    block_rows_multiply(ptr_.data(), column_.data(), value_.data(), half ? lower_ptr_.data() : nullptr,
+                        lower_column_.data(), lower_source_.data(), x.data(), y.data(), p0, p1);
   });
 }
 
 std::size_t SymmetricBlocks::bytes() const {
-  return ptr_.size() * sizeof(std::int64_t) + column_.size() * sizeof(std::int32_t) + value_.size() * sizeof(double);
+  return (ptr_.size() + lower_ptr_.size() + lower_source_.size()) * sizeof(std::int64_t) +
+         (column_.size() + lower_column_.size()) * sizeof(std::int32_t) + value_.size() * sizeof(double);
 }
 
 CgResult crystal_cg(const SparseMatrix& K, const CrystalPreconditioner& P, const Eigen::VectorXd& b,

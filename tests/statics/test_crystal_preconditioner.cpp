@@ -1,6 +1,7 @@
 // Statics: the crystal preconditioner is the exact stiffness of the FCC
 // crystal, inverted through the layer Fourier transform and block elimination.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <random>
 
 #include "grainwave/contact/stiffness.hpp"
@@ -167,15 +168,57 @@ TEST_CASE("K in 3 x 3 blocks multiplies to symmetric_multiply's bits", "[statics
     }
     K.prune(0.0);
     K.makeCompressed();
-    const SymmetricBlocks Kb(K);
-    for (unsigned seed : {1u, 2u}) {
-      const Eigen::VectorXd x = random_vector(K.rows(), seed);
-      Eigen::VectorXd y0, y1;
-      symmetric_multiply(K, x, y0);
-      Kb.multiply(x, y1);
-      INFO((hertz ? "hertz" : "linear") << ", seed " << seed);
-      CHECK(y1 == y0);
-      CHECK((y1 - K * x).norm() <= 1e-14 * (K * x).norm());
+    // The assembler's K is symmetric to the bit: the blocks left of the
+    // diagonal are read from their mirrors.  One entry changed by one ulp
+    // (its mirror not) is not: then every block is kept.
+    SparseMatrix Kasym = K;
+    {
+      SparseMatrix::InnerIterator it(Kasym, 17);
+      while (it.row() / 3 == 17 / 3) ++it;
+      it.valueRef() = std::nextafter(it.value(), 2.0 * it.value());
+    }
+    for (const SparseMatrix* A : {&K, &Kasym}) {
+      const SymmetricBlocks Kb(*A);
+      CHECK(Kb.half() == (A == &K));
+      for (unsigned seed : {1u, 2u}) {
+        const Eigen::VectorXd x = random_vector(A->rows(), seed);
+        Eigen::VectorXd y0, y1;
+        symmetric_multiply(*A, x, y0);
+        Kb.multiply(x, y1);
+        INFO((hertz ? "hertz" : "linear") << ", seed " << seed << (A == &K ? "" : ", not symmetric"));
+        CHECK(y1 == y0);
+        CHECK((y1 - *A * x).norm() <= 1e-14 * (*A * x).norm());
+      }
     }
   }
+}
+
+TEST_CASE("K in 3 x 3 blocks: a symmetric K whose blocks are not", "[statics][preconditioner]") {
+  // The assembler's blocks are symmetric themselves, so they cannot tell a
+  // block from its transpose: here K(i, j) = K(j, i) = v_ij at random
+  // places, with some entries of a block missing.
+  const long n = 3 * 60;
+  std::mt19937_64 g(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::Triplet<double>> t;
+  for (long i = 0; i < n; ++i) {
+    t.emplace_back(i, i, 4.0 + u(g));
+    for (int e = 0; e < 6; ++e) {
+      const long j = long(g() % std::uint64_t(n));
+      if (j == i) continue;
+      const double v = u(g);
+      t.emplace_back(i, j, v);
+      t.emplace_back(j, i, v);
+    }
+  }
+  SparseMatrix K(n, n);
+  K.setFromTriplets(t.begin(), t.end());
+  K.makeCompressed();
+  const SymmetricBlocks Kb(K);
+  CHECK(Kb.half());
+  const Eigen::VectorXd x = random_vector(n, 4);
+  Eigen::VectorXd y0, y1;
+  symmetric_multiply(K, x, y0);
+  Kb.multiply(x, y1);
+  CHECK(y1 == y0);
 }

@@ -89,21 +89,33 @@ void symmetric_multiply(const SparseMatrix& K, const Eigen::VectorXd& x, Eigen::
 /// (an entry of a block that K does not store is a zero, and a product with
 /// it adds nothing: s + 0 x = s for every s but -0, which a sum started at
 /// +0 never becomes).  The three rows of a particle are summed side by side
-/// in one vector, a third of the chain of dependent additions that bounds
-/// the one-row-at-a-time loop (docs/performance.md, "Relaxation").
+/// in one vector.  The product streams K from memory, so when K is
+/// symmetric to the bit (the assembler's is) only the blocks on and right
+/// of the diagonal are kept, and a row reads those left of it from their
+/// mirrors, which the rows before it have just brought into the cache
+/// (docs/performance.md, "Relaxation").
 class SymmetricBlocks {
  public:
   /// K square, of 3 n rows, both triangles stored.
   explicit SymmetricBlocks(const SparseMatrix& K);
   /// y = K x (y resized), block rows in parallel.
   void multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// Whether the blocks right of the diagonal stand for those left of it.
+  bool half() const { return !lower_ptr_.empty(); }
   std::size_t bytes() const;
 
  private:
+  bool build(const SparseMatrix& K, bool half);
   long block_rows_ = 0;
+  // Row p's blocks q >= p, or all of its blocks when K is not symmetric to
+  // the bit (then lower_ptr_ is empty).
   std::vector<std::int64_t> ptr_;     ///< first block of each block row (block_rows + 1)
   std::vector<std::int32_t> column_;  ///< block column of each block, increasing within a row
-  std::vector<double> value_;         ///< 9 per block, entry (a, b) at 3 b + a; one zero after the last
+  std::vector<double> value_;         ///< 9 per block, (a, b) = K(3 q + b, 3 p + a) at 3 b + a; one zero after the last
+  // Row p's blocks q < p: block (q, p) of row q, transposed.
+  std::vector<std::int64_t> lower_ptr_;     ///< first of each block row (block_rows + 1)
+  std::vector<std::int32_t> lower_column_;  ///< q, increasing within a row
+  std::vector<std::int64_t> lower_source_;  ///< index of block (q, p) in column_ and value_
 };
 
 }  // namespace grainwave
