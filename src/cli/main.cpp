@@ -23,6 +23,7 @@
 #include "grainwave/run/report.hpp"
 #include "grainwave/run/stages.hpp"
 #include "grainwave/run/validation.hpp"
+#include "grainwave/util/memory.hpp"
 #include "grainwave/util/threads.hpp"
 #include "grainwave/util/timer.hpp"
 #include "grainwave/version.hpp"
@@ -38,6 +39,22 @@ using json = nlohmann::json;
 namespace {
 
 std::string command_line;
+
+/// From this size on a stage runs with huge pages for every large array
+/// (docs/performance.md, "Huge pages": 1.2-1.3x at 2e5 particles, ~3 % on
+/// the 3,232 of cases/default.toml, which the restart's ~0.02 s would eat).
+constexpr double huge_pages_min_particles = 10000;
+
+/// A stage on a large packing: huge pages for malloc's blocks (a restart of
+/// this program; util/memory.hpp).  A case that does not load is left to
+/// the verb, which says why.
+void restart_for_large_case(const std::string& case_path, char** argv) {
+  if (case_path.empty()) return;
+  try {
+    if (estimate_resources(load_case(case_path)).particles >= huge_pages_min_particles) restart_with_huge_pages(argv);
+  } catch (const std::exception&) {
+  }
+}
 
 RunOptions options(bool quiet, bool modal = false) {
   RunOptions o;
@@ -444,6 +461,7 @@ int main(int argc, char** argv) {
     if (no_verb && app.get_subcommands().empty()) return unknown_verb(app);
     return app.exit(e) == 0 ? 0 : 2;
   }
+  if (!*check) restart_for_large_case(case_path, argv);
   set_threads(threads);
   set_library_threads(library_threads);
   try {

@@ -5,6 +5,7 @@
 
 #include "grainwave/fit/sine.hpp"
 #include "grainwave/fit/velocity.hpp"
+#include "grainwave/util/memory.hpp"
 
 using json = nlohmann::json;
 
@@ -47,7 +48,11 @@ json to_json(const std::vector<fit::Interval>& gaps) {
 }
 
 json to_json(const RunHeader& h) {
-  return {{"grainwave_version", h.grainwave_version}, {"command", h.command}, {"case", h.case_path}, {"name", h.name}};
+  return {{"grainwave_version", h.grainwave_version},
+          {"command", h.command},
+          {"case", h.case_path},
+          {"name", h.name},
+          {"malloc_huge_pages", malloc_huge_pages()}};
 }
 
 json to_json(const PackingSummary& s) {

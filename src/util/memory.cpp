@@ -1,7 +1,9 @@
 #include "grainwave/util/memory.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <string>
 
@@ -62,6 +64,54 @@ void* allocate_huge(std::size_t bytes) {
 void release_huge(void* p, std::size_t bytes) noexcept {
   if (bytes < kHugeFrom) ::operator delete(p);
   else std::free(p);
+}
+
+namespace {
+constexpr const char* kHugeTunable = "glibc.malloc.hugetlb";
+}  // namespace
+
+std::string tunables_with_huge_pages(const char* current) {
+  const std::string now = current ? current : "";
+  // Tunables are name=value pairs separated by colons.
+  for (std::size_t at = 0; at <= now.size();) {
+    const std::size_t end = std::min(now.find(':', at), now.size());
+    const std::string item = now.substr(at, end - at);
+    if (item.compare(0, std::strlen(kHugeTunable), kHugeTunable) == 0 && item.size() > std::strlen(kHugeTunable) &&
+        item[std::strlen(kHugeTunable)] == '=')
+      return "";
+    at = end + 1;
+  }
+  return now.empty() ? std::string(kHugeTunable) + "=1" : now + ":" + kHugeTunable + "=1";
+}
+
+bool huge_pages_on_request() {
+  std::ifstream f("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  std::getline(f, modes);
+  return modes.find("[madvise]") != std::string::npos;
+}
+
+bool malloc_huge_pages() {
+  const char* t = std::getenv("GLIBC_TUNABLES");
+  if (!t) return false;
+  const std::string s = std::string(":") + t + ":";
+  return s.find(std::string(":") + kHugeTunable + "=1:") != std::string::npos;
+}
+
+void restart_with_huge_pages(char** argv) {
+  const char* opt = std::getenv("GRAINWAVE_HUGE_PAGES");
+  if (opt && std::strcmp(opt, "0") == 0) return;
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"})
+    if (std::getenv(v)) return;  // the launcher's process: left as it started it
+  const std::string tunables = tunables_with_huge_pages(std::getenv("GLIBC_TUNABLES"));
+  if (tunables.empty() || !huge_pages_on_request()) return;
+  const char* before = std::getenv("GLIBC_TUNABLES");
+  const std::string saved = before ? before : "";
+  if (::setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+  // The exec failed: go on as started, with the environment as it was.
+  if (before) ::setenv("GLIBC_TUNABLES", saved.c_str(), 1);
+  else ::unsetenv("GLIBC_TUNABLES");
 }
 
 }  // namespace grainwave

@@ -30,3 +30,14 @@ TEST_CASE("peak resident memory: a stage's peak counts the pages it touched, a r
   }
   CHECK(peak_resident_bytes() >= resident_bytes());
 }
+
+TEST_CASE("huge pages for malloc: the tunable is added once, and never over the user's own", "[unit]") {
+  CHECK(tunables_with_huge_pages(nullptr) == "glibc.malloc.hugetlb=1");
+  CHECK(tunables_with_huge_pages("") == "glibc.malloc.hugetlb=1");
+  CHECK(tunables_with_huge_pages("glibc.malloc.check=3") == "glibc.malloc.check=3:glibc.malloc.hugetlb=1");
+  CHECK(tunables_with_huge_pages("glibc.malloc.hugetlb=1").empty());
+  CHECK(tunables_with_huge_pages("glibc.malloc.hugetlb=0").empty());  // the user's choice stands
+  CHECK(tunables_with_huge_pages("glibc.malloc.check=3:glibc.malloc.hugetlb=2").empty());
+  // A name that only starts like it is another tunable.
+  CHECK(tunables_with_huge_pages("glibc.malloc.hugetlbx=1") == "glibc.malloc.hugetlbx=1:glibc.malloc.hugetlb=1");
+}

@@ -1,6 +1,7 @@
 #pragma once
 #include <cstddef>
 #include <new>
+#include <string>
 #include <vector>
 
 namespace grainwave {
@@ -30,6 +31,29 @@ void advise_huge(void* p, std::size_t bytes);
 /// bytes >= 1 MB, else plain operator new.  Free with release_huge(p, bytes).
 void* allocate_huge(std::size_t bytes);
 void release_huge(void* p, std::size_t bytes) noexcept;
+
+/// Huge pages for every large block of glibc's malloc (K, its copies, the
+/// vectors: what Eigen and the standard containers allocate).  Where the
+/// kernel backs only memory that asks with transparent huge pages
+/// (`[madvise]` in /sys/kernel/mm/transparent_hugepage/enabled, Debian's
+/// default), malloc asks when GLIBC_TUNABLES holds glibc.malloc.hugetlb=1,
+/// which glibc reads only when a program starts.  So restart_with_huge_pages
+/// runs this program again, execv of /proc/self/exe with the same argument
+/// vector (no shell) and that tunable added, and returns, doing nothing,
+/// when GLIBC_TUNABLES already names glibc.malloc.hugetlb (whatever its
+/// value), when the kernel's mode is not madvise, when GRAINWAVE_HUGE_PAGES
+/// is 0, when an MPI launcher started the process, or when the exec fails.
+/// The arithmetic is the same, so are the results; large cases run
+/// 1.2-1.3x faster (docs/performance.md, "Huge pages").
+void restart_with_huge_pages(char** argv);
+/// GLIBC_TUNABLES with glibc.malloc.hugetlb=1 added to `current` (nullptr:
+/// unset); empty when `current` already names glibc.malloc.hugetlb.
+std::string tunables_with_huge_pages(const char* current);
+/// Whether the kernel gives transparent huge pages only on request.
+bool huge_pages_on_request();
+/// Whether this process's malloc asks for huge pages (GLIBC_TUNABLES holds
+/// glibc.malloc.hugetlb=1).
+bool malloc_huge_pages();
 
 /// std::allocator for large arrays that are filled once (recorded signals):
 /// huge-page backed from 1 MB up (see allocate_huge).
