@@ -116,10 +116,10 @@ StageEstimate relax_stage(const Case& c, double n, double dofs) {
   e.seconds = kRelaxSeconds * (n / 3232.0) * (per_layer / 16.0);
   e.basis = "Newton relaxation of cases/default.toml, 0.63 s for 3232 particles, x particles x particles per layer";
   if (cg) {
-    // 78.8 s user + 7.4 s system, 2 threads, AVX-512 machine (docs/performance.md,
-    // "Relaxation's products in 3 x 3 blocks"); an AVX2 machine took ~1.7x that.
-    e.seconds = 86.0 * n / 206848.0;
-    e.basis = "Newton with crystal-preconditioned CG, 86 s CPU for 32 x 32 x 200 (206,848 particles), x particles";
+    // 64.5 s user + 2.2 s system, 2 threads, huge pages, AVX-512 machine
+    // (docs/performance.md, "Huge pages"); an AVX2 machine took ~2x that.
+    e.seconds = 67.0 * n / 206848.0;
+    e.basis = "Newton with crystal-preconditioned CG, 67 s CPU for 32 x 32 x 200 (206,848 particles), x particles";
   }
   if (c.relax.method == RelaxMethod::none) {  // one force evaluation: the packing and its contact list
     e.bytes = n * kParticleBytes + n * kPairsPerParticle * kPairBytes;
