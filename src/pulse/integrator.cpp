@@ -223,28 +223,27 @@ bool Dem::Impl::evaluate(double tau, bool record, double kick) {
   return kick != 0.0;
 }
 
-void Dem::Impl::update_flags() {
-  // per chunk of particles (the pairs of pass 1), the counts summed in chunk order
-  std::vector<std::int64_t> counts(2 * dem_blocks::particle_chunks(n), 0);
-  dem_blocks::pair_chunks(n, istart.data(), [&](std::size_t k, long c0, long c1) {
-    const double* __restrict N = now_d.data();
-    std::uint8_t* __restrict T = touch.data();
-    std::uint8_t* __restrict E = ever.data();
-    std::int64_t o = 0, cl = 0;  // integer sums: exact in any order
+void Dem::Impl::update_block_flags(std::size_t b, std::size_t c0, std::size_t c1) {
+  const double* __restrict N = now_d.data();
+  std::uint8_t* __restrict T = touch.data();
+  std::uint8_t* __restrict E = ever.data();
+  std::int64_t o = 0, cl = 0;  // integer sums: exact in any order
 #pragma omp simd reduction(+ : o, cl)
-    for (long c = c0; c < c1; ++c) {
-      const std::uint8_t now = N[c] > 0.5, before = T[c];
-      o += before & (now ^ 1);
-      cl += now & (before ^ 1);
-      E[c] |= before ^ now;
-      T[c] = now;
-    }
-    counts[2 * k] = o;
-    counts[2 * k + 1] = cl;
-  });
-  for (std::size_t k = 0; k < counts.size(); k += 2) {
-    opened += counts[k];
-    closed += counts[k + 1];
+  for (std::size_t c = c0; c < c1; ++c) {
+    const std::uint8_t now = N[c] > 0.5, before = T[c];
+    o += before & (now ^ 1);
+    cl += now & (before ^ 1);
+    E[c] |= before ^ now;
+    T[c] = now;
+  }
+  block_flags[2 * b] = o;
+  block_flags[2 * b + 1] = cl;
+}
+
+void Dem::Impl::finish_flags() {
+  for (std::size_t k = 0; k < block_flags.size(); k += 2) {
+    opened += block_flags[k];
+    closed += block_flags[k + 1];
   }
   std::swap(now_d, told_d);
 }

@@ -129,10 +129,16 @@ struct Dem::Impl : ParticleArrays, PairTable, ContactFlags, FrictionPairs {
   void record_sums();  // layer stress, layer sums and kinetic energy from virial_zz/xz and the state
   std::vector<double> u4_store;
   const double* pack_u4();  // rows (u_x, u_y, u_z, 0), 32-byte aligned
-  /// The touching flags from now_d and the clapping counters, pair by pair
-  /// (after an evaluation in which some pair opened or closed); now_d and
-  /// told_d swap.
-  void update_flags();
+  /// The touching flags of the pairs [c0, c1) of block b from now_d, and
+  /// the block's openings and closings in block_flags[2 b] and [2 b + 1]:
+  /// in pass 1, right after the pair pass of a block in which some pair
+  /// opened or closed (its flags still in cache).
+  void update_block_flags(std::size_t b, std::size_t c0, std::size_t c1);
+  /// After an evaluation in which some pair opened or closed: the blocks'
+  /// counts into the clapping counters, in block order; now_d and told_d
+  /// swap.
+  void finish_flags();
+  std::vector<std::int64_t> block_flags;  // 2 per block, zero where no flag changed
   /// Per block of forces/blocks.hpp kBlock particles: results of the pair
   /// pass (energy, changes of the touching flags, normal force sum, contacts,
   /// sliding contacts), summed in block order.

@@ -252,6 +252,7 @@ void Dem::Impl::kernel_frictionless(double kick) {
   using dem_blocks::kBlock;
   const std::size_t nb = dem_blocks::count(n);
   block_sums.assign(2 * nb, 0.0);
+  block_flags.assign(2 * nb, 0);
   dem_blocks::run(
       n, block_lag,
       [&](std::size_t b) {
@@ -261,6 +262,7 @@ void Dem::Impl::kernel_frictionless(double kick) {
         pair_pass<M, Rec, Bond>(pass);
         block_sums[2 * b] = pass.energy;
         block_sums[2 * b + 1] = pass.changes;
+        if (!Bond && pass.changes > 0.0) update_block_flags(b, pass.begin, pass.end);  // some pair opened or closed
       },
       [&](std::size_t b) {
         particle_pass<Rec>(ParticlePass{IS, JS, JL, a.out, Fx, Fy, Fz, Vx, Vy, Vz, IM, VirZ, VirX, b * kBlock,
@@ -272,7 +274,7 @@ void Dem::Impl::kernel_frictionless(double kick) {
     changes += block_sums[2 * b + 1];
   }
   if constexpr (Rec) record_sums();
-  if (!Bond && changes > 0.0) update_flags();  // some pair opened or closed
+  if (!Bond && changes > 0.0) finish_flags();
   if constexpr (Rec) {
     energy = energy_sum;
     sliding = 0;

@@ -329,6 +329,7 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
   const Isa simd = active_isa();  // once per evaluation
   const std::size_t nb = dem_blocks::count(n);
   block_sums.assign(5 * nb, 0.0);
+  block_flags.assign(2 * nb, 0);
   const bool lin = M == NormalModel::linear || Bond;
   const double k = lin ? law.k : law.k_hertz;
   const double ek = ContactLaw::energy_coefficient(lin ? NormalModel::linear : NormalModel::hertz) * k;
@@ -358,6 +359,7 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
         scratch.resize(generic::kColumns * a.stride);
         a.scratch = scratch.data();
         friction_pass<M, Rec, Bond>(a, simd);
+        if (a.sums[1] > 0.0) update_block_flags(b, a.begin, a.end);  // some pair opened or closed
       },
       [&](std::size_t b) { friction_gather<Rec>(gather, b * kBlock, std::min(n, (b + 1) * kBlock), simd); });
   double e = 0.0, changes = 0.0, fsum = 0.0, nc = 0.0, ns = 0.0;
@@ -365,7 +367,7 @@ void Dem::Impl::kernel_tangential(double tau, double kick) {
     const double* t = block_sums.data() + 5 * b;
     e += t[0]; changes += t[1]; fsum += t[2]; nc += t[3]; ns += t[4];
   }
-  if (changes > 0.0) update_flags();
+  if (changes > 0.0) finish_flags();
   if constexpr (Rec) {
     record_tangential();
     energy = e;
