@@ -386,9 +386,20 @@ bool SymmetricBlocks::build(const SparseMatrix& K, bool half) {
   bool symmetric = true;
   parallel_chunks(block_rows_, 4096, [&](long p0, long p1) {
     bool ok = true;
+    std::vector<double> own;  // own[9 (l - l0) + 3 a + b] = K(3 q + b, 3 p + a), q = lower_column_[l]
     for (long p = p0; p < p1 && ok; ++p) {
-      double own[9];
-      for (std::int64_t l = lower_ptr_[std::size_t(p)]; l < lower_ptr_[std::size_t(p) + 1] && ok; ++l) {
+      const std::int64_t l0 = lower_ptr_[std::size_t(p)], l1 = lower_ptr_[std::size_t(p) + 1];
+      own.assign(9 * std::size_t(l1 - l0), 0.0);
+      for (int a = 0; a < 3; ++a) {
+        const long c = 3 * p + a;
+        std::int64_t l = l0;  // the rows of column c increase, so do their blocks
+        for (int k = outer[c]; k < outer[c + 1] && inner[k] < 3 * p; ++k) {
+          const std::int32_t q = std::int32_t(inner[k] / 3);
+          while (lower_column_[std::size_t(l)] != q) ++l;
+          own[std::size_t(9 * (l - l0) + 3 * a + inner[k] % 3)] = entry[k];
+        }
+      }
+      for (std::int64_t l = l0; l < l1 && ok; ++l) {
         const std::int32_t q = lower_column_[std::size_t(l)];
         const auto row_begin = column_.begin() + ptr_[std::size_t(q)], row_end = column_.begin() + ptr_[std::size_t(q) + 1];
         const auto at = std::lower_bound(row_begin, row_end, std::int32_t(p));
@@ -397,14 +408,8 @@ bool SymmetricBlocks::build(const SparseMatrix& K, bool half) {
           break;
         }
         lower_source_[std::size_t(l)] = std::int64_t(at - column_.begin());
-        std::fill(own, own + 9, 0.0);  // own[3 a + b] = K(3 q + b, 3 p + a)
-        for (int a = 0; a < 3; ++a) {
-          const long c = 3 * p + a;
-          for (int k = outer[c]; k < outer[c + 1]; ++k)
-            if (inner[k] / 3 == q) own[3 * a + inner[k] % 3] = entry[k];
-        }
         const double* mirror = value_.data() + 9 * lower_source_[std::size_t(l)];
-        for (int e = 0; e < 9; ++e) ok = ok && own[e] == mirror[e];
+        for (int e = 0; e < 9; ++e) ok = ok && own[std::size_t(9 * (l - l0) + e)] == mirror[e];
       }
     }
     if (!ok) {
