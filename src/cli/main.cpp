@@ -41,8 +41,10 @@ namespace {
 std::string command_line;
 
 /// From this size on a stage runs with huge pages for every large array
-/// (docs/performance.md, "Huge pages": 1.2-1.3x at 2e5 particles, ~3 % on
-/// the 3,232 of cases/default.toml, which the restart's ~0.02 s would eat).
+/// (docs/performance.md, "Huge pages": 1.2-1.45x at 5e4-2e5 particles).
+/// Below it the gain is a few per cent (3 % on the modes of
+/// cases/default.toml, none on the 0.45 s pulse of bench/vs_lammps.sh) and
+/// the restart costs ~0.02 s.
 constexpr double huge_pages_min_particles = 10000;
 
 /// A stage on a large packing: huge pages for malloc's blocks (a restart of

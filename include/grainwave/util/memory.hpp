@@ -44,7 +44,7 @@ void release_huge(void* p, std::size_t bytes) noexcept;
 /// value), when the kernel's mode is not madvise, when GRAINWAVE_HUGE_PAGES
 /// is 0, when an MPI launcher started the process, or when the exec fails.
 /// The arithmetic is the same, so are the results; large cases run
-/// 1.2-1.3x faster (docs/performance.md, "Huge pages").
+/// 1.2-1.45x faster (docs/performance.md, "Huge pages").
 void restart_with_huge_pages(char** argv);
 /// GLIBC_TUNABLES with glibc.malloc.hugetlb=1 added to `current` (nullptr:
 /// unset); empty when `current` already names glibc.malloc.hugetlb.
