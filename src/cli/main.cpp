@@ -12,6 +12,7 @@
 #include "grainwave/io/console.hpp"
 #include "grainwave/io/h5.hpp"
 #include "grainwave/io/pulse_file.hpp"
+#include "grainwave/mpi/module.hpp"
 #include "grainwave/run/case.hpp"
 #include "grainwave/run/dispersion_stage.hpp"
 #include "grainwave/run/limits.hpp"
@@ -51,7 +52,7 @@ constexpr double huge_pages_min_particles = 10000;
 /// this program; util/memory.hpp).  A case that does not load is left to
 /// the verb, which says why.
 void restart_for_large_case(const std::string& case_path, char** argv) {
-  if (case_path.empty()) return;
+  if (case_path.empty() || mpi::launched_by_mpi()) return;  // the launcher's processes stay as it started them
   try {
     if (estimate_resources(load_case(case_path)).particles >= huge_pages_min_particles) restart_with_huge_pages(argv);
   } catch (const std::exception&) {

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include <fcntl.h>
@@ -68,19 +69,24 @@ void release_huge(void* p, std::size_t bytes) noexcept {
 
 namespace {
 constexpr const char* kHugeTunable = "glibc.malloc.hugetlb";
+
+/// The value of glibc.malloc.hugetlb in a GLIBC_TUNABLES text (name=value
+/// pairs separated by colons), nullopt when it is not named.
+std::optional<std::string> hugetlb_value(const std::string& tunables) {
+  const std::string name = std::string(kHugeTunable) + "=";
+  for (std::size_t at = 0; at <= tunables.size();) {
+    const std::size_t end = std::min(tunables.find(':', at), tunables.size());
+    if (tunables.compare(at, name.size(), name) == 0 && end - at >= name.size())
+      return tunables.substr(at + name.size(), end - at - name.size());
+    at = end + 1;
+  }
+  return std::nullopt;
+}
 }  // namespace
 
 std::string tunables_with_huge_pages(const char* current) {
   const std::string now = current ? current : "";
-  // Tunables are name=value pairs separated by colons.
-  for (std::size_t at = 0; at <= now.size();) {
-    const std::size_t end = std::min(now.find(':', at), now.size());
-    const std::string item = now.substr(at, end - at);
-    if (item.compare(0, std::strlen(kHugeTunable), kHugeTunable) == 0 && item.size() > std::strlen(kHugeTunable) &&
-        item[std::strlen(kHugeTunable)] == '=')
-      return "";
-    at = end + 1;
-  }
+  if (hugetlb_value(now)) return "";
   return now.empty() ? std::string(kHugeTunable) + "=1" : now + ":" + kHugeTunable + "=1";
 }
 
@@ -93,16 +99,12 @@ bool huge_pages_on_request() {
 
 bool malloc_huge_pages() {
   const char* t = std::getenv("GLIBC_TUNABLES");
-  if (!t) return false;
-  const std::string s = std::string(":") + t + ":";
-  return s.find(std::string(":") + kHugeTunable + "=1:") != std::string::npos;
+  return t && hugetlb_value(t) == "1";
 }
 
 void restart_with_huge_pages(char** argv) {
   const char* opt = std::getenv("GRAINWAVE_HUGE_PAGES");
   if (opt && std::strcmp(opt, "0") == 0) return;
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"})
-    if (std::getenv(v)) return;  // the launcher's process: left as it started it
   const std::string tunables = tunables_with_huge_pages(std::getenv("GLIBC_TUNABLES"));
   if (tunables.empty() || !huge_pages_on_request()) return;
   const char* before = std::getenv("GLIBC_TUNABLES");

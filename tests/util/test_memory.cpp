@@ -2,8 +2,10 @@
 // what a stage touches, and a reset forgets what an earlier stage held.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <string>
 
 #include "grainwave/util/memory.hpp"
 
@@ -40,4 +42,16 @@ TEST_CASE("huge pages for malloc: the tunable is added once, and never over the 
   CHECK(tunables_with_huge_pages("glibc.malloc.check=3:glibc.malloc.hugetlb=2").empty());
   // A name that only starts like it is another tunable.
   CHECK(tunables_with_huge_pages("glibc.malloc.hugetlbx=1") == "glibc.malloc.hugetlbx=1:glibc.malloc.hugetlb=1");
+  // What this process's malloc was told (GLIBC_TUNABLES as it stands).
+  const char* given = std::getenv("GLIBC_TUNABLES");
+  const std::string saved = given ? given : "";
+  ::setenv("GLIBC_TUNABLES", "glibc.malloc.check=3:glibc.malloc.hugetlb=1", 1);
+  CHECK(malloc_huge_pages());
+  ::setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=10", 1);
+  CHECK_FALSE(malloc_huge_pages());
+  ::setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=0:x=1", 1);
+  CHECK_FALSE(malloc_huge_pages());
+  ::unsetenv("GLIBC_TUNABLES");
+  CHECK_FALSE(malloc_huge_pages());
+  if (given) ::setenv("GLIBC_TUNABLES", saved.c_str(), 1);
 }

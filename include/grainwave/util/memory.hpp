@@ -42,7 +42,8 @@ void release_huge(void* p, std::size_t bytes) noexcept;
 /// vector (no shell) and that tunable added, and returns, doing nothing,
 /// when GLIBC_TUNABLES already names glibc.malloc.hugetlb (whatever its
 /// value), when the kernel's mode is not madvise, when GRAINWAVE_HUGE_PAGES
-/// is 0, when an MPI launcher started the process, or when the exec fails.
+/// is 0, or when the exec fails.  (The CLI does not call it under an MPI
+/// launcher, whose processes stay as it started them.)
 /// The arithmetic is the same, so are the results; large cases run
 /// 1.2-1.45x faster (docs/performance.md, "Huge pages").
 void restart_with_huge_pages(char** argv);
